@@ -1,0 +1,51 @@
+#include "cli.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace dsc::cli {
+
+std::vector<Command>& registry() {
+  static std::vector<Command> commands;
+  return commands;
+}
+
+ProgressBar::ProgressBar(std::string label)
+    : label_(std::move(label)), start_(std::chrono::steady_clock::now()), last_(start_),
+      tty_(::isatty(STDERR_FILENO) != 0) {}
+
+void ProgressBar::operator()(std::size_t done, std::size_t total, const std::string& status) {
+  const auto now = std::chrono::steady_clock::now();
+  const double elapsed = std::chrono::duration<double>(now - start_).count();
+  const int percent = total ? static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(total)) : 0;
+  if (tty_) {
+    if (done != total && now - last_ < std::chrono::milliseconds(100)) return;
+  } else {
+    // Not a terminal (CI logs): a line every 10 %.
+    if (done != total && percent / 10 == last_percent_ / 10) return;
+  }
+  last_ = now;
+  last_percent_ = percent;
+  const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+  const double eta = rate > 0 && total >= done ? static_cast<double>(total - done) / rate : 0.0;
+  constexpr int kWidth = 30;
+  const int filled = total ? static_cast<int>(kWidth * static_cast<double>(done) / static_cast<double>(total)) : 0;
+  std::string bar(static_cast<std::size_t>(filled), '#');
+  bar.resize(kWidth, '.');
+  std::fprintf(stderr, "%s%s [%s] %3d%% %zu/%zu %.1f/s eta %.0fs %s%s", tty_ ? "\r" : "", label_.c_str(),
+               bar.c_str(), percent, done, total, rate, eta, status.c_str(), tty_ ? "\033[K" : "\n");
+  std::fflush(stderr);
+  drawn_ = true;
+}
+
+ProgressFn ProgressBar::fn() {
+  return [this](std::size_t d, std::size_t t, const std::string& s) { (*this)(d, t, s); };
+}
+
+void ProgressBar::finish() {
+  if (drawn_ && tty_) std::fputc('\n', stderr);
+  drawn_ = false;
+}
+
+}  // namespace dsc::cli

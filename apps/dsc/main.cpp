@@ -1,0 +1,38 @@
+// dsc: Deep Scan Context command-line tool. Each sub-command lives in cmd_<name>.cpp.
+#include <cstdio>
+#include <exception>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "dsc/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"dsc: Deep Scan Context LiDAR place recognition"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "dsc 0.1.0");
+  std::function<int()> run;
+  std::vector<std::function<int()>> runners(dsc::cli::registry().size());
+  std::size_t i = 0;
+  for (auto& cmd : dsc::cli::registry()) {
+    CLI::App* sub = app.add_subcommand(cmd.name, cmd.help);
+    runners[i] = cmd.setup(*sub);
+    sub->callback([&run, &runners, i] { run = runners[i]; });
+    ++i;
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    return run ? run() : 0;
+  } catch (const dsc::Error& e) {
+    std::fprintf(stderr, "dsc: error: %s\n", e.what());
+    return e.kind() == dsc::Error::Kind::BadInput ? 2 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dsc: internal error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,60 @@
+#pragma once
+// The one interface that DSC and every baseline implement, so that the evaluation harness, the
+// database and the CLI treat them alike.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dsc/point_cloud.hpp"
+
+namespace dsc {
+
+// A method's description of one scan. `values` is the method's own representation (row-major
+// rows x cols: DSC's 256-d vector is 1 x 256, Scan Context's image 20 x 60, ...). `key` is the
+// vector that retrieval indexes with exact L2 search: DSC's key is its descriptor, Scan
+// Context's is its ring key. Methods may keep extra per-descriptor data in `aux` (e.g. a mask).
+struct Descriptor {
+  std::uint32_t rows = 0;
+  std::uint32_t cols = 0;
+  std::vector<float> values;
+  std::vector<float> key;
+  std::vector<float> aux;
+
+  bool empty() const noexcept { return values.empty(); }
+};
+
+// How retrieval should use a method's keys.
+struct RetrievalTraits {
+  // True: L2 distance between keys is the method's own distance (similarity = -L2 or a
+  // monotone function of it), so top-1 by key search is final. False: key search gives
+  // `candidates` candidates that are re-ranked with similarity() (Scan Context's ring key).
+  bool key_is_final = true;
+  int candidates = 10;
+};
+
+class Method {
+ public:
+  virtual ~Method() = default;
+
+  virtual std::string name() const = 0;  // "dsc", "sc", "isc", "m2dp", "iris"
+
+  // Describe one scan (LiDAR frame). Must be safe to call concurrently from several threads.
+  virtual Descriptor describe(const PointCloud& cloud) const = 0;
+
+  // Higher means more likely the same place. For distance-based methods: -distance.
+  virtual double similarity(const Descriptor& a, const Descriptor& b) const = 0;
+
+  virtual RetrievalTraits retrieval() const { return {}; }
+
+  // Yaw (radians) of b's sensor in a's frame where the method can estimate it (Scan Context's
+  // column shift); nullopt where it cannot.
+  virtual std::optional<double> relative_yaw(const Descriptor& /*a*/, const Descriptor& /*b*/) const {
+    return std::nullopt;
+  }
+};
+
+using MethodPtr = std::shared_ptr<const Method>;
+
+}  // namespace dsc

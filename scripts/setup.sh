@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages dsc needs, only those that are missing.
+# Run as root (or with sudo available). Idempotent and quiet when nothing is missing.
+set -euo pipefail
+PKGS=(build-essential cmake ccache pkg-config
+      libtorch-dev libopenblas-dev libeigen3-dev libnanoflann-dev libfaiss-dev
+      libembree-dev libtbb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
+      libcairo2-dev libgtest-dev libbenchmark-dev)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then exit 0; fi
+echo "dsc setup: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

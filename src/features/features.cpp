@@ -1,0 +1,93 @@
+#include "dsc/features.hpp"
+
+#include <array>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "dsc/error.hpp"
+
+namespace dsc {
+
+int SegmentFeatures::num_valid() const {
+  int n = 0;
+  for (auto m : mask) n += m ? 1 : 0;
+  return n;
+}
+
+namespace {
+// Running sums of one segment, relative to a per-segment reference point (the first point seen)
+// so that second moments do not lose precision to large coordinates.
+struct Accumulator {
+  double ref[3] = {0, 0, 0};
+  double s[3] = {0, 0, 0};
+  double ss[6] = {0, 0, 0, 0, 0, 0};  // xx xy xz yy yz zz
+  std::uint32_t n = 0;
+};
+}  // namespace
+
+SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureConfig& config) {
+  const auto& seg = config.segmentation;
+  seg.validate();
+  if (config.min_points < 1) throw Error("features: min_points must be at least 1");
+  const int S = seg.num_segments();
+  std::vector<Accumulator> acc(static_cast<std::size_t>(S));
+
+  for (const auto& p : cloud.points) {
+    if (!std::isfinite(p.z)) continue;
+    const std::int32_t s = segment_of(p.x, p.y, seg);
+    if (s == kNoSegment) continue;
+    Accumulator& a = acc[static_cast<std::size_t>(s)];
+    if (a.n == 0) {
+      a.ref[0] = p.x;
+      a.ref[1] = p.y;
+      a.ref[2] = p.z;
+    }
+    const double dx = p.x - a.ref[0], dy = p.y - a.ref[1], dz = p.z - a.ref[2];
+    a.s[0] += dx;
+    a.s[1] += dy;
+    a.s[2] += dz;
+    a.ss[0] += dx * dx;
+    a.ss[1] += dx * dy;
+    a.ss[2] += dx * dz;
+    a.ss[3] += dy * dy;
+    a.ss[4] += dy * dz;
+    a.ss[5] += dz * dz;
+    ++a.n;
+  }
+
+  SegmentFeatures f;
+  f.num_sectors = seg.num_sectors;
+  f.num_rings = seg.num_rings;
+  f.centroids.assign(static_cast<std::size_t>(S) * 3, 0.f);
+  f.eigenvalues.assign(static_cast<std::size_t>(S) * 3, 0.f);
+  f.counts.assign(static_cast<std::size_t>(S), 0);
+  f.mask.assign(static_cast<std::size_t>(S), 0);
+
+  for (int s = 0; s < S; ++s) {
+    const Accumulator& a = acc[static_cast<std::size_t>(s)];
+    f.counts[static_cast<std::size_t>(s)] = a.n;
+    if (a.n == 0) continue;
+    const double n = a.n;
+    const double m[3] = {a.s[0] / n, a.s[1] / n, a.s[2] / n};
+    for (int k = 0; k < 3; ++k) f.centroids[static_cast<std::size_t>(3 * s + k)] = static_cast<float>(a.ref[k] + m[k]);
+    if (static_cast<int>(a.n) < config.min_points) continue;
+    // Population covariance (divide by n): E[dd^T] - m m^T.
+    Eigen::Matrix3d C;
+    C(0, 0) = a.ss[0] / n - m[0] * m[0];
+    C(0, 1) = C(1, 0) = a.ss[1] / n - m[0] * m[1];
+    C(0, 2) = C(2, 0) = a.ss[2] / n - m[0] * m[2];
+    C(1, 1) = a.ss[3] / n - m[1] * m[1];
+    C(1, 2) = C(2, 1) = a.ss[4] / n - m[1] * m[2];
+    C(2, 2) = a.ss[5] / n - m[2] * m[2];
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+    solver.computeDirect(C, Eigen::EigenvaluesOnly);
+    const Eigen::Vector3d ev = solver.eigenvalues();  // ascending
+    for (int k = 0; k < 3; ++k)
+      f.eigenvalues[static_cast<std::size_t>(3 * s + k)] = static_cast<float>(std::max(0.0, ev(2 - k)));
+    f.mask[static_cast<std::size_t>(s)] = 1;
+  }
+  return f;
+}
+
+}  // namespace dsc

@@ -1,0 +1,1 @@
+dsc_add_test(test_core SOURCES test_atomic_file.cpp LIBS dsc_core)
