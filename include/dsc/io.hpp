@@ -1,0 +1,77 @@
+#pragma once
+// Readers for the LiDAR formats and the KITTI ground truth. Every reader throws dsc::Error
+// naming the file and what is wrong (missing, truncated, size not a multiple of the record,
+// malformed line, ...). Non-finite points (NaN/inf) are dropped, not fatal.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dsc/frame_source.hpp"
+#include "dsc/point_cloud.hpp"
+#include "dsc/trajectory.hpp"
+
+namespace dsc::io {
+
+namespace fs = std::filesystem;
+
+// KITTI velodyne .bin: float32 x y z intensity.
+PointCloud read_kitti_bin(const fs::path& path);
+void write_kitti_bin(const fs::path& path, const PointCloud& cloud);  // atomic
+
+// Plain float32 records of `fields` floats (>= 3): x y z [intensity [...]]; nuScenes has 5,
+// Ouster files of Newer College 3 (intensity 0).
+PointCloud read_float_bin(const fs::path& path, int fields);
+
+// NCLT velodyne_sync .bin: uint16 x y z (scale 0.005, offset -100 m), uint8 intensity, uint8 laser.
+PointCloud read_nclt_bin(const fs::path& path);
+
+// PCD v0.7, DATA ascii or binary (not binary_compressed), fields x y z [intensity] of any
+// order; honours POINTS (organised clouds: WIDTH x HEIGHT, NaN points dropped) and ignores
+// trailing bytes after the points.
+PointCloud read_pcd(const fs::path& path);
+
+// Any of the above by extension: .bin (KITTI), .pcd. Other layouts need the explicit reader.
+PointCloud read_cloud(const fs::path& path);
+
+// SemanticKITTI .label: uint32 per point (low 16 bits class, high 16 bits instance).
+std::vector<std::uint32_t> read_labels(const fs::path& path);
+
+// KITTI ground truth.
+std::vector<Eigen::Matrix4d> read_poses(const fs::path& path);  // 12 values a line
+std::vector<double> read_times(const fs::path& path);           // one value a line
+Eigen::Matrix4d read_calib_tr(const fs::path& path);            // the "Tr:" line
+void write_poses(const fs::path& path, const std::vector<Eigen::Matrix4d>& poses);  // atomic
+void write_times(const fs::path& path, const std::vector<double>& times);          // atomic
+void write_calib_tr(const fs::path& path, const Eigen::Matrix4d& Tr);              // atomic
+
+// poses.txt + times.txt (+ calib.txt when present, identity otherwise) of a sequence folder.
+// Throws when the counts disagree.
+Trajectory read_trajectory(const fs::path& sequence_dir);
+
+// A KITTI-layout sequence: DIR/velodyne/%06d.bin, DIR/poses.txt, DIR/times.txt, DIR/calib.txt.
+// Accepts DIR or DIR/velodyne. Frames must be 000000.bin .. contiguous; their count must match
+// poses.txt (a mismatch is an error naming both counts). Without poses.txt (a user's raw scans)
+// the trajectory is empty and only frame() works.
+class KittiSequence : public FrameSource {
+ public:
+  explicit KittiSequence(const fs::path& dir);
+
+  std::string name() const override { return name_; }
+  std::size_t size() const override { return frames_.size(); }
+  PointCloud frame(std::size_t i) const override;
+  const Trajectory& trajectory() const override { return trajectory_; }
+
+  const fs::path& frame_path(std::size_t i) const { return frames_.at(i); }
+  const fs::path& dir() const { return dir_; }
+
+ private:
+  fs::path dir_;
+  std::string name_;
+  std::vector<fs::path> frames_;
+  Trajectory trajectory_;
+};
+
+}  // namespace dsc::io
