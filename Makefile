@@ -21,7 +21,7 @@ demo: build
 	./scripts/demo.sh $(BUILD)
 
 bench: build
-	$(BUILD)/bench/dsc_bench
+	for b in $(BUILD)/bench/bench_*; do $$b; done
 
 clean:
 	rm -rf $(BUILD)

@@ -1,0 +1,16 @@
+# One Google Benchmark executable per file: bench/bench_<name>.cpp -> bench_<name>.
+# Each links every dsc_* library that exists. Run: build/bench/bench_<name> [--benchmark_filter=...]
+file(GLOB DSC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+get_filename_component(DSC_SHARED_DATA_BENCH "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
+foreach(src ${DSC_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_definitions(${name} PRIVATE DSC_SHARED_DATA="${DSC_SHARED_DATA_BENCH}")
+  target_link_libraries(${name} PRIVATE benchmark::benchmark)
+  foreach(c ${DSC_COMPONENTS})
+    if(TARGET dsc_${c})
+      target_link_libraries(${name} PRIVATE dsc_${c})
+    endif()
+  endforeach()
+  dsc_warnings(${name})
+endforeach()
