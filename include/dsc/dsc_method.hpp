@@ -1,0 +1,110 @@
+#pragma once
+// Deep Scan Context (paper, Sec. III-C) behind the common Method interface. No torch types here:
+// the network lives in src/model (LibTorch); this header only names the configuration and the
+// method object.
+//
+//   auto dsc = dsc::DscMethod::load("models/dsc-default.pt");   // or random_init(seed)
+//   dsc::Descriptor d = dsc.describe(cloud);                     // 1 x 256, unit L2 norm
+//
+// Pipeline of describe(): segmentation -> segment features -> graph (valid segments are the
+// nodes; kNN in Euclidean space and in eigenvalue space) -> two EdgeConv branches -> NetVLAD over
+// the valid nodes -> FC -> L2 normalisation. docs/model.md explains every default.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dsc/features.hpp"
+#include "dsc/method.hpp"
+#include "dsc/point_cloud.hpp"
+
+namespace dsc {
+
+// How the three eigenvalues (lambda1 >= lambda2 >= lambda3 >= 0, m^2) of a segment become the
+// eigenvalue-branch node features (and the space of the eigenvalue kNN graph).
+enum class EigenTransform {
+  Raw,     // (lambda1, lambda2, lambda3) as they are (m^2)
+  Log,     // ln(lambda_i + eigen_log_epsilon): eigenvalues span orders of magnitude (default)
+  Ratios,  // (linearity, planarity, scattering) = ((l1-l2)/l1, (l2-l3)/l1, l3/l1): scale-free
+};
+
+const char* to_string(EigenTransform t);
+EigenTransform eigen_transform_from_string(const std::string& s);  // "raw" | "log" | "ratios"
+
+struct NetworkConfig {
+  // Version of the model file layout written by DscMethod::save (see docs/model.md).
+  static constexpr std::uint32_t kFormatVersion = 1;
+
+  // Segmentation (Ns x Nr to Lmax) and the minimum number of points of a valid segment (node).
+  FeatureConfig features;
+
+  // Neighbours of each node in the two static graphs. The node itself is its first neighbour
+  // (DGCNN convention), so an isolated node still has a well-defined edge set; when a scan has
+  // fewer valid nodes than k the list is padded by repeating the farthest found neighbour, which
+  // leaves the max over neighbours unchanged.
+  int k_euclidean = 16;
+  int k_eigen = 16;
+
+  // Output widths of the stacked EdgeConv layers of each branch (input width 3). Each layer is
+  // one Linear on the edge feature (f_j - f_i, f_j) + LeakyReLU, max over the k neighbours.
+  std::vector<int> euclidean_widths = {32, 64};
+  std::vector<int> eigen_widths = {32, 64};
+  float leaky_relu_slope = 0.2f;  // DGCNN's slope; 0 gives plain ReLU
+
+  // NetVLAD over the concatenated last-layer features of both branches.
+  int netvlad_clusters = 16;
+
+  // Final descriptor dimension (FC from clusters * (last widths summed) to this, then L2 norm).
+  int output_dim = 256;
+
+  EigenTransform eigen_transform = EigenTransform::Log;
+  float eigen_log_epsilon = 1e-4f;  // m^2: (1 cm)^2, keeps ln() finite for flat segments
+
+  // Throws dsc::Error naming the bad field.
+  void validate() const;
+  // Width of the per-node feature that enters NetVLAD (sum of the two branches' last widths).
+  int node_feature_dim() const;
+};
+
+// Torch intra-op threads for this process and OpenBLAS forced to 1 thread (OpenBLAS threads
+// fight torch's OpenMP threads). DscMethod::describe itself always runs on the calling thread;
+// describe many scans in parallel by calling it from several threads.
+void set_num_threads(int n);
+
+class DscMethod : public Method {
+ public:
+  struct Impl;  // defined in src/model (holds the torch module and the fast inference plan)
+
+  // Deterministic random weights from `seed` (own generator, fixed parameter order).
+  static DscMethod random_init(std::uint64_t seed, const NetworkConfig& config = {});
+  // Reads a model file written by save() (or by the trainer). Throws dsc::Error when the file is
+  // missing, truncated, corrupt (checksum), of another format version, or its weights do not
+  // match the shapes its configuration implies.
+  static DscMethod load(const std::filesystem::path& path);
+  // Writes weights + configuration atomically.
+  void save(const std::filesystem::path& path) const;
+
+  explicit DscMethod(std::shared_ptr<const Impl> impl);
+
+  std::string name() const override { return "dsc"; }
+  // 1 x 256 unit vector; key == values. Thread-safe.
+  Descriptor describe(const PointCloud& cloud) const override;
+  Descriptor describe_features(const SegmentFeatures& features) const;
+  // -L2 distance between the two unit vectors (in [-2, 0]).
+  double similarity(const Descriptor& a, const Descriptor& b) const override;
+  RetrievalTraits retrieval() const override {
+    RetrievalTraits t;
+    t.key_is_final = true;
+    t.candidates = 1;
+    return t;
+  }
+
+  const NetworkConfig& config() const;
+  const std::shared_ptr<const Impl>& impl() const { return impl_; }
+
+ private:
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace dsc

@@ -1,0 +1,55 @@
+#pragma once
+// The fast single-scan inference path of the DSC network: no torch, no autograd, a handful of
+// OpenBLAS sgemm calls and hand-written gather-max loops on contiguous float blobs. Computes the
+// same function as DscNetImpl::forward (tests/model checks it to 1e-5). Immutable after
+// construction, so forward() may be called from several threads at once.
+//
+// Exact tricks (docs/model.md):
+//  * EdgeConv with a single Linear W = [W1 | W2] on (x_j - x_i, x_j):
+//      W (x_j - x_i, x_j) + b = U x_j - W1 x_i + b,   U = W1 + W2,
+//    so U x and W1 x are two per-node matmuls (one sgemm with [U; W1]) before the gather.
+//  * LeakyReLU is monotone increasing, so max_j act(z_ij) = act(max_j z_ij) and
+//      y_i = act(max_j (U x)_j - (W1 x)_i + b):
+//    a layer is one N x C_in x 2C_out sgemm plus an N x k x C_out gather-max.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "dsc/dsc_method.hpp"
+#include "graph.hpp"
+
+namespace dsc::model {
+
+// Weights by parameter name (as DscNetImpl::named_parameters()), row-major, torch shapes.
+using NamedWeights = std::map<std::string, std::vector<float>>;
+
+class FastNet {
+ public:
+  // Throws dsc::Error if a weight is missing or has the wrong size for `config`.
+  FastNet(const NetworkConfig& config, const NamedWeights& weights);
+
+  // output_dim floats, unit L2 norm.
+  std::vector<float> forward(const GraphInput& graph) const;
+
+  const NetworkConfig& config() const { return config_; }
+
+ private:
+  struct Layer {
+    int in = 0, out = 0;
+    std::vector<float> uw;  // [in, 2*out] row-major: columns 0..out-1 = U^T, out..2out-1 = W1^T
+    std::vector<float> bias;
+  };
+  void edge_branch(const std::vector<Layer>& layers, const float* x0, const std::int32_t* knn, int k,
+                   int n, float* out, int out_stride) const;
+
+  NetworkConfig config_;
+  std::vector<Layer> euclidean_, eigen_;
+  int dim_ = 0, clusters_ = 0;
+  std::vector<float> assign_wt_;  // [D, K] (transposed assign weight)
+  std::vector<float> assign_b_;   // [K]
+  std::vector<float> centroids_;  // [K, D]
+  std::vector<float> fc_w_;       // [out, K*D]
+  std::vector<float> fc_b_;       // [out]
+};
+
+}  // namespace dsc::model

@@ -1,0 +1,38 @@
+#pragma once
+// The torch-free half of the DSC network input: from segment features to the node features and
+// the two static kNN graphs (nanoflann). Used by inference (fast path), by collate() (training)
+// and by the trainer's feature cache.
+#include <cstdint>
+#include <vector>
+
+#include "dsc/dsc_method.hpp"
+#include "dsc/features.hpp"
+
+namespace dsc::model {
+
+// One scan as a graph. Nodes are the valid segments (mask == 1) in increasing segment order.
+struct GraphInput {
+  int num_nodes = 0;
+  int k_euclidean = 0;
+  int k_eigen = 0;
+  std::vector<std::int32_t> segment;  // num_nodes: segment index of each node
+  std::vector<float> euclidean;       // num_nodes x 3: centroid / Lmax (x, y, z)
+  std::vector<float> eigen;           // num_nodes x 3: transformed eigenvalues (config.eigen_transform)
+  // num_nodes x k: node indices (0..num_nodes-1) of the k nearest nodes, nearest first, the node
+  // itself first; in the space of `euclidean` resp. `eigen`. Padded by repeating the last found
+  // neighbour when num_nodes < k.
+  std::vector<std::int32_t> knn_euclidean;
+  std::vector<std::int32_t> knn_eigen;
+};
+
+// The eigenvalue-branch features of one segment (3 floats) from its eigenvalues (l1 >= l2 >= l3).
+void transform_eigenvalues(const float* lambda, EigenTransform t, float log_epsilon, float* out);
+
+// kNN lists (node itself first) over n points of dimension 3 (row-major), k per node.
+std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int k);
+
+// Valid nodes, their features and both kNN graphs. The features must come from the same
+// segmentation as config.features (Ns x Nr), else dsc::Error.
+GraphInput build_graph(const SegmentFeatures& features, const NetworkConfig& config);
+
+}  // namespace dsc::model
