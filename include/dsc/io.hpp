@@ -48,29 +48,48 @@ void write_times(const fs::path& path, const std::vector<double>& times);       
 void write_calib_tr(const fs::path& path, const Eigen::Matrix4d& Tr);              // atomic
 
 // poses.txt + times.txt (+ calib.txt when present, identity otherwise) of a sequence folder.
-// Throws when the counts disagree.
+// Both poses.txt and times.txt are required; throws when their counts disagree.
 Trajectory read_trajectory(const fs::path& sequence_dir);
 
+// Options of KittiSequence.
+struct KittiSequenceOptions {
+  // false (default): velodyne/ must hold exactly frames 000000.bin .. (N-1) with N = the number
+  // of poses (a gap or a count mismatch is an error naming both counts). This is what a real
+  // KITTI folder looks like, and it catches half-copied sequences.
+  // true: the sequence exposes only the frames present (any subset of the poses, e.g. the 11
+  // scans kept of KITTI 00), with the matching subset of poses and times; frame_index(i) gives
+  // the original KITTI index of local frame i.
+  bool allow_sparse = false;
+};
+
 // A KITTI-layout sequence: DIR/velodyne/%06d.bin, DIR/poses.txt, DIR/times.txt, DIR/calib.txt.
-// Accepts DIR or DIR/velodyne. Frames must be 000000.bin .. contiguous; their count must match
-// poses.txt (a mismatch is an error naming both counts). Without poses.txt (a user's raw scans)
-// the trajectory is empty and only frame() works.
+// Accepts DIR or DIR/velodyne (a folder holding the .bin files directly is taken as its own
+// scan folder). Frame files are named by their index in decimal digits (KITTI: %06d.bin); other
+// files are ignored. Frames must be 000000.bin .. contiguous; their count must match poses.txt
+// (a mismatch is an error naming both counts) unless options.allow_sparse. Without poses.txt
+// (a user's raw scans) the trajectory is empty and only frame() works. With poses.txt, times.txt
+// is required too (see read_trajectory).
 class KittiSequence : public FrameSource {
  public:
-  explicit KittiSequence(const fs::path& dir);
+  explicit KittiSequence(const fs::path& dir, const KittiSequenceOptions& options = {});
 
   std::string name() const override { return name_; }
   std::size_t size() const override { return frames_.size(); }
-  PointCloud frame(std::size_t i) const override;
+  PointCloud frame(std::size_t i) const override;  // read_kitti_bin(frame_path(i))
   const Trajectory& trajectory() const override { return trajectory_; }
 
   const fs::path& frame_path(std::size_t i) const { return frames_.at(i); }
+  // Original KITTI index of local frame i (the number in its file name); equals i unless sparse.
+  std::size_t frame_index(std::size_t i) const { return indices_.at(i); }
+  bool sparse() const noexcept { return sparse_; }
   const fs::path& dir() const { return dir_; }
 
  private:
   fs::path dir_;
   std::string name_;
   std::vector<fs::path> frames_;
+  std::vector<std::size_t> indices_;
+  bool sparse_ = false;
   Trajectory trajectory_;
 };
 

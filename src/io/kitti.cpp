@@ -1,0 +1,135 @@
+// KITTI velodyne .bin scans and the KITTI-layout sequence folder.
+#include <algorithm>
+#include <string>
+#include <system_error>
+#include <utility>
+
+#include "dsc/atomic_file.hpp"
+#include "dsc/io.hpp"
+#include "file_buffer.hpp"
+
+namespace dsc::io {
+
+PointCloud read_kitti_bin(const fs::path& path) {
+  detail::InputFile f(path);
+  PointCloud cloud;
+  cloud.points.resize(f.record_count(sizeof(Point)));  // an empty file is a valid empty scan
+  f.read(cloud.points.data(), cloud.points.size() * sizeof(Point));
+  detail::drop_non_finite(cloud.points);
+  return cloud;
+}
+
+void write_kitti_bin(const fs::path& path, const PointCloud& cloud) {
+  AtomicFile out(path);
+  out.write(cloud.points.data(), cloud.points.size() * sizeof(Point));
+  out.commit();
+}
+
+namespace {
+
+// "000123.bin" -> 123; anything else (other extensions, non-digit names) -> false.
+bool frame_number(const fs::path& file, std::size_t& index) {
+  if (file.extension() != ".bin") return false;
+  const std::string stem = file.stem().string();
+  if (stem.empty() || stem.size() > 18) return false;
+  std::size_t v = 0;
+  for (char c : stem) {
+    if (c < '0' || c > '9') return false;
+    v = v * 10 + static_cast<std::size_t>(c - '0');
+  }
+  index = v;
+  return true;
+}
+
+std::string frame_name(std::size_t index) {
+  std::string s = std::to_string(index);
+  if (s.size() < 6) s.insert(0, 6 - s.size(), '0');
+  return s + ".bin";
+}
+
+}  // namespace
+
+KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& options)
+    : sparse_(options.allow_sparse) {
+  fs::path d = dir.lexically_normal();
+  if (d.filename().empty() && d.has_parent_path()) d = d.parent_path();  // "seq/00/" -> "seq/00"
+  std::error_code ec;
+  if (!fs::is_directory(d, ec)) {
+    throw file_error(d.string(), fs::exists(d, ec) ? "is not a folder (expected a KITTI sequence folder)" : "no such folder");
+  }
+  fs::path scans;
+  if (fs::is_directory(d / "velodyne", ec)) {
+    dir_ = d;
+    scans = d / "velodyne";
+  } else if (d.filename() == "velodyne") {
+    dir_ = d.has_parent_path() ? d.parent_path() : fs::path(".");
+    scans = d;
+  } else {  // a folder holding the .bin frames itself (a user's raw scans)
+    dir_ = d;
+    scans = d;
+  }
+  name_ = dir_.filename().string();
+  if (name_.empty() || name_ == ".") name_ = fs::absolute(dir_, ec).filename().string();
+
+  std::vector<std::pair<std::size_t, fs::path>> found;
+  for (const auto& entry : fs::directory_iterator(scans, ec)) {
+    std::size_t index = 0;
+    if (entry.is_regular_file(ec) && frame_number(entry.path(), index)) found.emplace_back(index, entry.path());
+  }
+  if (ec) throw file_error(scans.string(), "cannot list folder: " + ec.message());
+  if (found.empty()) throw file_error(scans.string(), "no frame files (NNNNNN.bin) in this folder");
+  std::sort(found.begin(), found.end());
+  for (std::size_t k = 1; k < found.size(); ++k) {
+    if (found[k].first == found[k - 1].first) {
+      throw file_error(scans.string(), "two files for frame " + std::to_string(found[k].first) + ": " +
+                                           found[k - 1].second.filename().string() + " and " +
+                                           found[k].second.filename().string());
+    }
+  }
+  frames_.reserve(found.size());
+  indices_.reserve(found.size());
+  for (auto& [index, path] : found) {
+    indices_.push_back(index);
+    frames_.push_back(std::move(path));
+  }
+
+  const fs::path poses = dir_ / "poses.txt";
+  const bool have_poses = fs::exists(poses, ec);
+  Trajectory full;
+  if (have_poses) full = read_trajectory(dir_);
+
+  if (!options.allow_sparse) {
+    if (have_poses && frames_.size() != full.size()) {
+      throw file_error(scans.string(), std::to_string(frames_.size()) + " scans but " + poses.string() + " has " +
+                                           std::to_string(full.size()) +
+                                           " poses (a partial folder needs KittiSequenceOptions::allow_sparse)");
+    }
+    for (std::size_t k = 0; k < indices_.size(); ++k) {
+      if (indices_[k] != k) {
+        throw file_error(scans.string(), "frames are not contiguous: " + frame_name(k) + " is missing (" +
+                                             std::to_string(frames_.size()) + " scans, last " +
+                                             frames_.back().filename().string() +
+                                             "; a partial folder needs KittiSequenceOptions::allow_sparse)");
+      }
+    }
+    trajectory_ = std::move(full);
+    return;
+  }
+
+  if (!have_poses) return;
+  if (indices_.back() >= full.size()) {
+    throw file_error(frames_.back().string(), "frame " + std::to_string(indices_.back()) + " has no pose: " +
+                                                  poses.string() + " has " + std::to_string(full.size()) + " poses");
+  }
+  trajectory_.Tr = full.Tr;
+  trajectory_.camera_poses.reserve(indices_.size());
+  trajectory_.times.reserve(indices_.size());
+  for (std::size_t index : indices_) {
+    trajectory_.camera_poses.push_back(full.camera_poses[index]);
+    trajectory_.times.push_back(full.times[index]);
+  }
+}
+
+PointCloud KittiSequence::frame(std::size_t i) const { return read_kitti_bin(frames_.at(i)); }
+
+}  // namespace dsc::io

@@ -1,0 +1,1 @@
+#include "dsc/io.hpp"
