@@ -1,0 +1,256 @@
+#include "dsc/eval/harness.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+
+namespace dsc::eval {
+
+namespace {
+
+constexpr char kMagic[4] = {'D', 'S', 'C', 'D'};
+constexpr std::uint32_t kVersion = 1;
+
+std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ULL) {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+std::string hex16(std::uint64_t h) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+template <typename T>
+void put(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+}  // namespace
+
+std::string fingerprint(const std::string& text) { return hex16(fnv1a(text.data(), text.size())); }
+
+std::string file_fingerprint(const std::filesystem::path& path) {
+  const std::string bytes = read_file(path);
+  return hex16(fnv1a(bytes.data(), bytes.size()));
+}
+
+void write_descriptor(const std::filesystem::path& path, const Descriptor& d) {
+  std::string out(kMagic, 4);
+  put(out, kVersion);
+  put(out, d.rows);
+  put(out, d.cols);
+  const std::uint64_t nv = d.values.size(), nk = d.key.size(), na = d.aux.size();
+  put(out, nv);
+  put(out, nk);
+  put(out, na);
+  for (const auto* v : {&d.values, &d.key, &d.aux})
+    out.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(float));
+  const std::uint64_t check = fnv1a(out.data(), out.size());
+  put(out, check);
+  write_file_atomic(path, out);
+}
+
+std::optional<Descriptor> read_descriptor(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  constexpr std::size_t header = 4 + 3 * 4 + 3 * 8;
+  if (bytes.size() < header + 8 || std::memcmp(bytes.data(), kMagic, 4) != 0) return std::nullopt;
+  std::uint32_t version = 0;
+  Descriptor d;
+  std::uint64_t nv = 0, nk = 0, na = 0;
+  const char* p = bytes.data() + 4;
+  std::memcpy(&version, p, 4);
+  std::memcpy(&d.rows, p + 4, 4);
+  std::memcpy(&d.cols, p + 8, 4);
+  std::memcpy(&nv, p + 12, 8);
+  std::memcpy(&nk, p + 20, 8);
+  std::memcpy(&na, p + 28, 8);
+  if (version != kVersion) return std::nullopt;
+  const std::uint64_t total = nv + nk + na;
+  if (total > (bytes.size() - header - 8) / sizeof(float) || header + total * sizeof(float) + 8 != bytes.size())
+    return std::nullopt;
+  std::uint64_t check = 0;
+  std::memcpy(&check, bytes.data() + bytes.size() - 8, 8);
+  if (check != fnv1a(bytes.data(), bytes.size() - 8)) return std::nullopt;
+  const char* f = bytes.data() + header;
+  for (auto [v, n] : {std::pair{&d.values, nv}, std::pair{&d.key, nk}, std::pair{&d.aux, na}}) {
+    v->resize(n);
+    std::memcpy(v->data(), f, n * sizeof(float));
+    f += n * sizeof(float);
+  }
+  return d;
+}
+
+std::filesystem::path DescriptorCache::path(const MethodEntry& m, const std::string& source_id,
+                                            const PerturbConfig& perturbation, std::size_t frame) const {
+  char name[32];
+  std::snprintf(name, sizeof name, "%06zu.desc", frame);
+  return root_ / (m.name + "-" + m.fingerprint) / source_id / perturbation.tag() / name;
+}
+
+std::optional<Descriptor> DescriptorCache::load(const MethodEntry& m, const std::string& source_id,
+                                                const PerturbConfig& perturbation, std::size_t frame) const {
+  return read_descriptor(path(m, source_id, perturbation, frame));
+}
+
+void DescriptorCache::store(const MethodEntry& m, const std::string& source_id, const PerturbConfig& perturbation,
+                            std::size_t frame, const Descriptor& d) const {
+  const auto p = path(m, source_id, perturbation, frame);
+  std::error_code ec;
+  std::filesystem::create_directories(p.parent_path(), ec);
+  if (ec) throw file_error(p.parent_path().string(), "cannot create cache folder: " + ec.message());
+  write_descriptor(p, d);
+}
+
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn) {
+  const std::size_t workers = std::min<std::size_t>(n, static_cast<std::size_t>(std::max(1, threads)));
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (;;) {
+      if (failed.load()) return;
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n) return;
+      try {
+        fn(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        failed = true;
+        return;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 0; t < workers; ++t) pool.emplace_back(work);
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+std::vector<std::vector<Descriptor>> describe_frames(const FrameSource& source, std::string source_id,
+                                                     const std::vector<MethodEntry>& methods,
+                                                     const std::vector<std::uint32_t>& frames,
+                                                     const DescribeOptions& options, const ProgressFn& progress,
+                                                     DescribeStats* stats) {
+  if (source_id.empty()) source_id = source.name();
+  for (auto f : frames)
+    if (f >= source.size())
+      throw Error("frame " + std::to_string(f) + " is out of range of source '" + source.name() + "' (" +
+                  std::to_string(source.size()) + " frames)");
+  const std::optional<DescriptorCache> cache =
+      options.cache_dir.empty() ? std::nullopt : std::optional<DescriptorCache>(DescriptorCache(options.cache_dir));
+  std::vector<std::vector<Descriptor>> result(methods.size(), std::vector<Descriptor>(source.size()));
+  DescribeStats st;
+  st.frames = frames.size();
+  st.methods.resize(methods.size());
+  std::mutex mutex;  // guards st and progress
+  std::size_t done = 0;
+  const auto start = std::chrono::steady_clock::now();
+
+  parallel_for(frames.size(), options.threads, [&](std::size_t k) {
+    const std::uint32_t f = frames[k];
+    std::vector<bool> missing(methods.size(), true);
+    bool any_missing = false;
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      if (cache) {
+        if (auto d = cache->load(methods[m], source_id, options.perturbation, f)) {
+          result[m][f] = std::move(*d);
+          missing[m] = false;
+        }
+      }
+      any_missing = any_missing || missing[m];
+    }
+    double load_s = 0;
+    std::vector<double> describe_s(methods.size(), 0.0);
+    if (any_missing) {
+      const auto t0 = std::chrono::steady_clock::now();
+      PointCloud cloud = source.frame(f);
+      if (options.perturbation.active()) cloud = perturb(cloud, options.perturbation, f);
+      load_s = seconds_since(t0);
+      for (std::size_t m = 0; m < methods.size(); ++m) {
+        if (!missing[m]) continue;
+        const auto t1 = std::chrono::steady_clock::now();
+        Descriptor d = methods[m].method->describe(cloud);
+        describe_s[m] = seconds_since(t1);
+        if (cache) cache->store(methods[m], source_id, options.perturbation, f, d);
+        result[m][f] = std::move(d);
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    if (any_missing) {
+      ++st.loaded;
+      st.load_seconds += load_s;
+    }
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      if (missing[m]) {
+        ++st.methods[m].computed;
+        st.methods[m].describe_seconds += describe_s[m];
+      } else {
+        ++st.methods[m].cached;
+      }
+    }
+    ++done;
+    if (progress) {
+      const double el = seconds_since(start);
+      char status[64];
+      std::snprintf(status, sizeof status, "%.1f frames/s", el > 0 ? static_cast<double>(done) / el : 0.0);
+      progress(done, frames.size(), status);
+    }
+  });
+  if (stats) *stats = st;
+  return result;
+}
+
+std::vector<double> score_pairs(const Method& method, const std::vector<Descriptor>& query_desc,
+                                const std::vector<Descriptor>& database_desc, const std::vector<Pair>& pairs,
+                                int threads, const ProgressFn& progress) {
+  std::vector<double> scores(pairs.size());
+  constexpr std::size_t kChunk = 4096;
+  const std::size_t chunks = (pairs.size() + kChunk - 1) / kChunk;
+  std::size_t done = 0;
+  std::mutex mutex;
+  parallel_for(chunks, threads, [&](std::size_t c) {
+    const std::size_t end = std::min(pairs.size(), (c + 1) * kChunk);
+    for (std::size_t i = c * kChunk; i < end; ++i) {
+      const Pair& p = pairs[i];
+      if (p.query >= query_desc.size() || p.database >= database_desc.size() || query_desc[p.query].empty() ||
+          database_desc[p.database].empty())
+        throw Error("score_pairs: no descriptor of frame " + std::to_string(p.query) + " or " +
+                        std::to_string(p.database),
+                    Error::Kind::Internal);
+      const double s = method.similarity(query_desc[p.query], database_desc[p.database]);
+      scores[i] = std::isnan(s) ? -std::numeric_limits<double>::infinity() : s;
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    done += end - c * kChunk;
+    if (progress) progress(done, pairs.size(), "pairs");
+  });
+  return scores;
+}
+
+}  // namespace dsc::eval

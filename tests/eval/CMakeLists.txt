@@ -1,0 +1,13 @@
+set(DSC_EVAL_TEST_LIBS dsc_eval)
+if(TARGET dsc_io)
+  list(APPEND DSC_EVAL_TEST_LIBS dsc_io)
+endif()
+dsc_add_test(test_eval SOURCES
+  test_metrics.cpp
+  test_ground_truth.cpp
+  test_perturb.cpp
+  test_harness.cpp
+  LIBS ${DSC_EVAL_TEST_LIBS})
+if(TARGET dsc_io)
+  target_compile_definitions(test_eval PRIVATE DSC_HAVE_IO=1)
+endif()

@@ -1,0 +1,160 @@
+// The harness with a fake method and a fake source: every frame described once per method, the
+// cache answers the second run, scores go through similarity().
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+#include "dsc/eval/harness.hpp"
+#include "test_data.hpp"
+
+using namespace dsc::eval;
+
+namespace {
+
+// Frame i: a single point at (i, 0, 0).
+class FakeSource : public dsc::FrameSource {
+ public:
+  explicit FakeSource(std::size_t n) : n_(n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      traj_.camera_poses.push_back(Eigen::Matrix4d::Identity());
+      traj_.times.push_back(static_cast<double>(i));
+    }
+  }
+  std::string name() const override { return "fake"; }
+  std::size_t size() const override { return n_; }
+  dsc::PointCloud frame(std::size_t i) const override {
+    ++loads;
+    dsc::PointCloud c;
+    c.points.push_back({static_cast<float>(i), 0.f, 0.f, 0.f});
+    return c;
+  }
+  const dsc::Trajectory& trajectory() const override { return traj_; }
+  mutable std::atomic<int> loads{0};
+
+ private:
+  std::size_t n_;
+  dsc::Trajectory traj_;
+};
+
+// Descriptor: the first point's (x, y); similarity = -|a - b|.
+class FakeMethod : public dsc::Method {
+ public:
+  std::string name() const override { return "fake"; }
+  dsc::Descriptor describe(const dsc::PointCloud& c) const override {
+    ++calls;
+    dsc::Descriptor d;
+    d.rows = 1;
+    d.cols = 2;
+    d.values = {c.points.at(0).x, c.points.at(0).y};
+    d.key = d.values;
+    d.aux = {1.f};
+    return d;
+  }
+  double similarity(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    return -std::hypot(a.values[0] - b.values[0], a.values[1] - b.values[1]);
+  }
+  mutable std::atomic<int> calls{0};
+};
+
+}  // namespace
+
+TEST(Harness, DescriptorFileRoundTripAndCorruption) {
+  const auto dir = dsc::test::temp_dir("desc_file");
+  dsc::Descriptor d;
+  d.rows = 2;
+  d.cols = 3;
+  d.values = {1, 2, 3, 4, 5, 6};
+  d.key = {0.5f};
+  write_descriptor(dir / "a.desc", d);
+  const auto r = read_descriptor(dir / "a.desc");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->rows, 2u);
+  EXPECT_EQ(r->cols, 3u);
+  EXPECT_EQ(r->values, d.values);
+  EXPECT_EQ(r->key, d.key);
+  EXPECT_TRUE(r->aux.empty());
+  EXPECT_FALSE(read_descriptor(dir / "absent.desc"));
+  std::string bytes = dsc::read_file(dir / "a.desc");
+  bytes[bytes.size() / 2] ^= 0x10;
+  dsc::write_file_atomic(dir / "b.desc", bytes);
+  EXPECT_FALSE(read_descriptor(dir / "b.desc"));  // checksum
+  dsc::write_file_atomic(dir / "c.desc", bytes.substr(0, 20));
+  EXPECT_FALSE(read_descriptor(dir / "c.desc"));
+}
+
+TEST(Harness, DescribesOnceAndHitsTheCacheOnTheSecondRun) {
+  const auto dir = dsc::test::temp_dir("cache");
+  FakeSource source(10);
+  auto method = std::make_shared<FakeMethod>();
+  auto method2 = std::make_shared<FakeMethod>();
+  std::vector<MethodEntry> methods{{"fake", method, fingerprint("cfg=1")}, {"fake2", method2, fingerprint("x")}};
+  DescribeOptions opt;
+  opt.cache_dir = dir;
+  opt.threads = 2;
+  DescribeStats st;
+  std::size_t last_done = 0;
+  auto res = describe_frames(source, "", methods, {1, 3, 4, 8}, opt,
+                             [&](std::size_t done, std::size_t total, const std::string&) {
+                               EXPECT_EQ(total, 4u);
+                               EXPECT_GT(done, last_done);
+                               last_done = done;
+                             },
+                             &st);
+  EXPECT_EQ(last_done, 4u);
+  EXPECT_EQ(source.loads.load(), 4);  // each frame loaded once for both methods
+  EXPECT_EQ(method->calls.load(), 4);
+  EXPECT_EQ(method2->calls.load(), 4);
+  EXPECT_EQ(st.methods[0].computed, 4u);
+  EXPECT_EQ(st.methods[0].cached, 0u);
+  ASSERT_EQ(res[0].size(), 10u);
+  EXPECT_TRUE(res[0][0].empty());
+  EXPECT_FLOAT_EQ(res[0][8].values[0], 8.f);
+  EXPECT_FLOAT_EQ(res[1][3].values[0], 3.f);
+
+  // Second run: all from the cache.
+  res = describe_frames(source, "", methods, {1, 3, 4, 8}, opt, {}, &st);
+  EXPECT_EQ(source.loads.load(), 4);
+  EXPECT_EQ(method->calls.load(), 4);
+  EXPECT_EQ(st.methods[0].cached, 4u);
+  EXPECT_EQ(st.loaded, 0u);
+  EXPECT_FLOAT_EQ(res[0][4].values[0], 4.f);
+  EXPECT_EQ(res[0][4].aux, std::vector<float>{1.f});
+
+  // Another configuration fingerprint or a perturbation is another cache entry.
+  methods[0].fingerprint = fingerprint("cfg=2");
+  describe_frames(source, "", methods, {1}, opt, {}, &st);
+  EXPECT_EQ(st.methods[0].computed, 1u);
+  EXPECT_EQ(st.methods[1].cached, 1u);
+  opt.perturbation.rotate = true;
+  res = describe_frames(source, "", methods, {1}, opt, {}, &st);
+  EXPECT_EQ(st.methods[0].computed, 1u);
+  EXPECT_EQ(st.methods[1].computed, 1u);
+  const double yaw = perturbation_yaw(opt.perturbation, 1);
+  EXPECT_NEAR(res[0][1].values[0], std::cos(yaw), 1e-5);
+  EXPECT_NEAR(res[0][1].values[1], std::sin(yaw), 1e-5);
+  EXPECT_TRUE(std::filesystem::exists(dir / ("fake-" + fingerprint("cfg=1")) / "fake" / "none" / "000008.desc"));
+
+  EXPECT_THROW(describe_frames(source, "", methods, {10}, opt), dsc::Error);
+}
+
+TEST(Harness, ScoresPairsWithSimilarity) {
+  FakeSource source(6);
+  auto method = std::make_shared<FakeMethod>();
+  std::vector<MethodEntry> methods{{"fake", method, "0"}};
+  const auto desc = describe_frames(source, "", methods, {0, 2, 5}, DescribeOptions{});
+  std::vector<Pair> pairs{{5, 0, 0}, {2, 0, 1}, {5, 2, 1}};
+  const auto scores = score_pairs(*method, desc[0], desc[0], pairs, 2);
+  EXPECT_EQ(scores, (std::vector<double>{-5.0, -2.0, -3.0}));
+  pairs.push_back({4, 0, 1});
+  EXPECT_THROW(score_pairs(*method, desc[0], desc[0], pairs, 2), dsc::Error);
+}
+
+TEST(Harness, ParallelForRethrows) {
+  std::atomic<int> n{0};
+  parallel_for(100, 2, [&](std::size_t) { ++n; });
+  EXPECT_EQ(n.load(), 100);
+  EXPECT_THROW(parallel_for(100, 2, [&](std::size_t i) { if (i == 50) throw dsc::Error("x"); }), dsc::Error);
+}
