@@ -1,0 +1,155 @@
+#pragma once
+// Internal helpers of the baselines: polar binning with Scan Context's index rules, a fast
+// azimuth, shift/yaw conversion, descriptor shape checks, bit packing into floats.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "dsc/error.hpp"
+#include "dsc/method.hpp"
+#include "dsc/point_cloud.hpp"
+
+namespace dsc::baselines_detail {
+
+constexpr float kPiF = 3.14159265358979323846f;
+constexpr double kPi = 3.14159265358979323846;
+
+// atan2(y, x) mapped to [0, 2 pi]; branch-free, max abs error about 1e-5 rad (tested). (0, 0)
+// gives 0; -0.0 counts as non-negative, as in Scan Context's quadrant rules.
+inline float fast_azimuth(float x, float y) {
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float mx = std::max(ax, ay), mn = std::min(ax, ay);
+  const float a = mn / std::max(mx, std::numeric_limits<float>::min());
+  const float s = a * a;
+  // Odd minimax polynomial for atan on [0, 1].
+  float r = (((((-0.01172120f * s + 0.05265332f) * s - 0.11643287f) * s + 0.19354346f) * s -
+              0.33262347f) * s + 0.99997726f) * a;
+  r = ay > ax ? 0.5f * kPiF - r : r;
+  r = x < 0.f ? kPiF - r : r;
+  r = y < 0.f ? 2.f * kPiF - r : r;
+  return r;
+}
+
+// Scan Context's azimuth in degrees, [0, 360): its quadrant rules on atan(y / x), float in and out.
+inline float reference_azimuth_deg(float x, float y) {
+  constexpr double k = 180.0 / kPi;
+  if (x == 0.f && y == 0.f) return 0.f;
+  if (x >= 0.f && y >= 0.f) return static_cast<float>(k * std::atan(static_cast<double>(y / x)));
+  if (x < 0.f && y >= 0.f) return static_cast<float>(180.0 - k * std::atan(static_cast<double>(y / -x)));
+  if (x < 0.f && y < 0.f) return static_cast<float>(180.0 + k * std::atan(static_cast<double>(y / x)));
+  return static_cast<float>(360.0 - k * std::atan(static_cast<double>(-y / x)));
+}
+
+// ceil(t) for t >= 0 without the libm call (vectorisable).
+inline int ceil_pos(float t) {
+  const int k = static_cast<int>(t);
+  return k + (static_cast<float>(k) < t ? 1 : 0);
+}
+inline int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// The polar grid of Scan Context: ring = ceil(range / max * rings) and sector =
+// ceil(azimuth / 360 * sectors), both 1-based and clamped to [1, n], then -1; points whose x-y
+// range exceeds max_radius are dropped (range == max_radius is kept, in the last ring).
+class PolarGrid {
+ public:
+  PolarGrid(int rings, int sectors, double max_radius)
+      : rings_(rings), sectors_(sectors), max_radius_(max_radius),
+        max_radius_f_(static_cast<float>(max_radius)),
+        ring_scale_(static_cast<float>(rings / max_radius)),
+        sector_scale_(static_cast<float>(sectors / (2.0 * kPi))) {}
+
+  int rings() const { return rings_; }
+  int sectors() const { return sectors_; }
+
+  // Bin index ring * sectors + sector, -1 when out of range. Exact reference arithmetic.
+  int exact_bin(float x, float y) const {
+    const float r = std::sqrt(x * x + y * y);
+    if (static_cast<double>(r) > max_radius_) return -1;
+    const float az = reference_azimuth_deg(x, y);
+    const int ring = clampi(static_cast<int>(std::ceil((r / max_radius_) * rings_)), 1, rings_);
+    const int sector = clampi(static_cast<int>(std::ceil((az / 360.0) * sectors_)), 1, sectors_);
+    return (ring - 1) * sectors_ + (sector - 1);
+  }
+
+  // Calls f(bin, point) for every point inside the grid. A fast path (float range, polynomial
+  // azimuth) decides every point that is not within 1e-3 of a bin edge (in bin units, about
+  // 100x the fast azimuth's error); those few are binned with exact_bin().
+  template <class F>
+  void for_each(const PointCloud& cloud, F&& f) const {
+    constexpr int kBlock = 256;
+    constexpr float kEdge = 1e-3f;
+    constexpr int kOut = -1, kNearEdge = -2;
+    int code[kBlock];
+    const Point* pts = cloud.points.data();
+    const std::size_t n = cloud.points.size();
+    for (std::size_t base = 0; base < n; base += kBlock) {
+      const int m = static_cast<int>(std::min<std::size_t>(kBlock, n - base));
+      const Point* p = pts + base;
+      for (int i = 0; i < m; ++i) {
+        const float x = p[i].x, y = p[i].y;
+        const float r = std::sqrt(x * x + y * y);
+        const float tr = r * ring_scale_;
+        const float ts = fast_azimuth(x, y) * sector_scale_;
+        const float fr = tr - static_cast<float>(static_cast<int>(tr));
+        const float fs = ts - static_cast<float>(static_cast<int>(ts));
+        const bool near = fr < kEdge || fr > 1.f - kEdge || fs < kEdge || fs > 1.f - kEdge;
+        const int ring = clampi(ceil_pos(tr), 1, rings_);
+        const int sector = clampi(ceil_pos(ts), 1, sectors_);
+        const int bin = (ring - 1) * sectors_ + (sector - 1);
+        code[i] = near ? kNearEdge : (r <= max_radius_f_ ? bin : kOut);  // NaN: out
+      }
+      for (int i = 0; i < m; ++i) {
+        int bin = code[i];
+        if (bin == kNearEdge) bin = exact_bin(p[i].x, p[i].y);
+        if (bin >= 0) f(bin, p[i]);
+      }
+    }
+  }
+
+ private:
+  int rings_, sectors_;
+  double max_radius_;
+  float max_radius_f_, ring_scale_, sector_scale_;
+};
+
+// Shift s of n columns as a yaw in radians wrapped to (-pi, pi].
+inline double shift_to_yaw(int shift, int n) {
+  double deg = 360.0 * shift / n;
+  while (deg > 180.0) deg -= 360.0;
+  while (deg <= -180.0) deg += 360.0;
+  return deg * kPi / 180.0;
+}
+
+inline int wrap(int i, int n) { return ((i % n) + n) % n; }
+
+// Throws unless d has the shape `method` makes.
+inline void check_shape(const Descriptor& d, const char* method, std::uint32_t rows,
+                        std::uint32_t cols, std::size_t values, std::size_t key,
+                        std::size_t aux) {
+  if (d.rows != rows || d.cols != cols || d.values.size() != values || d.key.size() != key ||
+      d.aux.size() != aux) {
+    throw Error(std::string(method) + ": descriptor of shape " + std::to_string(d.rows) + "x" +
+                std::to_string(d.cols) + " (values " + std::to_string(d.values.size()) +
+                ", key " + std::to_string(d.key.size()) + ", aux " +
+                std::to_string(d.aux.size()) + ") does not fit this configuration (expected " +
+                std::to_string(rows) + "x" + std::to_string(cols) + ", values " +
+                std::to_string(values) + ", key " + std::to_string(key) + ", aux " +
+                std::to_string(aux) + ")");
+  }
+}
+
+inline int popcount64(std::uint64_t v) { return __builtin_popcountll(v); }
+
+// Bits kept 16 to a float (exact integers 0..65535, safe through any float serialisation).
+inline std::vector<std::uint64_t> unpack16(const float* src, std::size_t n16) {
+  std::vector<std::uint64_t> out((n16 + 3) / 4, 0);
+  for (std::size_t i = 0; i < n16; ++i)
+    out[i / 4] |= static_cast<std::uint64_t>(static_cast<std::uint32_t>(src[i])) << (16 * (i % 4));
+  return out;
+}
+
+}  // namespace dsc::baselines_detail
