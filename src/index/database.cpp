@@ -1,0 +1,459 @@
+// Exact k-NN over int8-bounded keys; see include/dsc/database.hpp and docs/database.md.
+#include "dsc/database.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <queue>
+#include <utility>
+
+#include "dsc/error.hpp"
+#include "kernels.hpp"
+#include "storage.hpp"
+
+namespace dsc {
+
+using index_detail::Chunk;
+using index_detail::Directory;
+using index_detail::kBlockRows;
+using index_detail::kGroupBytes;
+using index_detail::kGroupDims;
+
+namespace {
+
+thread_local QueryStats g_stats;
+
+// Rounds a non-negative double up to a float that is >= it.
+float float_up(double v) {
+  auto f = static_cast<float>(v);
+  if (static_cast<double>(f) < v) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+
+// Relative inflation of the stored quantisation errors: covers the rounding of the float bound
+// arithmetic in the scan (all of it is <= a few float ulps, i.e. ~1e-7 relative).
+constexpr double kErrInflate = 1.0 + 1e-6;
+// Absolute slack on the float estimate of |q^ - x^|^2, relative to |q^|^2 + |x^|^2: bounds the
+// cancellation error of A + X - 2 s_q s_x D evaluated in float (~4 ulps of the magnitudes).
+constexpr float kSlack = 1e-5f;
+
+// Scalar quantisation of one vector with its own scale: codes in [-127, 127].
+struct Quantised {
+  float scale = 1.0f;
+  float err = 0.0f;    // |x - scale * code|, rounded up
+  float norm2 = 0.0f;  // scale^2 |code|^2
+  std::int32_t sum = 0;
+};
+
+Quantised quantise(const float* x, std::size_t dim, std::int8_t* codes) {
+  float amax = 0.0f;
+  for (std::size_t j = 0; j < dim; ++j) amax = std::max(amax, std::fabs(x[j]));
+  Quantised qz;
+  if (amax == 0.0f) {
+    std::fill(codes, codes + dim, std::int8_t{0});
+    qz.scale = 1.0f;
+    return qz;
+  }
+  qz.scale = amax / 127.0f;
+  const float inv = 127.0f / amax;
+  double e2 = 0.0, c2 = 0.0;
+  std::int32_t sum = 0;
+  for (std::size_t j = 0; j < dim; ++j) {
+    float c = std::nearbyint(x[j] * inv);
+    c = std::min(127.0f, std::max(-127.0f, c));
+    codes[j] = static_cast<std::int8_t>(c);
+    sum += codes[j];
+    const double diff = static_cast<double>(x[j]) - static_cast<double>(qz.scale) * c;
+    e2 += diff * diff;
+    c2 += static_cast<double>(c) * c;
+  }
+  qz.err = float_up(std::sqrt(e2) * kErrInflate);
+  qz.norm2 = static_cast<float>(static_cast<double>(qz.scale) * qz.scale * c2);
+  qz.sum = sum;
+  return qz;
+}
+
+index_detail::DotKernel pick_kernel(DatabaseConfig::Kernel k, std::string& name) {
+  using K = DatabaseConfig::Kernel;
+  const bool vnni = index_detail::cpu_has_avx512_vnni();
+  const bool avx2 = index_detail::cpu_has_avx2();
+  if (k == K::Avx512Vnni || (k == K::Auto && vnni)) {
+    if (!vnni) throw Error("database: this CPU has no AVX-512 VNNI", Error::Kind::BadInput);
+    name = "avx512-vnni";
+    return index_detail::dot_avx512_vnni;
+  }
+  if (k == K::Avx2 || (k == K::Auto && avx2)) {
+    if (!avx2) throw Error("database: this CPU has no AVX2", Error::Kind::BadInput);
+    name = "avx2";
+    return index_detail::dot_avx2;
+  }
+  name = "portable";
+  return index_detail::dot_portable;
+}
+
+struct Candidate {
+  float lb;
+  std::size_t index;
+};
+
+// (squared exact distance, index): ordering of the final answer.
+using Scored = std::pair<double, std::size_t>;
+
+}  // namespace
+
+double l2_squared(const float* a, const float* b, std::size_t dim) noexcept {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  std::size_t j = 0;
+  for (; j + 4 <= dim; j += 4) {
+    const double d0 = static_cast<double>(a[j]) - b[j], d1 = static_cast<double>(a[j + 1]) - b[j + 1];
+    const double d2 = static_cast<double>(a[j + 2]) - b[j + 2], d3 = static_cast<double>(a[j + 3]) - b[j + 3];
+    s0 += d0 * d0;
+    s1 += d1 * d1;
+    s2 += d2 * d2;
+    s3 += d3 * d3;
+  }
+  for (; j < dim; ++j) {
+    const double d = static_cast<double>(a[j]) - b[j];
+    s0 += d * d;
+  }
+  return (s0 + s1) + (s2 + s3);
+}
+
+// ---- Impl --------------------------------------------------------------------------------------
+
+struct Database::Impl {
+  std::size_t dim;
+  std::size_t groups;      // ceil(dim / 4)
+  std::size_t chunk_rows;  // multiple of 16
+  DatabaseConfig config;
+  index_detail::DotKernel kernel;
+  std::string kernel_name;
+
+  std::mutex write_mutex;
+  std::vector<std::unique_ptr<Chunk>> chunks;     // writer side
+  std::vector<std::unique_ptr<Directory>> dirs;   // every directory ever published
+  std::atomic<const Directory*> dir{nullptr};
+  std::atomic<std::size_t> count{0};
+  // Index of the first entry whose time is smaller than its predecessor's (max: none): below it
+  // the times are sorted and the exclusion window is a prefix found by binary search.
+  std::atomic<std::size_t> first_unsorted{std::numeric_limits<std::size_t>::max()};
+  double last_time = -std::numeric_limits<double>::infinity();
+
+  Impl(std::size_t d, DatabaseConfig c)
+      : dim(d), groups((d + kGroupDims - 1) / kGroupDims), config(c) {
+    if (d == 0) throw Error("database: key dimension must be positive", Error::Kind::BadInput);
+    chunk_rows = std::max<std::size_t>(kBlockRows, (c.chunk_rows + kBlockRows - 1) / kBlockRows * kBlockRows);
+    kernel = pick_kernel(c.kernel, kernel_name);
+  }
+
+  const Chunk& chunk_of(const Directory& d, std::size_t i) const { return *d.chunks[i / chunk_rows]; }
+
+  std::size_t add(const float* key, FrameId frame, double time,
+                  const std::optional<Eigen::Matrix4d>& pose, std::vector<float> payload) {
+    for (std::size_t j = 0; j < dim; ++j) {
+      if (!std::isfinite(key[j])) throw Error("database: key has a non-finite value", Error::Kind::BadInput);
+    }
+    if (!std::isfinite(time)) throw Error("database: timestamp is not finite", Error::Kind::BadInput);
+    std::lock_guard<std::mutex> lock(write_mutex);
+    const std::size_t i = count.load(std::memory_order_relaxed);
+    const std::size_t c = i / chunk_rows, r = i % chunk_rows;
+    if (c == chunks.size()) {
+      chunks.push_back(std::make_unique<Chunk>(chunk_rows, dim, groups));
+      auto next = std::make_unique<Directory>();
+      if (const Directory* old = dir.load(std::memory_order_relaxed)) next->chunks = old->chunks;
+      next->chunks.push_back(chunks.back().get());
+      dir.store(next.get(), std::memory_order_release);
+      dirs.push_back(std::move(next));
+    }
+    Chunk& ch = *chunks[c];
+    std::copy(key, key + dim, ch.keys.begin() + static_cast<std::ptrdiff_t>(r * dim));
+    std::int8_t codes[4096];
+    std::vector<std::int8_t> big;
+    std::int8_t* cp = codes;
+    if (dim > sizeof codes) {
+      big.resize(dim);
+      cp = big.data();
+    }
+    const Quantised qz = quantise(key, dim, cp);
+    std::int8_t* blk = ch.codes.data() + (r / kBlockRows) * groups * kGroupBytes;
+    const std::size_t lane = r % kBlockRows;
+    for (std::size_t j = 0; j < dim; ++j) {
+      blk[(j / kGroupDims) * kGroupBytes + lane * kGroupDims + j % kGroupDims] = cp[j];
+    }
+    ch.scale[r] = qz.scale;
+    ch.err[r] = qz.err;
+    ch.norm2[r] = qz.norm2;
+    ch.codesum[r] = 128 * qz.sum;
+    ch.time[r] = time;
+    ch.frame[r] = frame;
+    ch.pose[r] = pose;
+    ch.payload[r] = std::move(payload);
+    if (time < last_time && first_unsorted.load(std::memory_order_relaxed) == std::numeric_limits<std::size_t>::max()) {
+      first_unsorted.store(i, std::memory_order_relaxed);
+    }
+    last_time = std::max(last_time, time);
+    count.store(i + 1, std::memory_order_release);
+    return i;
+  }
+
+  // Entries [0, end) of the published prefix [0, n) whose time may be <= tlim.
+  std::size_t window_end(const Directory& d, std::size_t n, double tlim) const {
+    if (tlim == std::numeric_limits<double>::infinity()) return n;
+    if (first_unsorted.load(std::memory_order_relaxed) < n) return n;  // unsorted: filter per row
+    std::size_t lo = 0, hi = n;  // first index with time > tlim
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (chunk_of(d, mid).time[mid % chunk_rows] <= tlim) lo = mid + 1; else hi = mid;
+    }
+    return lo;
+  }
+
+  std::vector<Match> finish(std::vector<Scored>& best, const Directory& d) const {
+    std::sort(best.begin(), best.end());
+    std::vector<Match> out;
+    out.reserve(best.size());
+    for (const auto& [d2, i] : best) out.push_back({chunk_of(d, i).frame[i % chunk_rows], std::sqrt(d2), i});
+    return out;
+  }
+
+  std::vector<Match> query(const float* key, std::size_t k, double tlim) const {
+    g_stats = {};
+    const std::size_t n = count.load(std::memory_order_acquire);
+    if (k == 0 || n == 0) return {};
+    const Directory& d = *dir.load(std::memory_order_acquire);
+    const std::size_t m = window_end(d, n, tlim);
+
+    // The query's codes and constants.
+    const std::size_t dim4 = groups * kGroupDims;
+    std::vector<std::int8_t> qs(dim4, 0);
+    std::vector<std::uint8_t> qu(dim4, 128);
+    const Quantised qq = quantise(key, dim, qs.data());
+    for (std::size_t j = 0; j < dim4; ++j) qu[j] = static_cast<std::uint8_t>(qs[j] + 128);
+    const float A = qq.norm2;
+    const float B = 2.0f * qq.scale;
+    const float eq = qq.err;
+
+    // Threshold: the k-th smallest upper bound seen so far (max-heap of the k smallest).
+    std::priority_queue<float> ubs;
+    float tau = std::numeric_limits<float>::infinity();
+    std::vector<Candidate> cands;
+    auto offer = [&](float lb, float ub, std::size_t i) {
+      if (ub < tau) {
+        ubs.push(ub);
+        if (ubs.size() > k) ubs.pop();
+        if (ubs.size() == k) tau = ubs.top();
+      }
+      if (lb <= tau) cands.push_back({lb, i});
+    };
+
+    // Rows of the last, partly written block have no readable codes (the writer may be filling
+    // the block): they are measured exactly.
+    const std::size_t full_blocks = n / kBlockRows;
+    const std::size_t scan_blocks = std::min(full_blocks, (m + kBlockRows - 1) / kBlockRows);
+    for (std::size_t i = scan_blocks * kBlockRows; i < m; ++i) {
+      const Chunk& ch = chunk_of(d, i);
+      const std::size_t r = i % chunk_rows;
+      if (!(ch.time[r] <= tlim)) continue;
+      const double dist = std::sqrt(l2_squared(key, ch.keys.data() + r * dim, dim));
+      offer(static_cast<float>(dist) * (1.0f - 1e-6f), float_up(dist), i);
+    }
+
+    // The bound pass, in pieces of up to 64 blocks (1024 rows) within a chunk.
+    constexpr std::size_t kPiece = 64;
+    std::int32_t dots[kPiece * kBlockRows];
+    float lbs[kPiece * kBlockRows], ubv[kPiece * kBlockRows];
+    const index_detail::QueryBytes qb{qs.data(), qu.data()};
+    const std::size_t blocks_per_chunk = chunk_rows / kBlockRows;
+    for (std::size_t b = 0; b < scan_blocks;) {
+      const std::size_t c = b / blocks_per_chunk, cb = b % blocks_per_chunk;
+      const std::size_t nb = std::min({kPiece, scan_blocks - b, blocks_per_chunk - cb});
+      const Chunk& ch = *d.chunks[c];
+      const std::size_t r0 = cb * kBlockRows, rows = nb * kBlockRows;
+      kernel(ch.codes.data() + cb * groups * kGroupBytes, nb, groups, qb, ch.codesum.data() + r0, dots);
+      const float* sc = ch.scale.data() + r0;
+      const float* er = ch.err.data() + r0;
+      const float* n2 = ch.norm2.data() + r0;
+      for (std::size_t j = 0; j < rows; ++j) {  // vectorisable
+        const float d2 = A + n2[j] - B * sc[j] * static_cast<float>(dots[j]);
+        const float slack = kSlack * (A + n2[j]);
+        const float e = eq + er[j];
+        lbs[j] = std::sqrt(std::max(d2 - slack, 0.0f)) - e;
+        ubv[j] = std::sqrt(d2 + slack) + e;
+      }
+      const double* tm = ch.time.data() + r0;
+      const std::size_t i0 = c * chunk_rows + r0;
+      for (std::size_t j = 0; j < rows; ++j) {
+        if ((ubv[j] < tau || lbs[j] <= tau) && tm[j] <= tlim) offer(lbs[j], ubv[j], i0 + j);
+      }
+      b += nb;
+    }
+    g_stats.scanned = scan_blocks * kBlockRows;
+
+    // Refinement: candidates by ascending lower bound, exact distances until the bound exceeds
+    // the current k-th exact distance.
+    cands.erase(std::remove_if(cands.begin(), cands.end(), [&](const Candidate& cd) { return cd.lb > tau; }),
+                cands.end());
+    std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+      return a.lb < b.lb || (a.lb == b.lb && a.index < b.index);
+    });
+    g_stats.candidates = cands.size();
+    std::priority_queue<Scored> best;  // max-heap: worst of the k best on top
+    for (const Candidate& cd : cands) {
+      if (best.size() == k && static_cast<double>(cd.lb) > std::sqrt(best.top().first)) break;
+      const Chunk& ch = chunk_of(d, cd.index);
+      const double d2 = l2_squared(key, ch.keys.data() + (cd.index % chunk_rows) * dim, dim);
+      ++g_stats.refined;
+      const Scored s{d2, cd.index};
+      if (best.size() < k) {
+        best.push(s);
+      } else if (s < best.top()) {
+        best.pop();
+        best.push(s);
+      }
+    }
+    std::vector<Scored> out;
+    out.reserve(best.size());
+    while (!best.empty()) {
+      out.push_back(best.top());
+      best.pop();
+    }
+    return finish(out, d);
+  }
+
+  std::vector<Match> brute_force(const float* key, std::size_t k, double tlim) const {
+    const std::size_t n = count.load(std::memory_order_acquire);
+    if (k == 0 || n == 0) return {};
+    const Directory& d = *dir.load(std::memory_order_acquire);
+    std::vector<Scored> all;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Chunk& ch = chunk_of(d, i);
+      const std::size_t r = i % chunk_rows;
+      if (ch.time[r] <= tlim) all.push_back({l2_squared(key, ch.keys.data() + r * dim, dim), i});
+    }
+    const std::size_t kk = std::min(k, all.size());
+    std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(kk), all.end());
+    all.resize(kk);
+    return finish(all, d);
+  }
+};
+
+namespace {
+double time_limit(double t_query, double exclude_seconds) {
+  if (std::isnan(t_query) || std::isnan(exclude_seconds)) {
+    throw Error("database: query time or exclusion window is NaN", Error::Kind::BadInput);
+  }
+  return t_query - exclude_seconds;
+}
+}  // namespace
+
+Database::Database(std::size_t dim, DatabaseConfig config) : impl_(std::make_unique<Impl>(dim, config)) {}
+Database::~Database() = default;
+Database::Database(Database&&) noexcept = default;
+Database& Database::operator=(Database&&) noexcept = default;
+
+std::size_t Database::dim() const noexcept { return impl_->dim; }
+std::size_t Database::size() const noexcept { return impl_->count.load(std::memory_order_acquire); }
+std::string Database::kernel_name() const { return impl_->kernel_name; }
+QueryStats Database::query_stats() noexcept { return g_stats; }
+
+std::size_t Database::add(const std::vector<float>& key, FrameId frame, double time,
+                          const std::optional<Eigen::Matrix4d>& pose, std::vector<float> payload) {
+  if (key.size() != impl_->dim) {
+    throw Error("database: key has " + std::to_string(key.size()) + " values, the database holds " +
+                    std::to_string(impl_->dim) + "-d keys",
+                Error::Kind::BadInput);
+  }
+  return impl_->add(key.data(), frame, time, pose, std::move(payload));
+}
+
+std::vector<Match> Database::query(const std::vector<float>& key, std::size_t k, double t_query,
+                                   double exclude_seconds) const {
+  if (key.size() != impl_->dim) {
+    throw Error("database: query key has " + std::to_string(key.size()) + " values, expected " +
+                    std::to_string(impl_->dim),
+                Error::Kind::BadInput);
+  }
+  return query(key.data(), k, t_query, exclude_seconds);
+}
+
+std::vector<Match> Database::query(const float* key, std::size_t k, double t_query,
+                                   double exclude_seconds) const {
+  return impl_->query(key, k, time_limit(t_query, exclude_seconds));
+}
+
+std::vector<Match> Database::query_brute_force(const float* key, std::size_t k, double t_query,
+                                               double exclude_seconds) const {
+  return impl_->brute_force(key, k, time_limit(t_query, exclude_seconds));
+}
+
+namespace {
+void check_index(std::size_t i, std::size_t n) {
+  if (i >= n) {
+    throw Error("database: entry " + std::to_string(i) + " out of range (size " + std::to_string(n) + ")",
+                Error::Kind::BadInput);
+  }
+}
+}  // namespace
+
+Entry Database::entry(std::size_t index) const {
+  check_index(index, size());
+  const Chunk& ch = impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index);
+  const std::size_t r = index % impl_->chunk_rows;
+  return {ch.frame[r], ch.time[r], ch.pose[r]};
+}
+
+double Database::time(std::size_t index) const {
+  check_index(index, size());
+  return impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index).time[index % impl_->chunk_rows];
+}
+
+FrameId Database::frame(std::size_t index) const {
+  check_index(index, size());
+  return impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index).frame[index % impl_->chunk_rows];
+}
+
+const float* Database::key(std::size_t index) const {
+  check_index(index, size());
+  const Chunk& ch = impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index);
+  return ch.keys.data() + (index % impl_->chunk_rows) * impl_->dim;
+}
+
+const std::vector<float>& Database::payload(std::size_t index) const {
+  check_index(index, size());
+  const Chunk& ch = impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index);
+  return ch.payload[index % impl_->chunk_rows];
+}
+
+// ---- Re-ranking ----------------------------------------------------------------------------------
+
+std::vector<Ranked> rerank(const std::vector<Match>& candidates,
+                           const std::function<double(FrameId)>& similarity) {
+  std::vector<Ranked> out;
+  out.reserve(candidates.size());
+  for (const Match& m : candidates) out.push_back({m.frame, m.index, m.distance, similarity(m.frame)});
+  std::stable_sort(out.begin(), out.end(), [](const Ranked& a, const Ranked& b) {
+    return a.score > b.score || (a.score == b.score && a.key_distance < b.key_distance);
+  });
+  return out;
+}
+
+std::vector<Ranked> retrieve(const Database& db, const std::vector<float>& key, std::size_t k,
+                             const RetrievalTraits& traits,
+                             const std::function<double(FrameId)>& similarity, double t_query,
+                             double exclude_seconds) {
+  if (traits.key_is_final || !similarity) {
+    std::vector<Ranked> out;
+    for (const Match& m : db.query(key, k, t_query, exclude_seconds)) {
+      out.push_back({m.frame, m.index, m.distance, -m.distance});
+    }
+    return out;
+  }
+  const std::size_t c = std::max<std::size_t>(k, static_cast<std::size_t>(std::max(traits.candidates, 1)));
+  auto out = rerank(db.query(key, c, t_query, exclude_seconds), similarity);
+  if (out.size() > k) out.resize(k);
+  return out;
+}
+
+}  // namespace dsc
