@@ -1,0 +1,250 @@
+#pragma once
+// Training of the DSC network (paper, Sec. III-C): cached segment features, tuples of query /
+// positives / negatives / other negative, the lazy quadruplet loss, augmentation and the trainer.
+// Torch-free: the network and the loss live behind this API in src/train and src/model.
+//
+// The flow:  FrameSource --(once, cached on disk)--> SequenceFeatures --> TrainingSet (tuples)
+//            --> augment --> network --> lazy quadruplet loss --> Adam --> model file.
+// Features are all the network needs, so training never reads or simulates a scan again.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dsc/dsc_method.hpp"
+#include "dsc/eval/ground_truth.hpp"
+#include "dsc/eval/metrics.hpp"
+#include "dsc/features.hpp"
+#include "dsc/frame_source.hpp"
+#include "dsc/progress.hpp"
+
+namespace dsc::train {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------------------------
+// Data: segment features of every frame of one sequence, with the ground truth training needs.
+
+struct SequenceFeatures {
+  std::string name;                       // e.g. "sim-09"
+  std::vector<SegmentFeatures> frames;    // one per frame
+  std::vector<Eigen::Vector2d> positions; // camera-0 x and z of each frame (the protocol's plane)
+  std::vector<double> times;              // seconds (0.1 s steps where the source has none)
+
+  std::size_t size() const noexcept { return frames.size(); }
+};
+
+// The cache key names everything the features depend on: the source id (which should include a
+// simulator seed and version), the feature config and the number of frames.
+std::string feature_cache_key(const std::string& source_id, const FeatureConfig& config,
+                              std::size_t num_frames);
+// "<cache_dir>/<sanitised source id>-<16 hex digits of a hash of the key>.dscf"
+fs::path feature_cache_path(const fs::path& cache_dir, const std::string& source_id,
+                            const std::string& key);
+
+// Binary file: magic "DSCFEAT1", version, key, Ns, Nr, frame count, then per frame x, z, time
+// and its valid segments only (index, centroid, eigenvalues, count: 32 bytes each). Segments
+// with mask 0 are stored as zeros. Written atomically.
+void save_features(const fs::path& path, const SequenceFeatures& seq, const std::string& key);
+// Throws dsc::Error naming the file when it is truncated, not a feature file, or (when
+// expected_key is not empty) was made with another key.
+SequenceFeatures load_features(const fs::path& path, const std::string& expected_key = {});
+
+// Features of every frame of `source`, from the cache when a file with the same key exists,
+// computed with `threads` threads and written to the cache otherwise. cache_dir empty: no cache.
+SequenceFeatures cached_features(const FrameSource& source, const std::string& source_id,
+                                 const FeatureConfig& config, const fs::path& cache_dir,
+                                 int threads = 2, const ProgressFn& progress = {});
+
+// ---------------------------------------------------------------------------------------------
+// Tuples.
+
+struct TupleConfig {
+  double positive_distance = 3.0;   // m, camera x-z: the protocol's positive threshold
+  double negative_distance = 20.0;  // m: the protocol's negative threshold
+  // Positives must be at least this many frames away from the query (1: any other frame). With
+  // ~1 m between frames a larger gap would leave most queries of 01/03/04/10 without positives.
+  int min_positive_gap = 1;
+  int num_positives = 2;            // P (PointNetVLAD: 2)
+  int num_negatives = 6;            // N (PointNetVLAD: 18; fewer here for CPU)
+  int hard_negatives = 3;           // of the N, mined from the descriptor table (rest random)
+  // Frames of different sequences are negatives of each other (the training drives are disjoint).
+  bool cross_sequence_negatives = true;
+};
+
+struct FrameRef {
+  int seq = 0;
+  int frame = 0;
+  bool operator==(const FrameRef& o) const noexcept { return seq == o.seq && frame == o.frame; }
+};
+
+struct Tuple {
+  FrameRef query;
+  std::vector<FrameRef> positives;  // P
+  std::vector<FrameRef> negatives;  // N
+  FrameRef other;                   // neg*: a negative of the query and of every negative
+};
+
+// The ground-truth relations between the training frames.
+class TrainingSet {
+ public:
+  TrainingSet(const std::vector<SequenceFeatures>* sequences, const TupleConfig& config);
+
+  const std::vector<SequenceFeatures>& sequences() const { return *sequences_; }
+  const TupleConfig& config() const { return config_; }
+  std::size_t num_frames() const { return frames_.size(); }
+  const FrameRef& frame(std::size_t global) const { return frames_.at(global); }
+  std::size_t global_index(const FrameRef& r) const;
+  const SegmentFeatures& features(const FrameRef& r) const;
+
+  // Frames with at least one positive: the possible queries (global indices).
+  const std::vector<std::size_t>& queries() const { return queries_; }
+  const std::vector<std::size_t>& positives(std::size_t global) const { return positives_.at(global); }
+  bool is_positive(const FrameRef& a, const FrameRef& b) const;
+  bool is_negative(const FrameRef& a, const FrameRef& b) const;
+  double distance(const FrameRef& a, const FrameRef& b) const;  // inf across sequences
+
+  // A tuple for query `q`. `hard` are candidate hard negatives (global indices, best first,
+  // already negatives of q); the first config.hard_negatives distinct ones are used and the
+  // rest of the N are drawn uniformly from all negatives of q.
+  Tuple make_tuple(std::size_t q, const std::vector<std::size_t>& hard, std::mt19937_64& rng) const;
+
+ private:
+  FrameRef random_negative(const FrameRef& q, std::mt19937_64& rng,
+                           const std::vector<FrameRef>& also_far_from) const;
+
+  const std::vector<SequenceFeatures>* sequences_;
+  TupleConfig config_;
+  std::vector<FrameRef> frames_;
+  std::vector<std::size_t> offsets_;  // first global index of each sequence
+  std::vector<std::vector<std::size_t>> positives_;
+  std::vector<std::size_t> queries_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Augmentation on segment features (cheap; eigenvalues are invariant to all of it).
+
+struct AugmentConfig {
+  double yaw_probability = 1.0;        // rotate by a uniform yaw in [-pi, pi) with this probability
+  double occlusion_probability = 0.5;  // drop the nodes in one random sector with this probability
+  double occlusion_width_deg = 30.0;   // the protocol's occlusion: pi/6
+  double jitter_sigma = 0.0;           // m, Gaussian noise added to valid centroids (0: off)
+};
+
+struct AugmentParams {
+  double yaw = 0.0;              // radians applied (0 when not rotated)
+  bool occluded = false;
+  double occlusion_start = 0.0;  // radians, sector [start, start + width) of centroid azimuth
+  int dropped = 0;               // nodes masked out
+};
+
+// Rotate the centroids about z by `yaw` (radians, counter-clockwise).
+void rotate_yaw(SegmentFeatures& f, double yaw);
+// Mask out the valid nodes whose centroid azimuth (after any rotation) lies in
+// [start, start + width) (mod 2 pi); returns how many were dropped.
+int occlude_sector(SegmentFeatures& f, double start, double width);
+// Everything random is a function of `seed` alone.
+AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint64_t seed);
+
+// A 64-bit mix of several values (SplitMix64 steps): the per-sample seeds of training, so that
+// any epoch can be replayed from (seed, epoch, index) alone.
+std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0, std::uint64_t d = 0);
+
+// ---------------------------------------------------------------------------------------------
+// Loss and trainer.
+
+// Which positive distance enters the loss when a tuple has several positives.
+enum class PositiveChoice {
+  Closest,  // min_i |q - p_i| (PointNetVLAD's best positive; default)
+  Mean,     // mean_i |q - p_i|
+  First,    // |q - p_1| (the paper's single positive)
+};
+const char* to_string(PositiveChoice c);
+PositiveChoice positive_choice_from_string(const std::string& s);  // "closest" | "mean" | "first"
+
+struct LossConfig {
+  double alpha = 0.5;  // margin of the query-negative term (PointNetVLAD)
+  double beta = 0.2;   // margin of the other-negative term (PointNetVLAD)
+  PositiveChoice positive = PositiveChoice::Closest;
+};
+
+// Held-out revisits scored every epoch: pairs (eval ground truth) over `seq`'s frames.
+struct ValidationSet {
+  SequenceFeatures seq;
+  std::vector<eval::Pair> pairs;
+};
+// Pairs of `seq` by the protocol (eval::generate_pairs + the time rule) whose query is one of
+// `query_frames` (ascending); the database is every `db_stride`-th frame plus every positive.
+ValidationSet make_validation_set(SequenceFeatures seq, const eval::GroundTruthConfig& gt,
+                                  const std::vector<std::uint32_t>& query_frames, int db_stride);
+// A Trajectory with the positions and times of `seq` (identity rotations) for the eval code.
+Trajectory to_trajectory(const SequenceFeatures& seq);
+
+struct TrainConfig {
+  NetworkConfig network;
+  TupleConfig tuples;
+  AugmentConfig augment;
+  LossConfig loss;
+
+  int epochs = 10;
+  int tuples_per_epoch = 256;   // queries drawn (without replacement) per epoch
+  int tuples_per_step = 4;      // tuples in one batched forward/backward
+  double learning_rate = 1e-3;  // Adam
+  double final_lr_fraction = 0.1;  // cosine schedule from lr to lr * this over the epochs
+  double weight_decay = 0.0;
+  // Hard negative mining: at the start of every epoch >= hard_from_epoch the current network
+  // describes the epoch's queries and `mining_pool` random training frames; each query's hardest
+  // (closest in descriptor space) negatives in the pool fill TupleConfig::hard_negatives slots.
+  int mining_pool = 512;
+  int hard_from_epoch = 1;
+  std::uint64_t seed = 1;
+  int threads = 2;              // torch intra-op threads (OpenBLAS is forced to 1)
+  // Stop after the epoch in which this much wall time (seconds, this run) is used; 0 = no limit.
+  double time_budget_s = 0.0;
+  // Stop after this many epochs in this invocation (0 = run to `epochs`); resume continues.
+  // Not part of the run's identity, so an interrupted run resumes to the same result.
+  int stop_after_epochs = 0;
+  fs::path out_dir;             // checkpoint/, best.pt, last.pt, train_log.csv, train_curve.png
+  bool resume = false;          // continue from out_dir/checkpoint when present
+};
+
+struct EpochStats {
+  int epoch = 0;             // 1-based
+  double learning_rate = 0;
+  double loss = 0;           // mean per-tuple loss of the epoch
+  double active = 0;         // fraction of tuples with a non-zero loss
+  double val_f1 = -1;        // F1max on the validation pairs (-1: no validation)
+  double val_ep = -1;
+  double seconds = 0;        // whole epoch (mining + steps + validation)
+  double train_seconds = 0;  // steps only
+  double mining_seconds = 0;
+  double val_seconds = 0;
+  double tuples_per_s = 0;   // tuples / train_seconds
+};
+
+struct TrainResult {
+  std::vector<EpochStats> epochs;  // every epoch so far (resumed runs include earlier ones)
+  int best_epoch = 0;              // by validation F1max (last epoch when no validation)
+  double best_val_f1 = -1;
+  fs::path best_model;             // out_dir/best.pt
+  fs::path last_model;             // out_dir/last.pt
+};
+
+// Trains from scratch (or resumes), writing checkpoints every epoch. `validation` may be null.
+// Progress: done/total steps of the whole run, status "epoch e/E loss x.xxx n.n tuples/s".
+TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>& training,
+                  const ValidationSet* validation, const ProgressFn& progress = {});
+
+// Descriptors of frames with a model file (for validation and tools); 2 threads.
+std::vector<std::vector<float>> describe_features(const DscMethod& method,
+                                                  const std::vector<const SegmentFeatures*>& frames,
+                                                  int threads = 2);
+
+// Validation F1max / EP of `method` on `validation` (descriptors of the frames its pairs use).
+eval::PairMetrics validate(const DscMethod& method, const ValidationSet& validation, int threads = 2);
+
+}  // namespace dsc::train

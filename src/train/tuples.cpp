@@ -1,0 +1,130 @@
+// Ground-truth relations between training frames and the drawing of tuples.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "dsc/error.hpp"
+#include "dsc/train.hpp"
+
+namespace dsc::train {
+
+TrainingSet::TrainingSet(const std::vector<SequenceFeatures>* sequences, const TupleConfig& config)
+    : sequences_(sequences), config_(config) {
+  if (!sequences_ || sequences_->empty()) throw Error("training: no training sequences");
+  if (config.num_positives < 1 || config.num_negatives < 1)
+    throw Error("training: need at least one positive and one negative per tuple");
+  if (config.hard_negatives < 0 || config.hard_negatives > config.num_negatives)
+    throw Error("training: hard negatives must lie in [0, number of negatives]");
+  if (!(config.positive_distance > 0) || !(config.negative_distance >= config.positive_distance))
+    throw Error("training: need 0 < positive distance <= negative distance");
+  const double p2 = config.positive_distance * config.positive_distance;
+  for (std::size_t s = 0; s < sequences_->size(); ++s) {
+    const SequenceFeatures& seq = (*sequences_)[s];
+    if (seq.positions.size() != seq.size())
+      throw Error("training: sequence " + seq.name + " has no positions for every frame");
+    offsets_.push_back(frames_.size());
+    const std::size_t n = seq.size();
+    for (std::size_t i = 0; i < n; ++i) frames_.push_back({static_cast<int>(s), static_cast<int>(i)});
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<std::size_t> pos;
+      for (std::size_t j = 0; j < n; ++j) {
+        const long gap = std::labs(static_cast<long>(i) - static_cast<long>(j));
+        if (gap < std::max(1, config.min_positive_gap)) continue;
+        if ((seq.positions[i] - seq.positions[j]).squaredNorm() < p2) pos.push_back(offsets_.back() + j);
+      }
+      if (!pos.empty()) queries_.push_back(offsets_.back() + i);
+      positives_.push_back(std::move(pos));
+    }
+  }
+  if (queries_.empty()) throw Error("training: no frame has a positive (are the poses right?)");
+}
+
+std::size_t TrainingSet::global_index(const FrameRef& r) const {
+  return offsets_.at(static_cast<std::size_t>(r.seq)) + static_cast<std::size_t>(r.frame);
+}
+
+const SegmentFeatures& TrainingSet::features(const FrameRef& r) const {
+  return (*sequences_)[static_cast<std::size_t>(r.seq)].frames.at(static_cast<std::size_t>(r.frame));
+}
+
+double TrainingSet::distance(const FrameRef& a, const FrameRef& b) const {
+  if (a.seq != b.seq) return std::numeric_limits<double>::infinity();
+  const auto& p = (*sequences_)[static_cast<std::size_t>(a.seq)].positions;
+  return (p.at(static_cast<std::size_t>(a.frame)) - p.at(static_cast<std::size_t>(b.frame))).norm();
+}
+
+bool TrainingSet::is_positive(const FrameRef& a, const FrameRef& b) const {
+  if (a.seq != b.seq || std::abs(a.frame - b.frame) < std::max(1, config_.min_positive_gap)) return false;
+  return distance(a, b) < config_.positive_distance;
+}
+
+bool TrainingSet::is_negative(const FrameRef& a, const FrameRef& b) const {
+  if (a.seq != b.seq) return config_.cross_sequence_negatives;
+  return distance(a, b) > config_.negative_distance;
+}
+
+FrameRef TrainingSet::random_negative(const FrameRef& q, std::mt19937_64& rng,
+                                      const std::vector<FrameRef>& also_far_from) const {
+  std::uniform_int_distribution<std::size_t> pick(0, frames_.size() - 1);
+  for (int attempt = 0; attempt < 10000; ++attempt) {
+    const FrameRef& c = frames_[pick(rng)];
+    if (!is_negative(q, c)) continue;
+    bool ok = true;
+    for (const FrameRef& o : also_far_from) ok = ok && !(o == c) && is_negative(o, c);
+    if (ok) return c;
+  }
+  throw Error("training: found no negative for frame " + std::to_string(q.frame) + " of " +
+              (*sequences_)[static_cast<std::size_t>(q.seq)].name +
+              " (sequences too short for the negative distance?)");
+}
+
+Tuple TrainingSet::make_tuple(std::size_t q, const std::vector<std::size_t>& hard,
+                              std::mt19937_64& rng) const {
+  Tuple t;
+  t.query = frames_.at(q);
+  const auto& pos = positives_.at(q);
+  if (pos.empty()) throw Error("training: query without positives", Error::Kind::Internal);
+  // P positives without replacement where possible; repeated when the query has fewer (harmless
+  // for the loss, which uses the closest positive).
+  std::vector<std::size_t> order(pos.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  for (int k = 0; k < config_.num_positives; ++k)
+    t.positives.push_back(frames_[pos[order[static_cast<std::size_t>(k) % order.size()]]]);
+
+  auto taken = [&](const FrameRef& c) {
+    return std::find(t.negatives.begin(), t.negatives.end(), c) != t.negatives.end();
+  };
+  for (std::size_t h : hard) {
+    if (static_cast<int>(t.negatives.size()) >= config_.hard_negatives) break;
+    const FrameRef& c = frames_.at(h);
+    if (is_negative(t.query, c) && !taken(c)) t.negatives.push_back(c);
+  }
+  for (int attempt = 0; static_cast<int>(t.negatives.size()) < config_.num_negatives; ++attempt) {
+    if (attempt > 100000) throw Error("training: fewer distinct negatives than the tuple needs");
+    FrameRef c = random_negative(t.query, rng, {});
+    if (!taken(c)) t.negatives.push_back(c);
+  }
+  // neg*: a negative of the query and of every chosen negative (PointNetVLAD picks a frame that
+  // is not a neighbour of the query nor of the negatives; here all must be true negatives).
+  // When no frame is that far from all of them (tiny data sets), fall back to PointNetVLAD's
+  // rule: a negative of the query that is no positive of any negative.
+  try {
+    t.other = random_negative(t.query, rng, t.negatives);
+  } catch (const Error&) {
+    std::uniform_int_distribution<std::size_t> pick(0, frames_.size() - 1);
+    for (int attempt = 0;; ++attempt) {
+      if (attempt > 100000) throw;
+      const FrameRef& c = frames_[pick(rng)];
+      bool ok = is_negative(t.query, c);
+      for (const FrameRef& n : t.negatives) ok = ok && !(n == c) && !is_positive(n, c);
+      if (ok) {
+        t.other = c;
+        break;
+      }
+    }
+  }
+  return t;
+}
+
+}  // namespace dsc::train
