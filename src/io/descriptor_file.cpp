@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
@@ -100,12 +101,17 @@ void write_descriptor_file(const std::filesystem::path& path, const DescriptorFi
   put<std::uint32_t>(head, f.rows);
   put<std::uint32_t>(head, f.cols);
   put<std::uint64_t>(head, f.frames.size());
-  AtomicFile out(path);
-  out.write(head.data(), head.size());
-  for (std::size_t k = 0; k < f.frames.size(); ++k) {
-    out.write(&f.frames[k], sizeof(std::uint64_t));
-    out.write(f.data(k), f.stride() * sizeof(float));
+  // One buffer, one write: 4541 DSC descriptors are 4.7 MB.
+  const std::size_t record = sizeof(std::uint64_t) + f.stride() * sizeof(float);
+  std::string bytes = std::move(head);
+  std::size_t pos = bytes.size();
+  bytes.resize(pos + f.frames.size() * record);
+  for (std::size_t k = 0; k < f.frames.size(); ++k, pos += record) {
+    std::memcpy(&bytes[pos], &f.frames[k], sizeof(std::uint64_t));
+    std::memcpy(&bytes[pos + sizeof(std::uint64_t)], f.data(k), f.stride() * sizeof(float));
   }
+  AtomicFile out(path);
+  out.write(bytes.data(), bytes.size());
   out.commit();
 }
 

@@ -77,7 +77,11 @@ KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& op
     if (entry.is_regular_file(ec) && frame_number(entry.path(), index)) found.emplace_back(index, entry.path());
   }
   if (ec) throw file_error(scans.string(), "cannot list folder: " + ec.message());
-  if (found.empty()) throw file_error(scans.string(), "no frame files (NNNNNN.bin) in this folder");
+  if (found.empty()) {
+    throw file_error(scans.string(), scans == dir_ ? "no velodyne/ folder and no frame files (NNNNNN.bin) here "
+                                                     "(ground truth alone: read_trajectory)"
+                                                   : "no frame files (NNNNNN.bin) in this folder");
+  }
   std::sort(found.begin(), found.end());
   for (std::size_t k = 1; k < found.size(); ++k) {
     if (found[k].first == found[k - 1].first) {

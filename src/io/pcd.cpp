@@ -16,8 +16,8 @@ namespace {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
-std::vector<std::string_view> tokens(std::string_view line) {
-  std::vector<std::string_view> out;
+void tokens(std::string_view line, std::vector<std::string_view>& out) {
+  out.clear();
   std::size_t i = 0;
   while (true) {
     while (i < line.size() && is_space(line[i])) ++i;
@@ -26,7 +26,6 @@ std::vector<std::string_view> tokens(std::string_view line) {
     while (i < line.size() && !is_space(line[i])) ++i;
     out.push_back(line.substr(start, i - start));
   }
-  return out;
 }
 
 // One PCD field (FIELDS/SIZE/TYPE/COUNT) and where it lies in a record.
@@ -75,7 +74,8 @@ Header parse_header(const fs::path& path, const std::string& text) {
     const std::string_view line(text.data() + pos, end - pos);
     pos = last ? end : end + 1;
     ++lineno;
-    const auto tok = tokens(line);
+    std::vector<std::string_view> tok;
+    tokens(line, tok);
     if (tok.empty() || tok[0][0] == '#') continue;
     const std::string_view key = tok[0];
     const std::vector<std::string_view> values(tok.begin() + 1, tok.end());
@@ -242,7 +242,7 @@ PointCloud read_pcd(const fs::path& path) {
       const std::string_view line(text.data() + pos, end - pos);
       pos = end + 1;
       ++lineno;
-      tok = tokens(line);
+      tokens(line, tok);
       if (tok.empty()) continue;
       if (tok.size() != h.columns) {
         fail(path, "PCD line " + std::to_string(lineno) + ": expected " + std::to_string(h.columns) + " values, found " +

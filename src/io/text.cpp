@@ -93,36 +93,37 @@ void check_finite(const fs::path& path, const Eigen::Matrix4d& m, const char* wh
 
 }  // namespace
 
-std::vector<Eigen::Matrix4d> read_poses(const fs::path& path) {
+namespace {
+
+// A text file of `numbers` numbers a line, each line turned into a T by make(values).
+template <typename T, typename Make>
+std::vector<T> read_rows(const fs::path& path, std::size_t numbers, const char* what, std::size_t typical_line,
+                         Make make) {
   const std::string text = detail::read_whole(path);
-  std::vector<Eigen::Matrix4d> poses;
-  poses.reserve(text.size() / 120 + 1);
+  std::vector<T> rows;
+  rows.reserve(text.size() / typical_line + 1);
   std::vector<double> v;
   for_each_line(path, text, [&](std::size_t lineno, std::string_view line) {
     parse_numbers(path, lineno, line, v);
-    if (v.size() != 12) {
-      throw file_error(path.string(), "line " + std::to_string(lineno) + ": expected 12 numbers (a 3x4 pose), found " +
+    if (v.size() != numbers) {
+      throw file_error(path.string(), "line " + std::to_string(lineno) + ": expected " + std::to_string(numbers) +
+                                          (numbers == 1 ? " number (" : " numbers (") + what + "), found " +
                                           std::to_string(v.size()));
     }
-    poses.push_back(matrix_3x4(v, 0));
+    rows.push_back(make(v));
   });
-  return poses;
+  return rows;
+}
+
+}  // namespace
+
+std::vector<Eigen::Matrix4d> read_poses(const fs::path& path) {
+  return read_rows<Eigen::Matrix4d>(path, 12, "a 3x4 pose", 120,
+                                    [](const std::vector<double>& v) { return matrix_3x4(v, 0); });
 }
 
 std::vector<double> read_times(const fs::path& path) {
-  const std::string text = detail::read_whole(path);
-  std::vector<double> times;
-  times.reserve(text.size() / 13 + 1);
-  std::vector<double> v;
-  for_each_line(path, text, [&](std::size_t lineno, std::string_view line) {
-    parse_numbers(path, lineno, line, v);
-    if (v.size() != 1) {
-      throw file_error(path.string(), "line " + std::to_string(lineno) + ": expected 1 number (a time in seconds), found " +
-                                          std::to_string(v.size()));
-    }
-    times.push_back(v[0]);
-  });
-  return times;
+  return read_rows<double>(path, 1, "a time in seconds", 13, [](const std::vector<double>& v) { return v[0]; });
 }
 
 Eigen::Matrix4d read_calib_tr(const fs::path& path) {
