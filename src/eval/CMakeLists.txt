@@ -6,6 +6,9 @@ add_library(dsc_eval
   perturb.cpp
   harness.cpp
   retrieval.cpp
+  plot.cpp
+  methods.cpp
+  eval.cpp
 )
 target_include_directories(dsc_eval PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${NANOFLANN_INCLUDE_DIR})
 target_link_libraries(dsc_eval PUBLIC dsc_core Threads::Threads PRIVATE faiss PkgConfig::CAIRO nlohmann_json::nlohmann_json)
@@ -24,3 +27,4 @@ foreach(dep ${DSC_EVAL_DEPS})
   endif()
 endforeach()
 dsc_warnings(dsc_eval)
+target_compile_definitions(dsc_eval PRIVATE DSC_EVAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

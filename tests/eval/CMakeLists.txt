@@ -1,4 +1,4 @@
-set(DSC_EVAL_TEST_LIBS dsc_eval)
+set(DSC_EVAL_TEST_LIBS dsc_eval PkgConfig::CAIRO)
 if(TARGET dsc_io)
   list(APPEND DSC_EVAL_TEST_LIBS dsc_io)
 endif()
@@ -7,6 +7,7 @@ dsc_add_test(test_eval SOURCES
   test_ground_truth.cpp
   test_perturb.cpp
   test_harness.cpp
+  test_eval_run.cpp
   LIBS ${DSC_EVAL_TEST_LIBS})
 if(TARGET dsc_io)
   target_compile_definitions(test_eval PRIVATE DSC_HAVE_IO=1)

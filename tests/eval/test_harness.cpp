@@ -8,58 +8,13 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/harness.hpp"
+#include "fakes.hpp"
 #include "test_data.hpp"
 
 using namespace dsc::eval;
 
-namespace {
-
-// Frame i: a single point at (i, 0, 0).
-class FakeSource : public dsc::FrameSource {
- public:
-  explicit FakeSource(std::size_t n) : n_(n) {
-    for (std::size_t i = 0; i < n; ++i) {
-      traj_.camera_poses.push_back(Eigen::Matrix4d::Identity());
-      traj_.times.push_back(static_cast<double>(i));
-    }
-  }
-  std::string name() const override { return "fake"; }
-  std::size_t size() const override { return n_; }
-  dsc::PointCloud frame(std::size_t i) const override {
-    ++loads;
-    dsc::PointCloud c;
-    c.points.push_back({static_cast<float>(i), 0.f, 0.f, 0.f});
-    return c;
-  }
-  const dsc::Trajectory& trajectory() const override { return traj_; }
-  mutable std::atomic<int> loads{0};
-
- private:
-  std::size_t n_;
-  dsc::Trajectory traj_;
-};
-
-// Descriptor: the first point's (x, y); similarity = -|a - b|.
-class FakeMethod : public dsc::Method {
- public:
-  std::string name() const override { return "fake"; }
-  dsc::Descriptor describe(const dsc::PointCloud& c) const override {
-    ++calls;
-    dsc::Descriptor d;
-    d.rows = 1;
-    d.cols = 2;
-    d.values = {c.points.at(0).x, c.points.at(0).y};
-    d.key = d.values;
-    d.aux = {1.f};
-    return d;
-  }
-  double similarity(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
-    return -std::hypot(a.values[0] - b.values[0], a.values[1] - b.values[1]);
-  }
-  mutable std::atomic<int> calls{0};
-};
-
-}  // namespace
+using dsc::test::FakeMethod;
+using dsc::test::FakeSource;
 
 TEST(Harness, DescriptorFileRoundTripAndCorruption) {
   const auto dir = dsc::test::temp_dir("desc_file");
