@@ -1,7 +1,10 @@
 #pragma once
 // Readers for the LiDAR formats and the KITTI ground truth. Every reader throws dsc::Error
 // naming the file and what is wrong (missing, truncated, size not a multiple of the record,
-// malformed line, ...). Non-finite points (NaN/inf) are dropped, not fatal.
+// malformed line, ...). Non-finite points (NaN/inf in x, y or z) are dropped, not fatal. An
+// empty scan file (0 bytes) is a valid scan of 0 points. Writers are atomic (AtomicFile); text
+// is written in shortest round-trip form, so poses/times read back bit-exactly.
+// Formats, choices and error messages: docs/io.md.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -33,7 +36,8 @@ PointCloud read_nclt_bin(const fs::path& path);
 // trailing bytes after the points.
 PointCloud read_pcd(const fs::path& path);
 
-// Any of the above by extension: .bin (KITTI), .pcd. Other layouts need the explicit reader.
+// By file name: .pcd -> read_pcd, .pcd.bin -> nuScenes (5 floats), .bin -> KITTI. Other layouts
+// (NCLT, 3-field Ouster) need their explicit reader: their sizes are also multiples of 16 bytes.
 PointCloud read_cloud(const fs::path& path);
 
 // SemanticKITTI .label: uint32 per point (low 16 bits class, high 16 bits instance).
@@ -42,7 +46,7 @@ std::vector<std::uint32_t> read_labels(const fs::path& path);
 // KITTI ground truth.
 std::vector<Eigen::Matrix4d> read_poses(const fs::path& path);  // 12 values a line
 std::vector<double> read_times(const fs::path& path);           // one value a line
-Eigen::Matrix4d read_calib_tr(const fs::path& path);            // the "Tr:" line
+Eigen::Matrix4d read_calib_tr(const fs::path& path);            // the "Tr:" line, 3x4 -> 4x4
 void write_poses(const fs::path& path, const std::vector<Eigen::Matrix4d>& poses);  // atomic
 void write_times(const fs::path& path, const std::vector<double>& times);          // atomic
 void write_calib_tr(const fs::path& path, const Eigen::Matrix4d& Tr);              // atomic

@@ -1,5 +1,7 @@
 // PCD v0.7 reader: DATA ascii and binary; binary_compressed is refused with a clear message.
+#include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -127,16 +129,19 @@ Header parse_header(const fs::path& path, const std::string& text) {
   check_len(counts, "COUNT", false);
   for (std::size_t i = 0; i < n; ++i) {
     Field& f = h.fields[i];
-    f.size = static_cast<int>(parse_size(path, 0, "SIZE", sizes[i]));
+    constexpr std::size_t kMaxCount = std::size_t{1} << 20;  // elements of one field: beyond is a broken header
+    const std::size_t size = parse_size(path, 0, "SIZE", sizes[i]);
+    const std::size_t count = counts.empty() ? 1 : parse_size(path, 0, "COUNT", counts[i]);
+    if (count < 1 || count > kMaxCount) fail(path, "PCD field '" + f.name + "': bad COUNT " + std::to_string(count));
+    f.size = size <= 8 ? static_cast<int>(size) : 0;
+    f.count = static_cast<int>(count);
     f.type = types[i].size() == 1 ? types[i][0] : '?';
-    if (!counts.empty()) f.count = static_cast<int>(parse_size(path, 0, "COUNT", counts[i]));
     const bool ok = (f.type == 'F' && (f.size == 4 || f.size == 8)) ||
                     ((f.type == 'I' || f.type == 'U') && (f.size == 1 || f.size == 2 || f.size == 4 || f.size == 8));
     if (!ok) {
       fail(path, "PCD field '" + f.name + "': unsupported TYPE " + std::string(types[i]) + " with SIZE " +
-                     std::to_string(f.size));
+                     std::string(sizes[i]));
     }
-    if (f.count < 1 || f.count > (1 << 20)) fail(path, "PCD field '" + f.name + "': bad COUNT " + std::to_string(f.count));
     f.offset = h.record;
     f.column = h.columns;
     h.record += static_cast<std::size_t>(f.size) * static_cast<std::size_t>(f.count);
@@ -205,7 +210,8 @@ PointCloud read_pcd(const fs::path& path) {
   if (h.data == "binary") {
     const std::size_t available = text.size() - h.data_begin;
     if (h.record != 0 && n > available / h.record) {
-      fail(path, "truncated PCD: POINTS " + std::to_string(n) + " needs " + std::to_string(n * h.record) +
+      const std::string need = n <= SIZE_MAX / h.record ? std::to_string(n * h.record) : std::string("more than 2^64");
+      fail(path, "truncated PCD: POINTS " + std::to_string(n) + " needs " + need +
                      " bytes of " + std::to_string(h.record) + "-byte records after the header, the file has " +
                      std::to_string(available));
     }
@@ -233,7 +239,7 @@ PointCloud read_pcd(const fs::path& path) {
                                  h.fields[static_cast<std::size_t>(fz)].column,
                                  fi >= 0 ? h.fields[static_cast<std::size_t>(fi)].column : 0};
     const int wanted = fi >= 0 ? 4 : 3;
-    cloud.points.reserve(n);
+    cloud.points.reserve(std::min(n, (text.size() - h.data_begin) / 6 + 1));  // a line takes >= 6 bytes
     std::size_t pos = h.data_begin, lineno = h.data_line, read = 0;
     std::vector<std::string_view> tok;
     while (read < n && pos < text.size()) {

@@ -206,6 +206,12 @@ TEST(PcdErrors, PointsLargerThanData) {
   expect_file_error([&] { dsc::io::read_pcd(dir / "b.pcd"); }, dir / "b.pcd", "POINTS 4 needs 64 bytes");
   dsc::write_file_atomic(dir / "a.pcd", pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 5, 1, 5, "ascii") + "1 2 3\n4 5 6\n");
   expect_file_error([&] { dsc::io::read_pcd(dir / "a.pcd"); }, dir / "a.pcd", "POINTS 5 but only 2 data lines");
+  // An absurd POINTS is a clear error, not an allocation failure.
+  const std::size_t huge = std::size_t{1} << 62;
+  dsc::write_file_atomic(dir / "h.pcd", pcd_header("x y z", "4 4 4", "F F F", "1 1 1", huge, 1, huge, "ascii") + "1 2 3\n");
+  expect_file_error([&] { dsc::io::read_pcd(dir / "h.pcd"); }, dir / "h.pcd", "but only 1 data lines");
+  dsc::write_file_atomic(dir / "hb.pcd", xyzi_binary(pts, huge));
+  expect_file_error([&] { dsc::io::read_pcd(dir / "hb.pcd"); }, dir / "hb.pcd", "needs more than 2^64 bytes");
 }
 
 TEST(PcdErrors, UnsupportedAndMalformed) {
