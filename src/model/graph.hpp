@@ -3,6 +3,7 @@
 // the two static kNN graphs (nanoflann). Used by inference (fast path), by collate() (training)
 // and by the trainer's feature cache.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "dsc/dsc_method.hpp"
@@ -34,5 +35,11 @@ std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int
 // Valid nodes, their features and both kNN graphs. The features must come from the same
 // segmentation as config.features (Ns x Nr), else dsc::Error.
 GraphInput build_graph(const SegmentFeatures& features, const NetworkConfig& config);
+
+// NetworkConfig as JSON (the model file's "config" entry; every field, names as in the struct,
+// eigen_transform as "raw" | "log" | "ratios"). from_json fills absent fields with the defaults
+// and throws dsc::Error on a malformed document or an invalid configuration.
+std::string config_to_json(const NetworkConfig& config);
+NetworkConfig config_from_json(const std::string& json);
 
 }  // namespace dsc::model

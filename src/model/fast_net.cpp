@@ -1,0 +1,181 @@
+#include "fast_net.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <cblas.h>
+
+#include "dsc/error.hpp"
+
+namespace dsc::model {
+
+namespace {
+
+const std::vector<float>& weight(const NamedWeights& w, const std::string& name, std::size_t size) {
+  auto it = w.find(name);
+  if (it == w.end()) throw Error("dsc model: weight '" + name + "' missing");
+  if (it->second.size() != size)
+    throw Error("dsc model: weight '" + name + "' has " + std::to_string(it->second.size()) + " values, expected " +
+                std::to_string(size));
+  return it->second;
+}
+
+// Row-major C[m x n] = A[m x k] * B[k x n] (+ C when beta = 1).
+void gemm(int m, int n, int k, const float* A, const float* B, float* C, float beta = 0.f) {
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.f, A, k, B, n, beta, C, n);
+}
+
+void normalize(float* v, std::size_t n) {
+  double s = 0;
+  for (std::size_t i = 0; i < n; ++i) s += static_cast<double>(v[i]) * v[i];
+  const float inv = 1.f / std::max(static_cast<float>(std::sqrt(s)), 1e-12f);
+  for (std::size_t i = 0; i < n; ++i) v[i] *= inv;
+}
+
+// Per-thread scratch, so forward() allocates nothing after the first call on a thread.
+struct Scratch {
+  std::vector<float> a, b, y, nodes, assign, vlad;
+};
+Scratch& scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
+}  // namespace
+
+FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(config) {
+  config_.validate();
+  auto layers = [&](const std::vector<int>& widths, const std::string& prefix) {
+    std::vector<Layer> out;
+    int in = 3;
+    for (std::size_t l = 0; l < widths.size(); ++l) {
+      Layer L;
+      L.in = in;
+      L.out = widths[l];
+      const std::string name = prefix + std::to_string(l) + ".linear.";
+      const auto& W = weight(w, name + "weight", static_cast<std::size_t>(L.out) * 2 * static_cast<std::size_t>(in));
+      L.bias = weight(w, name + "bias", static_cast<std::size_t>(L.out));
+      // W is [out, 2 in] = [W1 | W2]; uw[c_in, c] = U[c, c_in] = W1 + W2, uw[c_in, out + c] = W1[c, c_in].
+      L.uw.assign(static_cast<std::size_t>(in) * 2 * static_cast<std::size_t>(L.out), 0.f);
+      for (int c = 0; c < L.out; ++c)
+        for (int i = 0; i < in; ++i) {
+          const float w1 = W[static_cast<std::size_t>(c * 2 * in + i)];
+          const float w2 = W[static_cast<std::size_t>(c * 2 * in + in + i)];
+          L.uw[static_cast<std::size_t>(i * 2 * L.out + c)] = w1 + w2;
+          L.uw[static_cast<std::size_t>(i * 2 * L.out + L.out + c)] = w1;
+        }
+      out.push_back(std::move(L));
+      in = widths[l];
+    }
+    return out;
+  };
+  euclidean_ = layers(config_.euclidean_widths, "euclidean");
+  eigen_ = layers(config_.eigen_widths, "eigen");
+  dim_ = config_.node_feature_dim();
+  clusters_ = config_.netvlad_clusters;
+  const std::size_t D = static_cast<std::size_t>(dim_), K = static_cast<std::size_t>(clusters_);
+  const auto& aw = weight(w, "netvlad.assign.weight", K * D);  // [K, D]
+  assign_wt_.resize(D * K);
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t d = 0; d < D; ++d) assign_wt_[d * K + k] = aw[k * D + d];
+  assign_b_ = weight(w, "netvlad.assign.bias", K);
+  centroids_ = weight(w, "netvlad.centroids", K * D);
+  const std::size_t out = static_cast<std::size_t>(config_.output_dim);
+  fc_w_ = weight(w, "fc.weight", out * K * D);
+  fc_b_ = weight(w, "fc.bias", out);
+}
+
+void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, const std::int32_t* knn, int k, int n,
+                          float* out, int out_stride) const {
+  Scratch& s = scratch();
+  const float slope = config_.leaky_relu_slope;
+  const float* x = x0;
+  for (std::size_t l = 0; l < layers.size(); ++l) {
+    const Layer& L = layers[l];
+    const int C = L.out, C2 = 2 * L.out;
+    s.y.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(C2));
+    gemm(n, C2, L.in, x, L.uw.data(), s.y.data());  // [U x | W1 x] per node
+    const bool last = l + 1 == layers.size();
+    std::vector<float>& next = (l % 2 == 0) ? s.a : s.b;
+    float* dst;
+    int stride;
+    if (last) {
+      dst = out;
+      stride = out_stride;
+    } else {
+      next.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(C));
+      dst = next.data();
+      stride = C;
+    }
+    const float* Y = s.y.data();
+    const float* b = L.bias.data();
+    for (int i = 0; i < n; ++i) {
+      const std::int32_t* nb = knn + static_cast<std::ptrdiff_t>(i) * k;
+      float* m = dst + static_cast<std::ptrdiff_t>(i) * stride;
+      const float* p0 = Y + static_cast<std::ptrdiff_t>(nb[0]) * C2;
+      for (int c = 0; c < C; ++c) m[c] = p0[c];
+      for (int j = 1; j < k; ++j) {
+        const float* pj = Y + static_cast<std::ptrdiff_t>(nb[j]) * C2;
+        for (int c = 0; c < C; ++c) m[c] = m[c] < pj[c] ? pj[c] : m[c];
+      }
+      const float* q = Y + static_cast<std::ptrdiff_t>(i) * C2 + C;
+      for (int c = 0; c < C; ++c) {
+        const float z = m[c] - q[c] + b[c];
+        m[c] = z > 0.f ? z : slope * z;
+      }
+    }
+    x = dst;
+  }
+}
+
+std::vector<float> FastNet::forward(const GraphInput& g) const {
+  if (g.k_euclidean != config_.k_euclidean || g.k_eigen != config_.k_eigen)
+    throw Error("dsc model: graph built with other k than the network's", Error::Kind::Internal);
+  Scratch& s = scratch();
+  const int n = g.num_nodes, D = dim_, K = clusters_;
+  const std::size_t nD = static_cast<std::size_t>(n) * static_cast<std::size_t>(D);
+  s.nodes.resize(std::max<std::size_t>(nD, 1));
+  float* X = s.nodes.data();
+  s.vlad.assign(static_cast<std::size_t>(K) * static_cast<std::size_t>(D), 0.f);
+  float* V = s.vlad.data();
+  if (n > 0) {
+    edge_branch(euclidean_, g.euclidean.data(), g.knn_euclidean.data(), g.k_euclidean, n, X, D);
+    edge_branch(eigen_, g.eigen.data(), g.knn_eigen.data(), g.k_eigen, n, X + config_.euclidean_widths.back(), D);
+
+    // NetVLAD soft assignment: A = softmax(X W^T + b) [n, K].
+    s.assign.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(K));
+    float* A = s.assign.data();
+    for (int i = 0; i < n; ++i) std::copy(assign_b_.begin(), assign_b_.end(), A + static_cast<std::ptrdiff_t>(i) * K);
+    gemm(n, K, D, X, assign_wt_.data(), A, 1.f);
+    std::vector<float> mass(static_cast<std::size_t>(K), 0.f);
+    for (int i = 0; i < n; ++i) {
+      float* a = A + static_cast<std::ptrdiff_t>(i) * K;
+      float mx = a[0];
+      for (int k = 1; k < K; ++k) mx = std::max(mx, a[k]);
+      float sum = 0.f;
+      for (int k = 0; k < K; ++k) {
+        a[k] = std::exp(a[k] - mx);
+        sum += a[k];
+      }
+      const float inv = 1.f / sum;
+      for (int k = 0; k < K; ++k) {
+        a[k] *= inv;
+        mass[static_cast<std::size_t>(k)] += a[k];
+      }
+    }
+    // V = A^T X - mass * centroids  [K, D].
+    cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, K, D, n, 1.f, A, K, X, D, 0.f, V, D);
+    for (int k = 0; k < K; ++k)
+      for (int d = 0; d < D; ++d)
+        V[k * D + d] -= mass[static_cast<std::size_t>(k)] * centroids_[static_cast<std::size_t>(k * D + d)];
+  }
+  for (int k = 0; k < K; ++k) normalize(V + static_cast<std::ptrdiff_t>(k) * D, static_cast<std::size_t>(D));
+  normalize(V, static_cast<std::size_t>(K) * static_cast<std::size_t>(D));
+  std::vector<float> out(fc_b_);
+  cblas_sgemv(CblasRowMajor, CblasNoTrans, config_.output_dim, K * D, 1.f, fc_w_.data(), K * D, V, 1, 1.f, out.data(), 1);
+  normalize(out.data(), out.size());
+  return out;
+}
+
+}  // namespace dsc::model

@@ -1,0 +1,156 @@
+#include "graph.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <nanoflann.hpp>
+
+#include "dsc/error.hpp"
+
+namespace dsc {
+
+const char* to_string(EigenTransform t) {
+  switch (t) {
+    case EigenTransform::Raw: return "raw";
+    case EigenTransform::Log: return "log";
+    case EigenTransform::Ratios: return "ratios";
+  }
+  return "?";
+}
+
+EigenTransform eigen_transform_from_string(const std::string& s) {
+  if (s == "raw") return EigenTransform::Raw;
+  if (s == "log") return EigenTransform::Log;
+  if (s == "ratios") return EigenTransform::Ratios;
+  throw Error("network config: unknown eigen_transform '" + s + "' (raw, log or ratios)");
+}
+
+void NetworkConfig::validate() const {
+  features.segmentation.validate();
+  if (features.min_points < 3)
+    throw Error("network config: features.min_points must be at least 3 (covariance rank), got " +
+                std::to_string(features.min_points));
+  if (k_euclidean < 1 || k_eigen < 1)
+    throw Error("network config: k_euclidean and k_eigen must be at least 1");
+  if (euclidean_widths.empty() || eigen_widths.empty())
+    throw Error("network config: each branch needs at least one EdgeConv layer");
+  for (int w : euclidean_widths)
+    if (w < 1) throw Error("network config: euclidean_widths must be positive");
+  for (int w : eigen_widths)
+    if (w < 1) throw Error("network config: eigen_widths must be positive");
+  if (netvlad_clusters < 1) throw Error("network config: netvlad_clusters must be positive");
+  if (output_dim < 1) throw Error("network config: output_dim must be positive");
+  if (!(leaky_relu_slope >= 0.f && leaky_relu_slope < 1.f))
+    throw Error("network config: leaky_relu_slope must be in [0, 1) (monotone activation)");
+  if (!(eigen_log_epsilon > 0.f)) throw Error("network config: eigen_log_epsilon must be positive");
+}
+
+int NetworkConfig::node_feature_dim() const { return euclidean_widths.back() + eigen_widths.back(); }
+
+}  // namespace dsc
+
+namespace dsc::model {
+
+void transform_eigenvalues(const float* l, EigenTransform t, float eps, float* out) {
+  switch (t) {
+    case EigenTransform::Raw:
+      out[0] = l[0];
+      out[1] = l[1];
+      out[2] = l[2];
+      return;
+    case EigenTransform::Log:
+      out[0] = std::log(l[0] + eps);
+      out[1] = std::log(l[1] + eps);
+      out[2] = std::log(l[2] + eps);
+      return;
+    case EigenTransform::Ratios:
+      if (!(l[0] > 0.f)) {
+        out[0] = out[1] = out[2] = 0.f;
+        return;
+      }
+      out[0] = (l[0] - l[1]) / l[0];
+      out[1] = (l[1] - l[2]) / l[0];
+      out[2] = l[2] / l[0];
+      return;
+  }
+}
+
+namespace {
+
+struct Points3 {
+  const float* p;
+  std::size_t n;
+  std::size_t kdtree_get_point_count() const { return n; }
+  float kdtree_get_pt(std::size_t i, std::size_t d) const { return p[3 * i + d]; }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Points3>, Points3, 3,
+                                                 std::uint32_t>;
+
+}  // namespace
+
+std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int k) {
+  if (k < 1) throw Error("knn_graph: k must be positive", Error::Kind::Internal);
+  if (points.size() != static_cast<std::size_t>(n) * 3)
+    throw Error("knn_graph: points must hold n x 3 floats", Error::Kind::Internal);
+  std::vector<std::int32_t> out(static_cast<std::size_t>(n) * static_cast<std::size_t>(k));
+  if (n == 0) return out;
+  const Points3 cloud{points.data(), static_cast<std::size_t>(n)};
+  Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  const std::size_t want = static_cast<std::size_t>(std::min(k, n));
+  std::vector<std::uint32_t> idx(want);
+  std::vector<float> dist(want);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t found = tree.knnSearch(&points[3 * static_cast<std::size_t>(i)], want, idx.data(), dist.data());
+    std::int32_t* row = &out[static_cast<std::size_t>(i) * static_cast<std::size_t>(k)];
+    // The node itself first, then the others nearest first (an exact duplicate position may
+    // come before the node itself in the tree's order).
+    int m = 0;
+    row[m++] = i;
+    for (std::size_t r = 0; r < found && m < k; ++r)
+      if (static_cast<int>(idx[r]) != i) row[m++] = static_cast<std::int32_t>(idx[r]);
+    // Fewer than k nodes, or self was not among the `found`: pad with the last neighbour found
+    // (a repeated neighbour leaves the max over neighbours unchanged).
+    const std::int32_t last = row[m - 1];
+    while (m < k) row[m++] = last;
+  }
+  return out;
+}
+
+GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config) {
+  const auto& seg = config.features.segmentation;
+  if (f.num_sectors != seg.num_sectors || f.num_rings != seg.num_rings)
+    throw Error("dsc: segment features are " + std::to_string(f.num_sectors) + " x " +
+                std::to_string(f.num_rings) + " but the network expects " + std::to_string(seg.num_sectors) +
+                " x " + std::to_string(seg.num_rings));
+  const std::size_t S = static_cast<std::size_t>(f.num_segments());
+  if (f.centroids.size() != 3 * S || f.eigenvalues.size() != 3 * S || f.mask.size() != S)
+    throw Error("dsc: segment features have inconsistent sizes");
+
+  GraphInput g;
+  g.k_euclidean = config.k_euclidean;
+  g.k_eigen = config.k_eigen;
+  g.segment.reserve(S);
+  for (std::size_t s = 0; s < S; ++s)
+    if (f.mask[s]) g.segment.push_back(static_cast<std::int32_t>(s));
+  g.num_nodes = static_cast<int>(g.segment.size());
+  const std::size_t n = g.segment.size();
+  g.euclidean.resize(3 * n);
+  g.eigen.resize(3 * n);
+  const float inv_range = static_cast<float>(1.0 / seg.max_range);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t s = static_cast<std::size_t>(g.segment[i]);
+    for (int d = 0; d < 3; ++d) g.euclidean[3 * i + d] = f.centroids[3 * s + d] * inv_range;
+    transform_eigenvalues(&f.eigenvalues[3 * s], config.eigen_transform, config.eigen_log_epsilon, &g.eigen[3 * i]);
+  }
+  g.knn_euclidean = knn_graph(g.euclidean, g.num_nodes, g.k_euclidean);
+  g.knn_eigen = knn_graph(g.eigen, g.num_nodes, g.k_eigen);
+  return g;
+}
+
+}  // namespace dsc::model

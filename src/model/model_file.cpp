@@ -1,0 +1,229 @@
+// The model file: weights + NetworkConfig + format version in one file.
+//
+//   offset  size  content
+//   0       8     magic "DSCMODEL"
+//   8       4     uint32 format version (NetworkConfig::kFormatVersion)
+//   12      8     uint64 J: length of the JSON header
+//   20      J     JSON {"config": {...}, "tensors": [{"name": ..., "shape": [...]}, ...]}
+//   20+J    8     uint64 F: number of float32 values
+//   28+J    4F    the tensors' values, row-major, in "tensors" order
+//   28+J+4F 8     uint64 FNV-1a 64 of every byte before it
+// All integers and floats little-endian (the host order of every supported platform).
+#include <cstring>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+#include "method_impl.hpp"
+#include "network.hpp"
+
+namespace dsc::model {
+
+namespace {
+
+constexpr char kMagic[8] = {'D', 'S', 'C', 'M', 'O', 'D', 'E', 'L'};
+
+std::uint64_t fnv1a(const char* data, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+template <class T>
+void put(std::string& out, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.append(b, sizeof(T));
+}
+
+template <class T>
+T get(const std::string& in, std::size_t& pos, const std::string& source) {
+  if (in.size() - pos < sizeof(T)) throw file_error(source, "model file truncated");
+  T v;
+  std::memcpy(&v, in.data() + pos, sizeof(T));
+  pos += sizeof(T);
+  return v;
+}
+
+nlohmann::json to_json(const NetworkConfig& c) {
+  const auto& s = c.features.segmentation;
+  return {{"num_sectors", s.num_sectors},
+          {"num_rings", s.num_rings},
+          {"max_range", s.max_range},
+          {"min_points", c.features.min_points},
+          {"k_euclidean", c.k_euclidean},
+          {"k_eigen", c.k_eigen},
+          {"euclidean_widths", c.euclidean_widths},
+          {"eigen_widths", c.eigen_widths},
+          {"leaky_relu_slope", c.leaky_relu_slope},
+          {"netvlad_clusters", c.netvlad_clusters},
+          {"output_dim", c.output_dim},
+          {"eigen_transform", to_string(c.eigen_transform)},
+          {"eigen_log_epsilon", c.eigen_log_epsilon}};
+}
+
+NetworkConfig from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw Error("network config: not a JSON object");
+  NetworkConfig c;
+  auto& s = c.features.segmentation;
+  s.num_sectors = j.value("num_sectors", s.num_sectors);
+  s.num_rings = j.value("num_rings", s.num_rings);
+  s.max_range = j.value("max_range", s.max_range);
+  c.features.min_points = j.value("min_points", c.features.min_points);
+  c.k_euclidean = j.value("k_euclidean", c.k_euclidean);
+  c.k_eigen = j.value("k_eigen", c.k_eigen);
+  c.euclidean_widths = j.value("euclidean_widths", c.euclidean_widths);
+  c.eigen_widths = j.value("eigen_widths", c.eigen_widths);
+  c.leaky_relu_slope = j.value("leaky_relu_slope", c.leaky_relu_slope);
+  c.netvlad_clusters = j.value("netvlad_clusters", c.netvlad_clusters);
+  c.output_dim = j.value("output_dim", c.output_dim);
+  c.eigen_transform = eigen_transform_from_string(j.value("eigen_transform", std::string(to_string(c.eigen_transform))));
+  c.eigen_log_epsilon = j.value("eigen_log_epsilon", c.eigen_log_epsilon);
+  c.validate();
+  return c;
+}
+
+}  // namespace
+
+std::string config_to_json(const NetworkConfig& config) { return to_json(config).dump(); }
+
+NetworkConfig config_from_json(const std::string& text) {
+  try {
+    return from_json(nlohmann::json::parse(text));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("network config: ") + e.what());
+  }
+}
+
+std::string encode_model(const ModelBlob& blob) {
+  nlohmann::json tensors = nlohmann::json::array();
+  std::uint64_t floats = 0;
+  for (const auto& t : blob.tensors) {
+    tensors.push_back({{"name", t.name}, {"shape", t.shape}});
+    floats += t.data.size();
+  }
+  const std::string header = nlohmann::json{{"config", to_json(blob.config)}, {"tensors", tensors}}.dump();
+  std::string out(kMagic, sizeof(kMagic));
+  put<std::uint32_t>(out, NetworkConfig::kFormatVersion);
+  put<std::uint64_t>(out, header.size());
+  out += header;
+  put<std::uint64_t>(out, floats);
+  for (const auto& t : blob.tensors)
+    out.append(reinterpret_cast<const char*>(t.data.data()), t.data.size() * sizeof(float));
+  put<std::uint64_t>(out, fnv1a(out.data(), out.size()));
+  return out;
+}
+
+ModelBlob decode_model(const std::string& in, const std::string& source) {
+  if (in.size() < sizeof(kMagic) || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0)
+    throw file_error(source, "not a dsc model file (bad magic)");
+  std::size_t pos = sizeof(kMagic);
+  const auto version = get<std::uint32_t>(in, pos, source);
+  if (version != NetworkConfig::kFormatVersion)
+    throw file_error(source, "model format version " + std::to_string(version) + ", this build reads version " +
+                                 std::to_string(NetworkConfig::kFormatVersion));
+  const auto header_len = get<std::uint64_t>(in, pos, source);
+  if (header_len > in.size() - pos) throw file_error(source, "model file truncated (header)");
+  const std::string header = in.substr(pos, header_len);
+  pos += header_len;
+  const auto floats = get<std::uint64_t>(in, pos, source);
+  if (floats > (in.size() - pos) / sizeof(float)) throw file_error(source, "model file truncated (weights)");
+  const std::size_t data_pos = pos;
+  pos += floats * sizeof(float);
+  const std::size_t checked = pos;
+  const auto checksum = get<std::uint64_t>(in, pos, source);
+  if (pos != in.size()) throw file_error(source, "model file has trailing bytes");
+  if (checksum != fnv1a(in.data(), checked)) throw file_error(source, "model file corrupt (checksum mismatch)");
+
+  ModelBlob blob;
+  try {
+    const auto j = nlohmann::json::parse(header);
+    blob.config = from_json(j.at("config"));
+    std::size_t offset = 0;
+    for (const auto& t : j.at("tensors")) {
+      NamedTensor nt;
+      nt.name = t.at("name").get<std::string>();
+      nt.shape = t.at("shape").get<std::vector<std::int64_t>>();
+      std::uint64_t count = 1;
+      for (auto d : nt.shape) {
+        if (d < 0) throw file_error(source, "tensor '" + nt.name + "' has a negative dimension");
+        count *= static_cast<std::uint64_t>(d);
+      }
+      if (count > floats - offset) throw file_error(source, "tensor shapes exceed the stored weights");
+      nt.data.resize(count);
+      std::memcpy(nt.data.data(), in.data() + data_pos + offset * sizeof(float), count * sizeof(float));
+      offset += count;
+      blob.tensors.push_back(std::move(nt));
+    }
+    if (offset != floats) throw file_error(source, "stored weights exceed the tensor shapes");
+  } catch (const nlohmann::json::exception& e) {
+    throw file_error(source, std::string("model header malformed: ") + e.what());
+  } catch (const Error& e) {
+    if (std::string(e.what()).rfind(source, 0) == 0) throw;
+    throw file_error(source, e.what());
+  }
+  return blob;
+}
+
+namespace {
+
+ModelBlob blob_of(DscNetImpl& net) {
+  ModelBlob blob;
+  blob.config = net.config();
+  torch::NoGradGuard no_grad;
+  for (const auto& item : net.named_parameters(true)) {
+    NamedTensor t;
+    t.name = item.key();
+    auto v = item.value().detach().to(torch::kCPU, torch::kFloat32).contiguous();
+    t.shape = v.sizes().vec();
+    t.data.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
+    blob.tensors.push_back(std::move(t));
+  }
+  return blob;
+}
+
+DscNet network_of(const ModelBlob& blob, const std::string& source) {
+  DscNet net(blob.config);
+  torch::NoGradGuard no_grad;
+  auto params = net->named_parameters(true);
+  if (params.size() != blob.tensors.size())
+    throw file_error(source, "model has " + std::to_string(blob.tensors.size()) + " tensors, its configuration implies " +
+                                 std::to_string(params.size()));
+  for (const auto& t : blob.tensors) {
+    const torch::Tensor* p = params.find(t.name);
+    if (!p) throw file_error(source, "unexpected tensor '" + t.name + "'");
+    if (p->sizes().vec() != t.shape) throw file_error(source, "tensor '" + t.name + "' has the wrong shape");
+    p->copy_(torch::from_blob(const_cast<float*>(t.data.data()), t.shape, torch::kFloat32));
+  }
+  return net;
+}
+
+}  // namespace
+
+std::string serialize_network(DscNetImpl& net) { return encode_model(blob_of(net)); }
+
+DscNet deserialize_network(const std::string& bytes, const std::string& source_name) {
+  return network_of(decode_model(bytes, source_name), source_name);
+}
+
+void save_network(const std::filesystem::path& path, DscNetImpl& net) {
+  write_file_atomic(path, serialize_network(net));
+}
+
+DscNet load_network(const std::filesystem::path& path) { return deserialize_network(read_file(path), path.string()); }
+
+DscMethod make_method(DscNetImpl& net) {
+  auto impl = std::make_shared<DscMethod::Impl>();
+  impl->blob = blob_of(net);
+  NamedWeights w;
+  for (const auto& t : impl->blob.tensors) w[t.name] = t.data;
+  impl->fast = std::make_unique<FastNet>(impl->blob.config, w);
+  return DscMethod(std::move(impl));
+}
+
+}  // namespace dsc::model

@@ -1,0 +1,171 @@
+#include "network.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+#include <string>
+
+#include "dsc/error.hpp"
+
+namespace dsc::model {
+
+namespace F = torch::nn::functional;
+
+GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to) {
+  if (graphs.empty()) throw Error("collate: empty batch", Error::Kind::Internal);
+  const int ke = graphs.front()->k_euclidean, kg = graphs.front()->k_eigen;
+  int n_max = std::max(pad_to, 1);
+  for (const GraphInput* g : graphs) {
+    if (g->k_euclidean != ke || g->k_eigen != kg)
+      throw Error("collate: graphs of one batch must have the same k", Error::Kind::Internal);
+    n_max = std::max(n_max, g->num_nodes);
+  }
+  if (pad_to > 0 && n_max > pad_to)
+    throw Error("collate: a graph has more nodes than pad_to", Error::Kind::Internal);
+  const std::int64_t B = static_cast<std::int64_t>(graphs.size()), N = n_max;
+  GraphBatch b;
+  b.euclidean = torch::zeros({B, N, 3}, torch::kFloat32);
+  b.eigen = torch::zeros({B, N, 3}, torch::kFloat32);
+  b.mask = torch::zeros({B, N}, torch::kBool);
+  b.knn_euclidean = torch::zeros({B, N, ke}, torch::kInt64);
+  b.knn_eigen = torch::zeros({B, N, kg}, torch::kInt64);
+  float* pe = b.euclidean.data_ptr<float>();
+  float* pg = b.eigen.data_ptr<float>();
+  bool* pm = b.mask.data_ptr<bool>();
+  std::int64_t* qe = b.knn_euclidean.data_ptr<std::int64_t>();
+  std::int64_t* qg = b.knn_eigen.data_ptr<std::int64_t>();
+  for (std::int64_t s = 0; s < B; ++s) {
+    const GraphInput& g = *graphs[static_cast<std::size_t>(s)];
+    const std::size_t n = static_cast<std::size_t>(g.num_nodes);
+    std::copy(g.euclidean.begin(), g.euclidean.begin() + static_cast<std::ptrdiff_t>(3 * n), pe + s * N * 3);
+    std::copy(g.eigen.begin(), g.eigen.begin() + static_cast<std::ptrdiff_t>(3 * n), pg + s * N * 3);
+    std::fill(pm + s * N, pm + s * N + static_cast<std::int64_t>(n), true);
+    for (std::size_t i = 0; i < n * static_cast<std::size_t>(ke); ++i) qe[s * N * ke + static_cast<std::int64_t>(i)] = g.knn_euclidean[i];
+    for (std::size_t i = 0; i < n * static_cast<std::size_t>(kg); ++i) qg[s * N * kg + static_cast<std::int64_t>(i)] = g.knn_eigen[i];
+  }
+  return b;
+}
+
+GraphBatch collate(const std::vector<GraphInput>& graphs, int pad_to) {
+  std::vector<const GraphInput*> p;
+  p.reserve(graphs.size());
+  for (const auto& g : graphs) p.push_back(&g);
+  return collate(p, pad_to);
+}
+
+// ---------------------------------------------------------------------------------------------
+EdgeConvImpl::EdgeConvImpl(int in_dim, int out_dim, float slope_) : slope(slope_) {
+  linear = register_module("linear", torch::nn::Linear(2 * in_dim, out_dim));
+}
+
+namespace {
+// rows[b, i*k + j, :] = x[b, knn[b, i, j], :]  ->  [B, N, k, C]
+torch::Tensor gather_neighbours(const torch::Tensor& x, const torch::Tensor& knn) {
+  const auto B = x.size(0), N = x.size(1), C = x.size(2), k = knn.size(2);
+  auto idx = knn.reshape({B, N * k, 1}).expand({B, N * k, C});
+  return x.gather(1, idx).reshape({B, N, k, C});
+}
+}  // namespace
+
+torch::Tensor EdgeConvImpl::forward(const torch::Tensor& x, const torch::Tensor& knn) {
+  const auto cin = x.size(2);
+  const auto& W = linear->weight;  // [C_out, 2 C_in]
+  auto W1 = W.narrow(1, 0, cin);
+  auto U = W1 + W.narrow(1, cin, cin);
+  auto p = torch::matmul(x, U.t());                    // U x_j, per node
+  auto q = torch::matmul(x, W1.t()) - linear->bias;    // W1 x_i - b, per node
+  auto z = gather_neighbours(p, knn) - q.unsqueeze(2);  // [B, N, k, C_out]
+  return F::leaky_relu(z, F::LeakyReLUFuncOptions().negative_slope(slope)).amax(2);
+}
+
+torch::Tensor EdgeConvImpl::forward_reference(const torch::Tensor& x, const torch::Tensor& knn) {
+  auto xj = gather_neighbours(x, knn);
+  auto xi = x.unsqueeze(2).expand_as(xj);
+  auto edge = torch::cat({xj - xi, xj}, -1);
+  return F::leaky_relu(linear->forward(edge), F::LeakyReLUFuncOptions().negative_slope(slope)).amax(2);
+}
+
+// ---------------------------------------------------------------------------------------------
+NetVladImpl::NetVladImpl(int dim, int clusters) {
+  assign = register_module("assign", torch::nn::Linear(dim, clusters));
+  centroids = register_parameter("centroids", torch::zeros({clusters, dim}));
+}
+
+torch::Tensor NetVladImpl::forward(const torch::Tensor& x, const torch::Tensor& mask) {
+  const auto B = x.size(0);
+  auto a = torch::softmax(assign->forward(x), -1) * mask.unsqueeze(-1).to(x.dtype());  // [B, N, K]
+  auto vlad = torch::matmul(a.transpose(1, 2), x) - a.sum(1).unsqueeze(-1) * centroids.unsqueeze(0);
+  vlad = F::normalize(vlad, F::NormalizeFuncOptions().p(2).dim(2).eps(1e-12));
+  vlad = vlad.reshape({B, -1});
+  return F::normalize(vlad, F::NormalizeFuncOptions().p(2).dim(1).eps(1e-12));
+}
+
+// ---------------------------------------------------------------------------------------------
+DscNetImpl::DscNetImpl(const NetworkConfig& config) : config_(config) {
+  config_.validate();
+  int in = 3;
+  for (std::size_t l = 0; l < config_.euclidean_widths.size(); ++l) {
+    euclidean_layers.push_back(register_module("euclidean" + std::to_string(l),
+                                               EdgeConv(in, config_.euclidean_widths[l], config_.leaky_relu_slope)));
+    in = config_.euclidean_widths[l];
+  }
+  in = 3;
+  for (std::size_t l = 0; l < config_.eigen_widths.size(); ++l) {
+    eigen_layers.push_back(register_module("eigen" + std::to_string(l),
+                                           EdgeConv(in, config_.eigen_widths[l], config_.leaky_relu_slope)));
+    in = config_.eigen_widths[l];
+  }
+  const int D = config_.node_feature_dim();
+  netvlad = register_module("netvlad", NetVlad(D, config_.netvlad_clusters));
+  fc = register_module("fc", torch::nn::Linear(D * config_.netvlad_clusters, config_.output_dim));
+  reset_parameters(0);
+}
+
+torch::Tensor DscNetImpl::forward_impl(const GraphBatch& b, bool reference) {
+  auto xe = b.euclidean;
+  for (auto& layer : euclidean_layers)
+    xe = reference ? layer->forward_reference(xe, b.knn_euclidean) : layer->forward(xe, b.knn_euclidean);
+  auto xg = b.eigen;
+  for (auto& layer : eigen_layers)
+    xg = reference ? layer->forward_reference(xg, b.knn_eigen) : layer->forward(xg, b.knn_eigen);
+  auto v = netvlad->forward(torch::cat({xe, xg}, -1), b.mask);
+  return F::normalize(fc->forward(v), F::NormalizeFuncOptions().p(2).dim(1).eps(1e-12));
+}
+
+torch::Tensor DscNetImpl::forward(const GraphBatch& batch) { return forward_impl(batch, false); }
+torch::Tensor DscNetImpl::forward_reference(const GraphBatch& batch) { return forward_impl(batch, true); }
+
+void DscNetImpl::reset_parameters(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  torch::NoGradGuard no_grad;
+  const auto params = named_parameters(true);
+  for (const auto& item : params) {
+    const std::string& name = item.key();
+    torch::Tensor p = item.value();
+    // fan_in: a weight's (and the centres') second dimension; a bias takes its weight's.
+    std::int64_t fan_in = 1;
+    if (p.dim() == 2) {
+      fan_in = p.size(1);
+    } else {
+      const std::string base = name.substr(0, name.size() - std::string("bias").size());
+      fan_in = params[base + "weight"].size(1);
+    }
+    const float bound = static_cast<float>(1.0 / std::sqrt(static_cast<double>(fan_in)));
+    auto t = p.contiguous();
+    float* d = t.data_ptr<float>();
+    for (std::int64_t i = 0; i < t.numel(); ++i) {
+      const float u = static_cast<float>(rng() >> 40) * (1.0f / 16777216.0f);  // [0, 1), 24 bits
+      d[i] = (2.f * u - 1.f) * bound;
+    }
+    p.copy_(t);
+  }
+}
+
+std::int64_t DscNetImpl::num_parameters() const {
+  std::int64_t n = 0;
+  for (const auto& p : parameters()) n += p.numel();
+  return n;
+}
+
+}  // namespace dsc::model

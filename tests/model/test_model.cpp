@@ -1,0 +1,432 @@
+// Tests of the DSC network: descriptor properties, invariances, the fast inference path against
+// the torch training path, model file round trips and failures, golden values.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "dsc/atomic_file.hpp"
+#include "dsc/dsc_method.hpp"
+#include "dsc/error.hpp"
+#include "fast_net.hpp"
+#include "graph.hpp"
+#include "method_impl.hpp"
+#include "network.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+using dsc::DscMethod;
+using dsc::NetworkConfig;
+using dsc::PointCloud;
+namespace model = dsc::model;
+
+// Uniform [0, 1) from mt19937_64 with a fixed conversion (portable, unlike std distributions).
+struct Rng {
+  std::mt19937_64 g;
+  explicit Rng(std::uint64_t seed) : g(seed) {}
+  float u() { return static_cast<float>(g() >> 40) * (1.0f / 16777216.0f); }
+  float u(float a, float b) { return a + (b - a) * u(); }
+};
+
+// A hand-made scene: noisy ground, boxes (buildings, cars) and poles around the sensor.
+PointCloud synthetic_scene(std::uint64_t seed) {
+  Rng r(seed);
+  PointCloud c;
+  auto add = [&](float x, float y, float z) { c.points.push_back({x, y, z, 0.5f}); };
+  for (int i = 0; i < 6000; ++i) {
+    const float rho = r.u(2.f, 59.f), th = r.u(0.f, 6.2831853f);
+    add(rho * std::cos(th), rho * std::sin(th), -1.7f + r.u(-0.03f, 0.03f));
+  }
+  for (int b = 0; b < 14; ++b) {
+    const float rho = r.u(6.f, 50.f), th = r.u(0.f, 6.2831853f);
+    const float cx = rho * std::cos(th), cy = rho * std::sin(th);
+    const float sx = r.u(1.f, 6.f), sy = r.u(1.f, 6.f), h = r.u(1.f, 6.f);
+    for (int i = 0; i < 400; ++i) {
+      // A point on one of the four walls.
+      const int wall = static_cast<int>(r.u() * 4.f) % 4;
+      const float t = r.u(-0.5f, 0.5f), z = r.u(-1.7f, -1.7f + h);
+      const float x = wall < 2 ? cx + t * sx : cx + (wall == 2 ? -0.5f : 0.5f) * sx;
+      const float y = wall < 2 ? cy + (wall == 0 ? -0.5f : 0.5f) * sy : cy + t * sy;
+      add(x, y, z);
+    }
+  }
+  for (int p = 0; p < 10; ++p) {
+    const float rho = r.u(4.f, 40.f), th = r.u(0.f, 6.2831853f);
+    for (int i = 0; i < 120; ++i) {
+      const float a = r.u(0.f, 6.2831853f);
+      add(rho * std::cos(th) + 0.15f * std::cos(a), rho * std::sin(th) + 0.15f * std::sin(a), r.u(-1.7f, 3.f));
+    }
+  }
+  return c;
+}
+
+float norm(const std::vector<float>& v) {
+  double s = 0;
+  for (float x : v) s += static_cast<double>(x) * x;
+  return static_cast<float>(std::sqrt(s));
+}
+
+void expect_near(const std::vector<float>& a, const std::vector<float>& b, float tol) {
+  ASSERT_EQ(a.size(), b.size());
+  float worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
+  EXPECT_LE(worst, tol);
+}
+
+std::vector<float> row(const torch::Tensor& t, std::int64_t r) {
+  auto x = t[r].contiguous();
+  return {x.data_ptr<float>(), x.data_ptr<float>() + x.numel()};
+}
+
+model::NamedWeights weights_of(model::DscNetImpl& net) {
+  model::NamedWeights w;
+  for (const auto& p : net.named_parameters()) {
+    auto v = p.value().detach().contiguous();
+    w[p.key()] = {v.data_ptr<float>(), v.data_ptr<float>() + v.numel()};
+  }
+  return w;
+}
+
+// The graph with its nodes in the order perm (new node i is old node perm[i]).
+model::GraphInput permute(const model::GraphInput& g, const std::vector<int>& perm) {
+  model::GraphInput p = g;
+  std::vector<int> inv(perm.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) inv[static_cast<std::size_t>(perm[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < perm.size(); ++i) {
+    const std::size_t o = static_cast<std::size_t>(perm[i]);
+    p.segment[i] = g.segment[o];
+    for (int d = 0; d < 3; ++d) {
+      p.euclidean[3 * i + d] = g.euclidean[3 * o + d];
+      p.eigen[3 * i + d] = g.eigen[3 * o + d];
+    }
+    for (int j = 0; j < g.k_euclidean; ++j)
+      p.knn_euclidean[i * g.k_euclidean + j] = inv[static_cast<std::size_t>(g.knn_euclidean[o * g.k_euclidean + j])];
+    for (int j = 0; j < g.k_eigen; ++j)
+      p.knn_eigen[i * g.k_eigen + j] = inv[static_cast<std::size_t>(g.knn_eigen[o * g.k_eigen + j])];
+  }
+  return p;
+}
+
+class ModelTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dsc::set_num_threads(1);
+    net = model::DscNet(config);
+    net->reset_parameters(42);
+    fast = std::make_unique<model::FastNet>(config, weights_of(*net));
+    features = dsc::compute_segment_features(synthetic_scene(7), config.features);
+    graph = model::build_graph(features, config);
+  }
+  NetworkConfig config;
+  model::DscNet net{nullptr};
+  std::unique_ptr<model::FastNet> fast;
+  dsc::SegmentFeatures features;
+  model::GraphInput graph;
+};
+
+TEST(Graph, KnnOnALineIsExactWithSelfFirstAndPadding) {
+  // Points at x = 0, 1, 3, 7.
+  const std::vector<float> pts = {0, 0, 0, 1, 0, 0, 3, 0, 0, 7, 0, 0};
+  EXPECT_EQ(model::knn_graph(pts, 4, 2), (std::vector<std::int32_t>{0, 1, 1, 0, 2, 1, 3, 2}));
+  EXPECT_EQ(model::knn_graph(pts, 4, 3), (std::vector<std::int32_t>{0, 1, 2, 1, 0, 2, 2, 1, 0, 3, 2, 1}));
+  // Fewer nodes than k: the last neighbour repeats.
+  const std::vector<float> two = {0, 0, 0, 2, 0, 0};
+  EXPECT_EQ(model::knn_graph(two, 2, 4), (std::vector<std::int32_t>{0, 1, 1, 1, 1, 0, 0, 0}));
+  EXPECT_TRUE(model::knn_graph({}, 0, 4).empty());
+}
+
+TEST(Graph, EigenTransforms) {
+  const float l[3] = {4.f, 1.f, 0.f};
+  float o[3];
+  model::transform_eigenvalues(l, dsc::EigenTransform::Raw, 1e-4f, o);
+  EXPECT_EQ(o[0], 4.f);
+  EXPECT_EQ(o[2], 0.f);
+  model::transform_eigenvalues(l, dsc::EigenTransform::Log, 1e-4f, o);
+  EXPECT_FLOAT_EQ(o[0], std::log(4.0001f));
+  EXPECT_FLOAT_EQ(o[2], std::log(1e-4f));
+  model::transform_eigenvalues(l, dsc::EigenTransform::Ratios, 1e-4f, o);
+  EXPECT_FLOAT_EQ(o[0], 0.75f);
+  EXPECT_FLOAT_EQ(o[1], 0.25f);
+  EXPECT_FLOAT_EQ(o[2], 0.f);
+  const float z[3] = {0.f, 0.f, 0.f};
+  model::transform_eigenvalues(z, dsc::EigenTransform::Ratios, 1e-4f, o);
+  EXPECT_EQ(o[0], 0.f);
+}
+
+TEST(Graph, NodesAreTheValidSegmentsWithNormalisedFeatures) {
+  NetworkConfig c;
+  dsc::SegmentFeatures f;
+  f.num_sectors = c.features.segmentation.num_sectors;
+  f.num_rings = c.features.segmentation.num_rings;
+  const std::size_t S = static_cast<std::size_t>(f.num_segments());
+  f.centroids.assign(3 * S, 0.f);
+  f.eigenvalues.assign(3 * S, 0.f);
+  f.counts.assign(S, 0);
+  f.mask.assign(S, 0);
+  for (std::size_t s : {5u, 77u, 400u}) {
+    f.mask[s] = 1;
+    f.counts[s] = 10;
+    f.centroids[3 * s] = 30.f;
+    f.eigenvalues[3 * s] = 1.f;
+  }
+  f.centroids[3 * 6] = 99.f;  // an invalid segment's values are ignored
+  const auto g = model::build_graph(f, c);
+  EXPECT_EQ(g.num_nodes, 3);
+  EXPECT_EQ(g.segment, (std::vector<std::int32_t>{5, 77, 400}));
+  EXPECT_FLOAT_EQ(g.euclidean[0], 0.5f);  // 30 m / 60 m
+  EXPECT_FLOAT_EQ(g.eigen[0], std::log(1.0001f));
+  EXPECT_EQ(g.knn_euclidean.size(), 3u * static_cast<std::size_t>(c.k_euclidean));
+  dsc::SegmentFeatures wrong = f;
+  wrong.num_rings = 10;
+  EXPECT_THROW(model::build_graph(wrong, c), dsc::Error);
+}
+
+TEST(Config, JsonRoundTripAndValidation) {
+  NetworkConfig c;
+  c.k_eigen = 7;
+  c.eigen_widths = {16, 24, 40};
+  c.eigen_transform = dsc::EigenTransform::Ratios;
+  c.features.min_points = 9;
+  const auto back = model::config_from_json(model::config_to_json(c));
+  EXPECT_EQ(back.k_eigen, 7);
+  EXPECT_EQ(back.eigen_widths, c.eigen_widths);
+  EXPECT_EQ(back.eigen_transform, dsc::EigenTransform::Ratios);
+  EXPECT_EQ(back.features.min_points, 9);
+  EXPECT_EQ(model::config_to_json(back), model::config_to_json(c));
+  EXPECT_THROW(model::config_from_json("{\"k_euclidean\": 0}"), dsc::Error);
+  EXPECT_THROW(model::config_from_json("{\"eigen_transform\": \"cubic\"}"), dsc::Error);
+  EXPECT_THROW(model::config_from_json("[1, 2"), dsc::Error);
+}
+
+TEST_F(ModelTest, DescriptorIsA256dUnitVector) {
+  ASSERT_GT(graph.num_nodes, 100);
+  const auto d = fast->forward(graph);
+  ASSERT_EQ(d.size(), 256u);
+  EXPECT_NEAR(norm(d), 1.f, 1e-5f);
+  auto m = model::make_method(*net);
+  const auto desc = m.describe(synthetic_scene(7));
+  EXPECT_EQ(desc.rows, 1u);
+  EXPECT_EQ(desc.cols, 256u);
+  EXPECT_EQ(desc.values, d);
+  EXPECT_EQ(desc.key, d);
+  EXPECT_EQ(m.name(), "dsc");
+  EXPECT_TRUE(m.retrieval().key_is_final);
+}
+
+TEST_F(ModelTest, FastPathEqualsTorchPathAndReference) {
+  const auto batch = model::collate(std::vector<model::GraphInput>{graph});
+  torch::NoGradGuard ng;
+  const auto t = net->forward(batch);
+  const auto r = net->forward_reference(batch);
+  expect_near(fast->forward(graph), row(t, 0), 1e-5f);
+  expect_near(row(r, 0), row(t, 0), 1e-5f);
+}
+
+TEST_F(ModelTest, BatchedForwardEqualsSingleForward) {
+  std::vector<model::GraphInput> graphs;
+  for (std::uint64_t seed : {7u, 8u, 9u})
+    graphs.push_back(model::build_graph(dsc::compute_segment_features(synthetic_scene(seed), config.features), config));
+  ASSERT_NE(graphs[0].num_nodes, graphs[1].num_nodes);
+  torch::NoGradGuard ng;
+  const auto batched = net->forward(model::collate(graphs));
+  for (std::size_t i = 0; i < graphs.size(); ++i) {
+    const auto single = net->forward(model::collate(std::vector<model::GraphInput>{graphs[i]}));
+    expect_near(row(batched, static_cast<std::int64_t>(i)), row(single, 0), 1e-5f);
+    expect_near(row(batched, static_cast<std::int64_t>(i)), fast->forward(graphs[i]), 1e-5f);
+  }
+}
+
+TEST_F(ModelTest, GradientsReachEveryParameter) {
+  const auto out = net->forward(model::collate(std::vector<model::GraphInput>{graph}));
+  EXPECT_TRUE(out.requires_grad());
+  (out * torch::arange(256, torch::kFloat32)).sum().backward();
+  for (const auto& p : net->named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+    EXPECT_GT(p.value().grad().abs().sum().item<float>(), 0.f) << p.key();
+  }
+}
+
+TEST_F(ModelTest, InvariantToTheOrderOfNodes) {
+  const auto base = fast->forward(graph);
+  std::vector<int> perm(static_cast<std::size_t>(graph.num_nodes));
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), std::mt19937(3));
+  const auto p = permute(graph, perm);
+  expect_near(fast->forward(p), base, 1e-5f);
+  torch::NoGradGuard ng;
+  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{p})), 0), base, 1e-5f);
+}
+
+TEST_F(ModelTest, UnchangedByEmptySegmentsAndPadding) {
+  const auto base = fast->forward(graph);
+  // Invalid segments with arbitrary contents are not nodes.
+  dsc::SegmentFeatures f = features;
+  int changed = 0;
+  for (std::size_t s = 0; s < f.mask.size(); ++s)
+    if (!f.mask[s]) {
+      f.centroids[3 * s] = 1000.f + static_cast<float>(s);
+      f.eigenvalues[3 * s] = 5.f;
+      f.counts[s] = 2;
+      ++changed;
+    }
+  ASSERT_GT(changed, 0);
+  EXPECT_EQ(fast->forward(model::build_graph(f, config)), base);
+  // Masked padding nodes in a batch.
+  torch::NoGradGuard ng;
+  auto padded = model::collate(std::vector<model::GraphInput>{graph}, graph.num_nodes + 300);
+  padded.euclidean.index_put_({0, torch::indexing::Slice(graph.num_nodes)}, 7.f);
+  expect_near(row(net->forward(padded), 0), base, 1e-5f);
+}
+
+TEST_F(ModelTest, FewAndNoNodes) {
+  dsc::SegmentFeatures f = features;
+  int kept = 0;
+  for (auto& m : f.mask)
+    if (m && ++kept > 3) m = 0;
+  const auto g = model::build_graph(f, config);
+  ASSERT_EQ(g.num_nodes, 3);
+  const auto d = fast->forward(g);
+  EXPECT_NEAR(norm(d), 1.f, 1e-5f);
+  torch::NoGradGuard ng;
+  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{g})), 0), d, 1e-5f);
+  // An empty scan still gives a unit descriptor (the FC bias direction).
+  auto m = model::make_method(*net);
+  const auto e = m.describe(PointCloud{});
+  EXPECT_NEAR(norm(e.values), 1.f, 1e-5f);
+  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{model::GraphInput{0, 16, 16, {}, {}, {}, {}, {}}})), 0),
+              e.values, 1e-5f);
+}
+
+TEST(Method, RandomInitIsDeterministicFromTheSeed) {
+  const PointCloud cloud = synthetic_scene(11);
+  const auto a = DscMethod::random_init(5).describe(cloud);
+  const auto b = DscMethod::random_init(5).describe(cloud);
+  const auto c = DscMethod::random_init(6).describe(cloud);
+  EXPECT_EQ(a.values, b.values);
+  EXPECT_NE(a.values, c.values);
+}
+
+TEST(Method, SimilarityIsMinusL2) {
+  const auto m = DscMethod::random_init(1);
+  const auto a = m.describe(synthetic_scene(1));
+  const auto b = m.describe(synthetic_scene(2));
+  EXPECT_EQ(m.similarity(a, a), 0.0);
+  double s = 0;
+  for (std::size_t i = 0; i < a.values.size(); ++i) s += std::pow(static_cast<double>(a.values[i]) - b.values[i], 2);
+  EXPECT_NEAR(m.similarity(a, b), -std::sqrt(s), 1e-12);
+  EXPECT_LT(m.similarity(a, b), 0.0);
+  dsc::Descriptor shorter = b;
+  shorter.values.resize(10);
+  EXPECT_THROW(m.similarity(a, shorter), dsc::Error);
+}
+
+TEST(Method, DescribeIsThreadSafe) {
+  const auto m = DscMethod::random_init(3);
+  const PointCloud c1 = synthetic_scene(1), c2 = synthetic_scene(2);
+  const auto d1 = m.describe(c1), d2 = m.describe(c2);
+  std::vector<std::vector<float>> r1(20), r2(20);
+  std::thread t1([&] { for (auto& r : r1) r = m.describe(c1).values; });
+  std::thread t2([&] { for (auto& r : r2) r = m.describe(c2).values; });
+  t1.join();
+  t2.join();
+  for (const auto& r : r1) EXPECT_EQ(r, d1.values);
+  for (const auto& r : r2) EXPECT_EQ(r, d2.values);
+}
+
+TEST(ModelFile, SaveLoadGivesBitIdenticalDescriptors) {
+  const auto dir = dsc::test::temp_dir("model_file");
+  NetworkConfig c;
+  c.eigen_transform = dsc::EigenTransform::Ratios;
+  c.k_euclidean = 10;
+  const auto m = DscMethod::random_init(9, c);
+  m.save(dir / "m.dscm");
+  const auto back = DscMethod::load(dir / "m.dscm");
+  EXPECT_EQ(back.config().k_euclidean, 10);
+  EXPECT_EQ(back.config().eigen_transform, dsc::EigenTransform::Ratios);
+  const PointCloud cloud = synthetic_scene(4);
+  EXPECT_EQ(back.describe(cloud).values, m.describe(cloud).values);
+  // The torch side reads the same file and computes the same function.
+  auto net = model::load_network(dir / "m.dscm");
+  EXPECT_EQ(model::serialize_network(*net), dsc::read_file(dir / "m.dscm"));
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename(), "m.dscm");  // no temporary left behind
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ModelFile, BadFilesAreClearErrors) {
+  const auto dir = dsc::test::temp_dir("model_bad");
+  model::DscNet net{NetworkConfig{}};
+  net->reset_parameters(1);
+  const std::string good = model::serialize_network(*net);
+  auto expect_error = [&](const std::string& bytes, const std::string& what) {
+    dsc::write_file_atomic(dir / "bad", bytes);
+    try {
+      DscMethod::load(dir / "bad");
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const dsc::Error& e) {
+      EXPECT_EQ(e.kind(), dsc::Error::Kind::BadInput) << what;
+      EXPECT_NE(std::string(e.what()).find((dir / "bad").string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  expect_error(good.substr(0, good.size() / 2), "truncated");
+  expect_error(good.substr(0, 10), "truncated");
+  expect_error("", "magic");
+  expect_error("PK\x03\x04 not ours", "magic");
+  std::string flipped = good;
+  flipped[good.size() / 2] = static_cast<char>(flipped[good.size() / 2] ^ 0x10);
+  expect_error(flipped, "checksum");
+  std::string version = good;
+  version[8] = 2;
+  expect_error(version, "version 2");
+  expect_error(good + "x", "trailing");
+  // Valid container, weights that do not fit the configuration.
+  auto blob = model::decode_model(good, "x");
+  blob.tensors[0].shape = {blob.tensors[0].shape[1], blob.tensors[0].shape[0]};
+  expect_error(model::encode_model(blob), "wrong shape");
+  blob = model::decode_model(good, "x");
+  blob.config.netvlad_clusters = 8;
+  expect_error(model::encode_model(blob), "shape");
+  blob = model::decode_model(good, "x");
+  blob.tensors.pop_back();
+  expect_error(model::encode_model(blob), "tensors");
+  EXPECT_THROW(DscMethod::load(dir / "missing.dscm"), dsc::Error);
+  std::filesystem::remove_all(dir);
+}
+
+// Golden values: a fixed seed and a fixed scan. A change here means the network function, its
+// initialisation or the feature pipeline changed: update the constants deliberately.
+void expect_golden(const std::vector<float>& d, const float (&first)[8], float sum) {
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(d[static_cast<std::size_t>(i)], first[i], 1e-4f) << "value " << i;
+  EXPECT_NEAR(std::accumulate(d.begin(), d.end(), 0.0f), sum, 1e-4f);
+  std::printf("golden: {");
+  for (int i = 0; i < 8; ++i) std::printf("%.6ff%s", static_cast<double>(d[static_cast<std::size_t>(i)]), i < 7 ? ", " : "");
+  std::printf("}, sum %.6ff\n", static_cast<double>(std::accumulate(d.begin(), d.end(), 0.0f)));
+}
+
+TEST(Golden, SyntheticScene) {
+  const auto d = DscMethod::random_init(2024).describe(synthetic_scene(7)).values;
+  const float first[8] = {-0.092807f, -0.004354f, -0.019381f, -0.009279f, -0.013515f, 0.058841f, -0.112550f, -0.004512f};
+  expect_golden(d, first, -0.491587f);
+}
+
+TEST(Golden, Kitti00Frame0) {
+  DSC_REQUIRE_SHARED_DATA();
+  const auto path = dsc::test::shared_data() / "kitti/sequences/00/velodyne/000000.bin";
+  const std::string bytes = dsc::read_file(path);
+  PointCloud cloud;
+  cloud.points.resize(bytes.size() / 16);
+  std::memcpy(cloud.points.data(), bytes.data(), cloud.points.size() * 16);
+  ASSERT_EQ(cloud.points.size(), 124668u);
+  const auto d = DscMethod::random_init(2024).describe(cloud).values;
+  const float first[8] = {-0.084668f, -0.014533f, -0.028149f, -0.016505f, -0.021460f, 0.057539f, -0.105044f, -0.004618f};
+  expect_golden(d, first, -0.513087f);
+}
+
+}  // namespace
