@@ -219,7 +219,7 @@ PointCloud read_pcd(const fs::path& path) {
     cloud.points.resize(n);
     if (h.record == sizeof(Point) && fi >= 0 && is_float32(h, fx, 0) && is_float32(h, fy, 4) && is_float32(h, fz, 8) &&
         is_float32(h, fi, 12)) {
-      std::memcpy(cloud.points.data(), data, n * sizeof(Point));  // the common x y z intensity float32 layout
+      if (n > 0) std::memcpy(cloud.points.data(), data, n * sizeof(Point));  // the common x y z intensity float32 layout
     } else {
       const Field& X = h.fields[static_cast<std::size_t>(fx)];
       const Field& Y = h.fields[static_cast<std::size_t>(fy)];
