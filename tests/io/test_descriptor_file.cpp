@@ -37,7 +37,9 @@ void expect_same(const dsc::io::DescriptorFile& a, const dsc::io::DescriptorFile
   EXPECT_EQ(a.cols, b.cols);
   EXPECT_EQ(a.frames, b.frames);
   ASSERT_EQ(a.values.size(), b.values.size());
-  if (!a.values.empty()) EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)), 0);  // bit-exact
+  if (!a.values.empty()) {  // bit-exact
+    EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)), 0);
+  }
 }
 
 }  // namespace
