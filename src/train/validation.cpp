@@ -1,0 +1,66 @@
+// Validation on held-out revisits with the evaluation engineer's ground truth and metrics.
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "dsc/error.hpp"
+#include "dsc/train.hpp"
+
+namespace dsc::train {
+
+Trajectory to_trajectory(const SequenceFeatures& seq) {
+  Trajectory t;
+  t.camera_poses.resize(seq.size(), Eigen::Matrix4d::Identity());
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    t.camera_poses[i](0, 3) = seq.positions.at(i).x();
+    t.camera_poses[i](2, 3) = seq.positions.at(i).y();
+  }
+  t.times = seq.times;
+  return t;
+}
+
+ValidationSet make_validation_set(SequenceFeatures seq, const eval::GroundTruthConfig& gt,
+                                  const std::vector<std::uint32_t>& query_frames, int db_stride) {
+  if (db_stride < 1) throw Error("validation: database stride must be at least 1");
+  const Trajectory traj = to_trajectory(seq);
+  const std::set<std::uint32_t> queries(query_frames.begin(), query_frames.end());
+  // Frames the pairs may use: the queries and every db_stride-th frame, plus every frame that is
+  // a positive of a query (so that no positive is lost to the stride).
+  std::set<std::uint32_t> use(queries.begin(), queries.end());
+  for (std::uint32_t i = 0; i < seq.size(); i += static_cast<std::uint32_t>(db_stride)) use.insert(i);
+  for (std::uint32_t q : queries)
+    for (std::uint32_t j = 0; j < q; ++j)
+      if (eval::ground_distance(traj, q, j) < gt.positive_distance_m) use.insert(j);
+  std::vector<std::uint32_t> frames(use.begin(), use.end());
+  eval::GroundTruthConfig all = gt;
+  all.negatives_per_positive = std::numeric_limits<int>::max() / 4;  // keep every negative here
+  std::vector<eval::Pair> pairs = eval::apply_time_rule(eval::generate_pairs(traj, all, frames), traj, gt);
+  ValidationSet v;
+  for (const auto& p : pairs)
+    if (queries.count(p.query)) v.pairs.push_back(p);
+  v.seq = std::move(seq);
+  return v;
+}
+
+eval::PairMetrics validate(const DscMethod& method, const ValidationSet& validation, int threads) {
+  if (validation.pairs.empty()) throw Error("validation: no pairs");
+  const std::vector<std::uint32_t> frames = eval::frames_of(validation.pairs);
+  std::vector<const SegmentFeatures*> ptrs;
+  for (std::uint32_t f : frames) ptrs.push_back(&validation.seq.frames.at(f));
+  const auto desc = describe_features(method, ptrs, threads);
+  std::vector<double> scores;
+  std::vector<int> labels;
+  for (const auto& p : validation.pairs) {
+    const auto a = std::lower_bound(frames.begin(), frames.end(), p.query) - frames.begin();
+    const auto b = std::lower_bound(frames.begin(), frames.end(), p.database) - frames.begin();
+    const auto& x = desc[static_cast<std::size_t>(a)];
+    const auto& y = desc[static_cast<std::size_t>(b)];
+    double d = 0;
+    for (std::size_t c = 0; c < x.size(); ++c) d += (double(x[c]) - y[c]) * (double(x[c]) - y[c]);
+    scores.push_back(-std::sqrt(d));
+    labels.push_back(p.label);
+  }
+  return eval::pair_metrics(scores, labels);
+}
+
+}  // namespace dsc::train
