@@ -9,6 +9,7 @@ add_library(dsc_eval
   plot.cpp
   methods.cpp
   eval.cpp
+  sources.cpp
 )
 target_include_directories(dsc_eval PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${NANOFLANN_INCLUDE_DIR})
 target_link_libraries(dsc_eval PUBLIC dsc_core Threads::Threads PRIVATE faiss PkgConfig::CAIRO nlohmann_json::nlohmann_json)

@@ -74,7 +74,14 @@ void write_pairs(const std::filesystem::path& path, const std::vector<Pair>& pai
 }
 
 std::vector<Pair> generate_pairs(const Trajectory& trajectory, const GroundTruthConfig& config,
-                                 const std::vector<std::uint32_t>& frames_in) {
+                                 const std::vector<std::uint32_t>& frames_in,
+                                 const std::vector<std::size_t>& gap_index) {
+  if (!gap_index.empty() && gap_index.size() != trajectory.size())
+    throw Error("generate_pairs: gap_index has " + std::to_string(gap_index.size()) + " entries for " +
+                std::to_string(trajectory.size()) + " poses", Error::Kind::Internal);
+  auto gap_of = [&](std::uint32_t f) {
+    return static_cast<long long>(gap_index.empty() ? f : gap_index[f]);
+  };
   std::vector<std::uint32_t> frames = frames_in;
   if (frames.empty()) {
     frames.resize(trajectory.size());
@@ -95,7 +102,7 @@ std::vector<Pair> generate_pairs(const Trajectory& trajectory, const GroundTruth
     for (std::size_t b = 0; b < a; ++b) {
       const double dist = (xz[a] - xz[b]).norm();
       if (dist < config.positive_distance_m &&
-          static_cast<long long>(frames[a]) - static_cast<long long>(frames[b]) > config.min_index_gap) {
+          gap_of(frames[a]) - gap_of(frames[b]) > config.min_index_gap) {
         pairs.push_back({frames[a], frames[b], 1});
       } else if (dist > config.negative_distance_m) {
         ++negatives_total;

@@ -65,8 +65,11 @@ void write_pairs(const std::filesystem::path& path, const std::vector<Pair>& pai
 // Knuth's selection sampling over the pairs query > database with distance >
 // negative_distance_m, in row-major order) — all negatives when there are fewer. The time rule
 // is NOT applied here: call apply_time_rule, as for the lists read from disk.
+// gap_index: where frame i of the trajectory is a sparse subset, the original index of frame i
+// (the index gap rule uses it); empty = the frame index itself.
 std::vector<Pair> generate_pairs(const Trajectory& trajectory, const GroundTruthConfig& config,
-                                 const std::vector<std::uint32_t>& frames = {});
+                                 const std::vector<std::uint32_t>& frames = {},
+                                 const std::vector<std::size_t>& gap_index = {});
 
 // Drops pairs by the time rule of `config`. Throws dsc::Error when the rule needs times and the
 // trajectory has none, or when a pair index is out of range.

@@ -1,0 +1,275 @@
+// `dsc eval`: the paper's evaluation (Tables F1_EP, robust, time) on KITTI-layout folders or the
+// simulator along real KITTI trajectories. All logic lives in dsc_eval (include/dsc/eval/*);
+// this file parses options, prints tables and writes OUT/{tables.md, *.csv, scores/, plots/}.
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "cli.hpp"
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+#include "dsc/eval/eval.hpp"
+#include "dsc/eval/methods.hpp"
+#include "dsc/eval/sources.hpp"
+
+namespace {
+
+namespace ev = dsc::eval;
+
+struct EvalArgs {
+  std::vector<std::string> sequences;
+  std::string sim;  // "00,02"
+  std::string sim_root;
+  std::uint64_t sim_seed = 0;
+  std::string sim_sensor = "hdl64e";
+  bool allow_sparse = false;
+  bool concat = false;
+  std::string methods = "sc";
+  std::string model;
+  std::optional<std::uint64_t> random_init;
+  std::string pairs = "neg_100";
+  std::string pairs_root;
+  std::string time_rule = "all";
+  double positive_distance = 3.0, negative_distance = 20.0, min_time_gap = 30.0;
+  int min_index_gap = 50;
+  bool rotate = false, occlude = false, skip_plain = false;
+  std::string side = "both";
+  std::uint64_t seed = 0;
+  std::size_t stride = 1, max_frames = 0;
+  bool recall = false, timing = false;
+  int timing_queries = 10;
+  std::string out = "eval-out";
+  std::string cache;
+  bool no_cache = false, no_plots = false;
+  int threads = 2;
+};
+
+// One progress bar per phase, each finished before the next starts.
+struct Bars {
+  std::unique_ptr<dsc::cli::ProgressBar> bar;
+  ev::ProgressFactory factory() {
+    return [this](const std::string& phase) -> dsc::ProgressFn {
+      if (bar) bar->finish();
+      bar = std::make_unique<dsc::cli::ProgressBar>(phase);
+      return bar->fn();
+    };
+  }
+  void finish() {
+    if (bar) bar->finish();
+    bar.reset();
+  }
+};
+
+std::string protocol_line(const EvalArgs& a, const ev::PerturbConfig* p) {
+  std::ostringstream s;
+  if (a.pairs == "generated") s << "pairs: generated with SSC's rule (seed " << a.seed << ")";
+  else s << "pairs: " << a.pairs << " (SSC lists; missing lists generated with SSC's rule, seed " << a.seed << ")";
+  s << "; positive < " << a.positive_distance << " m and index gap > " << a.min_index_gap << ", negative > "
+    << a.negative_distance << " m; time rule '" << a.time_rule << "': ";
+  if (a.time_rule == "all") s << "every pair <= " << a.min_time_gap << " s apart dropped (positives AND negatives)";
+  else if (a.time_rule == "positives") s << "positives <= " << a.min_time_gap << " s apart dropped, negatives kept";
+  else s << "off";
+  if (a.stride > 1 || a.max_frames) s << "; SUBSAMPLED: stride " << a.stride << ", max frames " << a.max_frames;
+  if (p && p->active())
+    s << "; perturbation " << p->tag() << " on " << a.side << (a.side == "both" ? " frames" : " frame") << " of each pair";
+  return s.str();
+}
+
+int run_eval(const EvalArgs& a) {
+  const auto shared = ev::default_shared_data();
+  std::vector<ev::OpenedSource> sources;
+  for (const auto& dir : a.sequences) sources.push_back(ev::open_kitti(dir, a.allow_sparse));
+  if (!a.sim.empty()) {
+    ev::SimSourceOptions so;
+    so.root = a.sim_root.empty() ? shared / "kitti" / "sequences" : std::filesystem::path(a.sim_root);
+    so.seed = a.sim_seed;
+    so.sensor = a.sim_sensor;
+    std::stringstream ss(a.sim);
+    std::string nn;
+    while (std::getline(ss, nn, ','))
+      if (!nn.empty()) {
+        std::fprintf(stderr, "building the simulated world along %s ...\n", nn.c_str());
+        sources.push_back(ev::open_simulated(nn, so));
+      }
+  }
+  if (sources.empty()) throw dsc::Error("nothing to evaluate: give --sequence DIR and/or --sim NN[,NN...]");
+  if (a.concat && sources.size() > 1) sources = {ev::concat_sources(sources)};
+
+  ev::MethodOptions mo;
+  mo.model = a.model;
+  mo.random_init_seed = a.random_init;
+  std::vector<ev::MethodEntry> methods;
+  for (const auto& name : ev::parse_method_list(a.methods)) {
+    methods.push_back(ev::make_method_entry(name, mo));
+    std::printf("method %-5s %s (cache fingerprint %s)\n", name.c_str(), ev::method_origin(name, mo).c_str(),
+                methods.back().fingerprint.c_str());
+    std::fflush(stdout);
+  }
+
+  ev::PairSpec spec;
+  spec.kind = a.pairs;
+  spec.root = a.pairs_root.empty() ? shared / "kitti" / "ssc_pairs" : std::filesystem::path(a.pairs_root);
+  spec.gt.positive_distance_m = a.positive_distance;
+  spec.gt.negative_distance_m = a.negative_distance;
+  spec.gt.min_index_gap = a.min_index_gap;
+  spec.gt.min_time_gap_s = a.min_time_gap;
+  spec.gt.time_rule = ev::time_rule_from_string(a.time_rule);
+  spec.gt.seed = a.seed;
+  spec.stride = a.stride;
+  spec.max_frames = a.max_frames;
+
+  const std::filesystem::path out = a.out;
+  std::filesystem::create_directories(out / "pairs");
+  std::vector<ev::EvalSequence> seqs;
+  for (const auto& s : sources) {
+    ev::PairSetInfo info;
+    auto pairs = ev::build_pairs(s, spec, &info);
+    std::printf("%s: %zu frames; %s: %zu positives, %zu negatives; time rule dropped %zu positives, %zu negatives "
+                "-> %zu positives, %zu negatives\n",
+                s.label.c_str(), s.source->size(), info.origin.c_str(), info.before.positives, info.before.negatives,
+                info.dropped.positives_dropped, info.dropped.negatives_dropped, info.after.positives,
+                info.after.negatives);
+    std::fflush(stdout);
+    ev::write_pairs(out / "pairs" / (s.label + ".txt"), pairs);
+    seqs.push_back({s.source, s.id, s.label, std::move(pairs)});
+  }
+
+  Bars bars;
+  ev::PairEvalOptions po;
+  po.describe.cache_dir = a.no_cache ? std::filesystem::path() : (a.cache.empty() ? out / "cache" : std::filesystem::path(a.cache));
+  po.describe.threads = a.threads;
+  po.side = ev::perturb_side_from_string(a.side);
+  po.out_dir = out;
+  po.plots = !a.no_plots;
+
+  std::string tables;
+  std::vector<ev::PairEvalResult> results;
+  std::vector<std::string> robust_prefix;
+  if (!a.skip_plain) {
+    results.push_back(ev::run_pair_evaluation(seqs, methods, po, bars.factory()));
+    bars.finish();
+    tables += "### F1max / EP\n\n" + protocol_line(a, nullptr) + "\n\n" + ev::f1_ep_table(results.back()) + "\n";
+  }
+  std::vector<std::size_t> robust;
+  for (int k = 0; k < 2; ++k) {
+    if (!(k == 0 ? a.rotate : a.occlude)) continue;
+    ev::PairEvalOptions pp = po;
+    pp.describe.perturbation.rotate = k == 0;
+    pp.describe.perturbation.occlude = k == 1;
+    pp.describe.perturbation.seed = a.seed;
+    results.push_back(ev::run_pair_evaluation(seqs, methods, pp, bars.factory()));
+    bars.finish();
+    robust.push_back(results.size() - 1);
+    robust_prefix.push_back(k == 0 ? "Rot" : "Occ");
+  }
+  if (!robust.empty()) {
+    std::vector<const ev::PairEvalResult*> rr;
+    for (auto i : robust) rr.push_back(&results[i]);
+    tables += "### Robustness (F1max)\n\n" + protocol_line(a, &rr[0]->perturbation) + "\n\n" +
+              ev::f1_table(rr, robust_prefix) + "\n";
+  }
+  std::vector<const ev::PairEvalResult*> all;
+  for (const auto& r : results) all.push_back(&r);
+  if (!all.empty()) dsc::write_file_atomic(out / "results.csv", ev::pair_results_csv(all));
+
+  if (a.recall || a.timing) {
+    // Every frame of every source (stride/max-frames applied), described once per method.
+    std::vector<std::vector<std::vector<dsc::Descriptor>>> desc(seqs.size());
+    std::vector<dsc::eval::DescribeStats> stats(seqs.size());
+    ev::DescribeOptions dopt = po.describe;
+    for (std::size_t s = 0; s < seqs.size(); ++s) {
+      const auto frames = ev::subsample_frames(seqs[s].source->size(), a.stride, a.max_frames);
+      auto f = bars.factory();
+      desc[s] = ev::describe_frames(*seqs[s].source, seqs[s].id, methods, frames, dopt, f(seqs[s].label + " describe all"),
+                                    &stats[s]);
+      bars.finish();
+    }
+    if (a.recall) {
+      if (a.stride > 1) throw dsc::Error("--recall needs every frame (no --stride): its exclusion window counts frames");
+      std::vector<ev::RecallRow> rows;
+      for (std::size_t m = 0; m < methods.size(); ++m)
+        for (std::size_t s = 0; s < seqs.size(); ++s) {
+          auto d = desc[s][m];
+          d.resize(a.max_frames ? std::min(d.size(), a.max_frames) : d.size());
+          rows.push_back({methods[m].name, seqs[s].label,
+                          ev::evaluate_recall(*methods[m].method, d, seqs[s].source->trajectory(), {}, a.threads)});
+        }
+      tables += "### Top-k recall (R@1 / R@1%)\n\nretrieval: database = frames more than 50 before the query, true "
+                "match within 5 m, k(1%) = round(1% of the sequence's frames); keys searched exactly, re-ranked by "
+                "similarity where the key is not final\n\n" +
+                ev::recall_table(rows) + "\n";
+      dsc::write_file_atomic(out / "recall.csv", ev::recall_csv(rows));
+    }
+    if (a.timing) {
+      std::vector<ev::TimingResult> rows;
+      for (std::size_t m = 0; m < methods.size(); ++m) {
+        std::vector<const dsc::Descriptor*> db;
+        double ms = 0;
+        std::size_t computed = 0;
+        for (std::size_t s = 0; s < seqs.size(); ++s) {
+          for (const auto& d : desc[s][m])
+            if (!d.empty()) db.push_back(&d);
+          ms += stats[s].methods[m].describe_seconds * 1e3;
+          computed += stats[s].methods[m].computed;
+        }
+        ev::TimingConfig tc;
+        tc.queries = a.timing_queries;
+        tc.seed = a.seed;
+        rows.push_back(ev::time_retrieval(*methods[m].method, db, tc));
+        rows.back().describe_ms = computed ? ms / static_cast<double>(computed) : 0.0;
+      }
+      tables += "### Retrieval time (" + std::to_string(rows.empty() ? 0 : rows[0].database) + " frames, " +
+                std::to_string(a.timing_queries) + " random top-1 queries, " + std::to_string(a.threads) +
+                " describe threads; describe ms/frame is '-' when every descriptor came from the cache)\n\n" +
+                ev::timing_table(rows) + "\n";
+      dsc::write_file_atomic(out / "timing.csv", ev::timing_csv(rows));
+    }
+  }
+  std::printf("\n%s", tables.c_str());
+  dsc::write_file_atomic(out / "tables.md", tables);
+  std::printf("wrote %s/{tables.md,results.csv,pairs/,scores/%s}\n", out.string().c_str(), a.no_plots ? "" : ",plots/");
+  return 0;
+}
+
+}  // namespace
+
+DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k recall, retrieval time",
+            [](CLI::App& sub) {
+              auto a = std::make_shared<EvalArgs>();
+              sub.add_option("--sequence", a->sequences, "KITTI-layout folder (real or simulated scans); repeatable");
+              sub.add_option("--sim", a->sim, "simulate along these real KITTI trajectories, e.g. 00,02,05,06,07,08");
+              sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+              sub.add_option("--sim-seed", a->sim_seed, "world + sensor seed of the simulator");
+              sub.add_option("--sim-sensor", a->sim_sensor, "sensor preset: hdl64e, vlp16, os1-64");
+              sub.add_flag("--allow-sparse", a->allow_sparse, "accept folders holding only some of the scans");
+              sub.add_flag("--concat", a->concat,
+                           "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
+              sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all")->capture_default_str();
+              sub.add_option("--model", a->model, "DSC model file (default models/dsc-default.pt)");
+              sub.add_option("--random-init", a->random_init, "DSC with random weights from SEED (untrained)");
+              sub.add_option("--pairs", a->pairs, "neg_K (SSC list, generated where missing) or generated")->capture_default_str();
+              sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: shared data)");
+              sub.add_option("--negatives-seed,--seed", a->seed, "seed of generated negatives, perturbations, timing queries");
+              sub.add_option("--time-rule", a->time_rule, "all | positives | none: which pairs <= --min-time-gap apart are dropped")
+                  ->capture_default_str();
+              sub.add_option("--min-time-gap", a->min_time_gap, "seconds")->capture_default_str();
+              sub.add_option("--positive-distance", a->positive_distance, "metres")->capture_default_str();
+              sub.add_option("--negative-distance", a->negative_distance, "metres")->capture_default_str();
+              sub.add_option("--min-index-gap", a->min_index_gap, "frames (positives of generated pairs)")->capture_default_str();
+              sub.add_flag("--rotate", a->rotate, "also evaluate with random yaw per frame (robust table)");
+              sub.add_flag("--occlude", a->occlude, "also evaluate with a random 30-degree sector removed per frame");
+              sub.add_option("--perturb-side", a->side, "both (SSC) | query: which frames of a pair are perturbed")
+                  ->capture_default_str();
+              sub.add_flag("--skip-plain", a->skip_plain, "only the perturbed runs");
+              sub.add_option("--stride", a->stride, "quick runs: use only frames i % N == 0")->capture_default_str();
+              sub.add_option("--max-frames", a->max_frames, "quick runs: use only the first N frames");
+              sub.add_flag("--recall", a->recall, "also top-k recall (R@1, R@1%) over every frame");
+              sub.add_flag("--timing", a->timing, "also the retrieval-time table over every frame of all sources");
+              sub.add_option("--timing-queries", a->timing_queries, "random queries of the timing table")->capture_default_str();
+              sub.add_option("--out", a->out, "output folder")->capture_default_str();
+              sub.add_option("--cache", a->cache, "descriptor cache folder (default OUT/cache)");
+              sub.add_flag("--no-cache", a->no_cache, "describe everything again, store nothing");
+              sub.add_flag("--no-plots", a->no_plots, "skip the PNG plots");
+              sub.add_option("--threads", a->threads, "worker threads")->capture_default_str();
+              return [a] { return run_eval(*a); };
+            });
