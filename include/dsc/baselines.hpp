@@ -195,6 +195,7 @@ class LidarIris : public Method {
 
  private:
   LidarIrisConfig config_;
+  std::vector<double> filters_;  // Log-Gabor transfer functions, num_scales x num_angular
 };
 
 // The baselines by name ("sc", "isc", "m2dp", "iris") with default configurations; throws

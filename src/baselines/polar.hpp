@@ -84,23 +84,25 @@ class PolarGrid {
     constexpr float kEdge = 1e-3f;
     constexpr int kOut = -1, kNearEdge = -2;
     int code[kBlock];
+    const float limit_r = static_cast<float>(rings_ + 1), limit_s = static_cast<float>(sectors_);
     const Point* pts = cloud.points.data();
     const std::size_t n = cloud.points.size();
     for (std::size_t base = 0; base < n; base += kBlock) {
       const int m = static_cast<int>(std::min<std::size_t>(kBlock, n - base));
       const Point* p = pts + base;
-      for (int i = 0; i < m; ++i) {
+      for (int i = 0; i < m; ++i) {  // branch-free: vectorised
         const float x = p[i].x, y = p[i].y;
         const float r = std::sqrt(x * x + y * y);
-        const float tr = r * ring_scale_;
-        const float ts = fast_azimuth(x, y) * sector_scale_;
-        const float fr = tr - static_cast<float>(static_cast<int>(tr));
-        const float fs = ts - static_cast<float>(static_cast<int>(ts));
-        const bool near = fr < kEdge || fr > 1.f - kEdge || fs < kEdge || fs > 1.f - kEdge;
-        const int ring = clampi(ceil_pos(tr), 1, rings_);
-        const int sector = clampi(ceil_pos(ts), 1, sectors_);
+        const float tr = std::min(r * ring_scale_, limit_r);  // keeps the int casts defined
+        const float ts = std::min(fast_azimuth(x, y) * sector_scale_, limit_s);
+        const int ir = static_cast<int>(tr), is = static_cast<int>(ts);
+        const float fr = tr - static_cast<float>(ir), fs = ts - static_cast<float>(is);
+        const int near = (fr < kEdge) | (fr > 1.f - kEdge) | (fs < kEdge) | (fs > 1.f - kEdge);
+        // Not near an edge: ceil(t) = trunc(t) + 1 and t > 0, so only the upper clamp remains.
+        const int ring = std::min(ir + 1, rings_), sector = std::min(is + 1, sectors_);
         const int bin = (ring - 1) * sectors_ + (sector - 1);
-        code[i] = near ? kNearEdge : (r <= max_radius_f_ ? bin : kOut);  // NaN: out
+        const int inside = r <= max_radius_f_;  // NaN: out
+        code[i] = near ? kNearEdge : (inside ? bin : kOut);
       }
       for (int i = 0; i < m; ++i) {
         int bin = code[i];
@@ -143,13 +145,5 @@ inline void check_shape(const Descriptor& d, const char* method, std::uint32_t r
 }
 
 inline int popcount64(std::uint64_t v) { return __builtin_popcountll(v); }
-
-// Bits kept 16 to a float (exact integers 0..65535, safe through any float serialisation).
-inline std::vector<std::uint64_t> unpack16(const float* src, std::size_t n16) {
-  std::vector<std::uint64_t> out((n16 + 3) / 4, 0);
-  for (std::size_t i = 0; i < n16; ++i)
-    out[i / 4] |= static_cast<std::uint64_t>(static_cast<std::uint32_t>(src[i])) << (16 * (i % 4));
-  return out;
-}
 
 }  // namespace dsc::baselines_detail

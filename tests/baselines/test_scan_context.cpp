@@ -1,8 +1,6 @@
 // Scan Context: the reference's distances and shifts on real KITTI scans, invariances, edge cases.
 #include <gtest/gtest.h>
 
-#include <random>
-
 #include "dsc/baselines.hpp"
 #include "dsc/error.hpp"
 #include "polar.hpp"
@@ -14,21 +12,7 @@ namespace {
 using test::kitti_scan;
 using test::rotated_z;
 
-// A cloud with one point at the centre of a random subset of bins, random heights: rotations by
-// whole sectors keep every point far from a bin edge, so images are exactly column-permuted.
-PointCloud bin_centre_cloud(unsigned seed, int rings = 20, int sectors = 60, double max_r = 80.0) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> z(-2.5, 3.0);
-  std::bernoulli_distribution keep(0.6);
-  PointCloud c;
-  for (int r = 0; r < rings; ++r)
-    for (int s = 0; s < sectors; ++s) {
-      if (!keep(rng)) continue;
-      const double range = (r + 0.5) * max_r / rings, az = (s + 0.5) * 2 * M_PI / sectors;
-      c.points.push_back({float(range * std::cos(az)), float(range * std::sin(az)), float(z(rng)), 0.f});
-    }
-  return c;
-}
+using test::bin_centre_cloud;
 
 TEST(ScanContext, FastAzimuthIsAccurate) {
   double worst = 0.0;

@@ -1,0 +1,68 @@
+// Time per scan of each baseline's describe() on KITTI 00 frame 0 (124 668 points) and of one
+// similarity() between frames 0 and 94 of KITTI 00 (a negative pair: every shift search runs in
+// full). Run single-threaded: build-*/bench/bench_baselines [--benchmark_filter=sc]
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "dsc/baselines.hpp"
+#include "dsc/io.hpp"
+#include "../src/baselines/polar.hpp"  // internal: the reference arithmetic, for comparison
+
+namespace {
+
+const dsc::PointCloud& scan(int frame) {
+  static std::map<int, dsc::PointCloud> cache;
+  auto it = cache.find(frame);
+  if (it == cache.end()) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.bin", frame);
+    const std::filesystem::path p = std::filesystem::path(DSC_SHARED_DATA) / "kitti/sequences/00/velodyne" / name;
+    it = cache.emplace(frame, dsc::io::read_kitti_bin(p)).first;
+  }
+  return it->second;
+}
+
+void describe(benchmark::State& state, const char* method) {
+  const auto m = dsc::make_baseline(method);
+  const auto& cloud = scan(0);
+  for (auto _ : state) benchmark::DoNotOptimize(m->describe(cloud));
+  state.counters["points"] = double(cloud.size());
+}
+
+// Scan Context's image made the reference's way (per point: sqrt, atan in the quadrant rules,
+// ceil in double), as a yardstick for describe/sc on the same machine and load.
+void sc_reference_arithmetic(benchmark::State& state) {
+  const auto& cloud = scan(0);
+  const dsc::baselines_detail::PolarGrid grid(20, 60, 80.0);
+  for (auto _ : state) {
+    std::vector<float> image(1200, -1000.f);
+    for (const auto& p : cloud.points) {
+      const int bin = grid.exact_bin(p.x, p.y);
+      if (bin >= 0 && image[bin] < p.z + 2.f) image[bin] = p.z + 2.f;
+    }
+    benchmark::DoNotOptimize(image.data());
+  }
+}
+
+void similarity(benchmark::State& state, const char* method) {
+  const auto m = dsc::make_baseline(method);
+  const dsc::Descriptor a = m->describe(scan(0)), b = m->describe(scan(94));
+  for (auto _ : state) benchmark::DoNotOptimize(m->similarity(a, b));
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(describe, sc, "sc")->Unit(benchmark::kMillisecond);
+BENCHMARK(sc_reference_arithmetic)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(describe, isc, "isc")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(describe, m2dp, "m2dp")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(describe, iris, "iris")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(similarity, sc, "sc")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(similarity, isc, "isc")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(similarity, m2dp, "m2dp")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(similarity, iris, "iris")->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();
