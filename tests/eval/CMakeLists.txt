@@ -12,3 +12,8 @@ dsc_add_test(test_eval SOURCES
 if(TARGET dsc_io)
   target_compile_definitions(test_eval PRIVATE DSC_HAVE_IO=1)
 endif()
+
+# The evaluation with the real methods (needs the baselines; the DSC model where built).
+if(DSC_EVAL_METHODS AND TARGET dsc_baselines AND TARGET dsc_io)
+  dsc_add_test(test_eval_methods SOURCES test_eval_methods.cpp LIBS dsc_eval)
+endif()
