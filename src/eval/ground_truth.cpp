@@ -10,6 +10,7 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "random.hpp"
+#include "text_lines.hpp"
 
 namespace dsc::eval {
 
@@ -40,25 +41,16 @@ double ground_distance(const Trajectory& trajectory, std::size_t i, std::size_t 
 }
 
 std::vector<Pair> read_pairs(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw file_error(path.string(), "cannot open pair list");
   std::vector<Pair> pairs;
-  std::string line;
-  std::size_t line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream ls(line);
+  detail::for_each_line(path, "pair list", "'query database label' (label 0 or 1)", [&](std::istringstream& ls) {
     long long q = -1, d = -1, label = -1;
     std::string extra;
-    if (!(ls >> q >> d >> label) || (ls >> extra) || q < 0 || d < 0 ||
-        q > 0xffffffffLL || d > 0xffffffffLL || (label != 0 && label != 1)) {
-      throw file_error(path.string(), "line " + std::to_string(line_no) +
-                                          ": expected 'query database label' (label 0 or 1), got '" +
-                                          line + "'");
-    }
+    if (!(ls >> q >> d >> label) || (ls >> extra) || q < 0 || d < 0 || q > 0xffffffffLL || d > 0xffffffffLL ||
+        (label != 0 && label != 1))
+      return false;
     pairs.push_back({static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(d), static_cast<int>(label)});
-  }
+    return true;
+  });
   return pairs;
 }
 

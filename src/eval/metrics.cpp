@@ -9,6 +9,7 @@
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
+#include "text_lines.hpp"
 
 namespace dsc::eval {
 
@@ -110,30 +111,19 @@ void write_score_label(const std::filesystem::path& path, const std::vector<doub
 }
 
 void read_score_label(const std::filesystem::path& path, std::vector<double>& scores, std::vector<int>& labels) {
-  std::ifstream in(path);
-  if (!in) throw file_error(path.string(), "cannot open score file");
   scores.clear();
   labels.clear();
-  std::string line;
-  std::size_t line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream ls(line);
-    std::string s;
+  detail::for_each_line(path, "score file", "'score label'", [&](std::istringstream& ls) {
+    std::string s, extra;
     long long label = -1;
-    std::string extra;
-    bool ok = static_cast<bool>(ls >> s >> label) && !(ls >> extra) && (label == 0 || label == 1);
-    double v = 0.0;
-    if (ok) {
-      char* end = nullptr;
-      v = std::strtod(s.c_str(), &end);  // accepts nan, inf, -inf
-      ok = end && *end == '\0';
-    }
-    if (!ok) throw file_error(path.string(), "line " + std::to_string(line_no) + ": expected 'score label', got '" + line + "'");
+    if (!(ls >> s >> label) || (ls >> extra) || (label != 0 && label != 1)) return false;
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);  // accepts nan, inf, -inf
+    if (!end || *end != '\0') return false;
     scores.push_back(v);
     labels.push_back(static_cast<int>(label));
-  }
+    return true;
+  });
 }
 
 }  // namespace dsc::eval
