@@ -28,7 +28,8 @@ Descriptor IntensityScanContext::describe(const PointCloud& cloud) const {
   std::vector<float> image(n, 0.f);
   std::vector<float> occupied(n, 0.f);
   grid.for_each(cloud, [&](int bin, const Point& p) {
-    if (occupied[bin] == 0.f || image[bin] < p.intensity) image[bin] = p.intensity;
+    const float v = std::isfinite(p.intensity) ? p.intensity : 0.f;
+    if (occupied[bin] == 0.f || image[bin] < v) image[bin] = v;
     occupied[bin] = 1.f;
   });
   Descriptor d;

@@ -73,7 +73,7 @@ std::vector<std::uint8_t> LidarIris::code_image(const PointCloud& cloud) const {
     const int row = std::min(static_cast<int>(r * radial_scale), R - 1);
     const int col = std::min(static_cast<int>(fast_azimuth(p.x, p.y) * angular_scale), A - 1);
     const float zl = (p.z - z0) * inv_h;
-    const int layer = zl <= 0.f ? 0 : std::min(static_cast<int>(zl), L - 1);
+    const int layer = zl > 0.f ? static_cast<int>(std::min(zl, float(L - 1))) : 0;  // NaN: 0
     image[static_cast<std::size_t>(row) * A + col] |= static_cast<std::uint8_t>(1u << layer);
   }
   return image;

@@ -27,7 +27,7 @@ struct Aligned {
 };
 
 Aligned pca_align(const PointCloud& cloud, bool disambiguate) {
-  const std::size_t n = cloud.size();
+  const std::size_t n = cloud.size();  // finite points only (finite_points)
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& p : cloud.points) mean += Eigen::Vector3d(p.x, p.y, p.z);
   mean /= double(n);
@@ -61,6 +61,14 @@ Aligned pca_align(const PointCloud& cloud, bool disambiguate) {
     out.y[i] = static_cast<float>(d.dot(e2));
     out.z[i] = static_cast<float>(d.dot(e3));
   }
+  return out;
+}
+
+PointCloud finite_points(const PointCloud& cloud) {
+  PointCloud out;
+  out.points.reserve(cloud.size());
+  for (const auto& p : cloud.points)
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) out.points.push_back(p);
   return out;
 }
 
@@ -121,12 +129,13 @@ Descriptor M2dp::describe(const PointCloud& cloud) const {
   d.rows = 1;
   d.cols = static_cast<std::uint32_t>(planes + bins);
   d.values.assign(d.cols, 0.f);
-  if (cloud.empty()) {
+  const PointCloud finite = finite_points(cloud);
+  if (finite.empty()) {
     d.key = d.values;
     return d;
   }
 
-  const Aligned pts = pca_align(cloud, config_.disambiguate_pca_signs);
+  const Aligned pts = pca_align(finite, config_.disambiguate_pca_signs);
   const std::size_t n = pts.x.size();
   float rho2_max = 0.f;
   for (std::size_t i = 0; i < n; ++i)

@@ -68,10 +68,8 @@ std::pair<double, int> ScanContext::distance(const Descriptor& a, const Descript
     double best = std::numeric_limits<double>::infinity();
     for (int s = 0; s < S; ++s) {
       double sum = 0.0;
-      for (int j = 0; j < S; ++j) {
-        const double diff = double(ka[j]) - double(kb[wrap(j - s, S)]);
-        sum += diff * diff;
-      }
+      for (int j = 0; j < s; ++j) sum += (double(ka[j]) - kb[j - s + S]) * (double(ka[j]) - kb[j - s + S]);
+      for (int j = s; j < S; ++j) sum += (double(ka[j]) - kb[j - s]) * (double(ka[j]) - kb[j - s]);
       if (sum < best) {
         best = sum;
         s0 = s;

@@ -19,6 +19,8 @@ TEST(LidarIris, CodeImageBits) {
   c.points.push_back({0.f, 20.2f, 9.f, 0.f});     // row 20, col 90, above the top: layer 7
   c.points.push_back({-5.5f, 0.01f, -7.f, 0.f});  // row 5, col 179, below: layer 0
   c.points.push_back({80.f, 0.f, 0.f, 0.f});      // at max_radius: dropped
+  c.points.push_back({std::nanf(""), 0.f, 0.f, 0.f});  // non-finite: dropped
+  c.points.push_back({10.5f, 0.f, std::nanf(""), 0.f});  // NaN height: layer 0 of (10, 0)
   const auto img = iris.code_image(c);
   ASSERT_EQ(img.size(), 80u * 360u);
   EXPECT_EQ(img[10 * 360 + 0], 0b1001);

@@ -75,6 +75,7 @@ TEST(M2dp, DegenerateClouds) {
   for (float v : e.values) EXPECT_EQ(v, 0.f);
   PointCloud one;
   one.points.push_back({1.f, 2.f, 3.f, 0.f});
+  one.points.push_back({std::nanf(""), 2.f, 3.f, 0.f});  // non-finite points are ignored
   const Descriptor d1 = m.describe(one);
   for (float v : d1.values) EXPECT_TRUE(std::isfinite(v));
   EXPECT_NEAR(norm(d1.values, 0, 192), std::sqrt(2.0), 1e-5);

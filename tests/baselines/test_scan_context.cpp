@@ -1,6 +1,8 @@
 // Scan Context: the reference's distances and shifts on real KITTI scans, invariances, edge cases.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "dsc/baselines.hpp"
 #include "dsc/error.hpp"
 #include "polar.hpp"
@@ -151,6 +153,9 @@ TEST(ScanContext, DescriptorLayoutAndBinRules) {
   c.points.push_back({-10.f, 0.f, -3.f, 0.f});   // range 10 -> ring 2; 180 deg -> sector 29; z + 2 = -1
   c.points.push_back({0.f, -80.f, 1.f, 0.f});    // range 80 kept in the last ring; 270 deg -> sector 44
   c.points.push_back({80.1f, 0.f, 1.f, 0.f});    // beyond max radius: dropped
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  c.points.push_back({nan, 1.f, 1.f, 0.f});      // non-finite: dropped
+  c.points.push_back({5.f, 5.f, nan, 0.f});      // NaN height: never the max
   const Descriptor d = sc.describe(c);
   ASSERT_EQ(d.rows, 20u);
   ASSERT_EQ(d.cols, 60u);
