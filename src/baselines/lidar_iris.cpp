@@ -257,17 +257,7 @@ std::pair<double, int> LidarIris::distance(const Descriptor& a, const Descriptor
     shifts.erase(std::unique(shifts.begin(), shifts.end()), shifts.end());
   }
 
-  double best = std::numeric_limits<double>::infinity();
-  int best_shift = 0;
-  for (int s : shifts) {
-    const double h = hamming(ba, bb, A, s);
-    if (!std::isnan(h) && h < best) {
-      best = h;
-      best_shift = s;
-    }
-  }
-  if (best == std::numeric_limits<double>::infinity()) return {1.0, 0};
-  return {best, best_shift};
+  return best_shift(shifts, [&](int s) { return hamming(ba, bb, A, s); });
 }
 
 double LidarIris::similarity(const Descriptor& a, const Descriptor& b) const {

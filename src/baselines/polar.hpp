@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dsc/error.hpp"
@@ -127,6 +128,23 @@ inline double shift_to_yaw(int shift, int n) {
 }
 
 inline int wrap(int i, int n) { return ((i % n) + n) % n; }
+
+// The smallest dist(s) over `shifts`, tried in order (ties keep the earlier), and its shift.
+// dist returns NaN where a shift has no evidence; {1.0, 0} where no shift has any.
+template <class F>
+std::pair<double, int> best_shift(const std::vector<int>& shifts, F&& dist) {
+  double best = std::numeric_limits<double>::infinity();
+  int arg = 0;
+  for (int s : shifts) {
+    const double d = dist(s);
+    if (d < best) {  // false for NaN
+      best = d;
+      arg = s;
+    }
+  }
+  if (best == std::numeric_limits<double>::infinity()) return {1.0, 0};
+  return {best, arg};
+}
 
 // Throws unless d has the shape `method` makes.
 inline void check_shape(const Descriptor& d, const char* method, std::uint32_t rows,

@@ -82,18 +82,9 @@ std::pair<double, int> ScanContext::distance(const Descriptor& a, const Descript
 
   const auto na = column_sq_norms(a.values.data(), R, S);
   const auto nb = column_sq_norms(b.values.data(), R, S);
-  double best = std::numeric_limits<double>::infinity();
-  int best_shift = 0;
-  for (int s : shifts) {
-    const double sim = mean_column_cosine(a.values.data(), na.data(), b.values.data(), nb.data(), R, S, s);
-    if (std::isnan(sim)) continue;
-    if (1.0 - sim < best) {
-      best = 1.0 - sim;
-      best_shift = s;
-    }
-  }
-  if (best == std::numeric_limits<double>::infinity()) return {1.0, 0};
-  return {best, best_shift};
+  return best_shift(shifts, [&](int s) {
+    return 1.0 - mean_column_cosine(a.values.data(), na.data(), b.values.data(), nb.data(), R, S, s);
+  });
 }
 
 double ScanContext::similarity(const Descriptor& a, const Descriptor& b) const {
