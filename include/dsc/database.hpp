@@ -85,6 +85,10 @@ class Database {
   std::size_t add(const std::vector<float>& key, FrameId frame, double time,
                   const std::optional<Eigen::Matrix4d>& pose = std::nullopt,
                   std::vector<float> payload = {});
+  // The same from dim() floats at `key`.
+  std::size_t add(const float* key, FrameId frame, double time,
+                  const std::optional<Eigen::Matrix4d>& pose = std::nullopt,
+                  std::vector<float> payload = {});
 
   // Exact k nearest stored keys by L2, ascending distance (ties: lower index first), among the
   // entries whose timestamp is <= t_query - exclude_seconds. Defaults: every entry. Returns
@@ -110,6 +114,9 @@ class Database {
 
   // Counters of the calling thread's last query().
   static QueryStats query_stats() noexcept;
+
+  // Bytes allocated for entries (whole chunks, payloads included).
+  std::size_t memory_bytes() const;
 
   // The kernel queries use ("avx512-vnni", "avx2", "portable").
   std::string kernel_name() const;

@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <new>
 #include <mutex>
 #include <queue>
 #include <utility>
@@ -12,6 +14,10 @@
 #include "dsc/error.hpp"
 #include "kernels.hpp"
 #include "storage.hpp"
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace dsc {
 
@@ -47,31 +53,64 @@ struct Quantised {
   std::int32_t sum = 0;
 };
 
-Quantised quantise(const float* x, std::size_t dim, std::int8_t* codes) {
+// Round to nearest (ties to even) for |v| < 2^22 in plain float arithmetic: no libm call, and
+// the loop below vectorises (without -ffast-math the compiler may not fold it away).
+inline float round_nearest(float v) {
+  constexpr float kShift = 12582912.0f;  // 1.5 * 2^23
+  return (v + kShift) - kShift;
+}
+
+// Float arithmetic, 8 lanes of accumulators (the loops vectorise; cloned per instruction set).
+// The error bound stays rigorous: with u = 2^-24, each float difference x - s*c is off by at most
+// u*amax + u*|diff| <= 2u*amax, i.e. by sqrt(dim)*2u*amax in L2, and the float sum of squares by
+// at most dim*u relative (the sqrt halves it; we keep the whole).
+__attribute__((target_clones("avx512f", "avx2", "default"))) Quantised quantise(
+    const float* x, std::size_t dim, std::int8_t* codes) {
+  float m[8] = {};
+  std::size_t j = 0;
+  for (; j + 8 <= dim; j += 8) {
+    for (std::size_t t = 0; t < 8; ++t) m[t] = std::max(m[t], std::fabs(x[j + t]));
+  }
+  for (; j < dim; ++j) m[0] = std::max(m[0], std::fabs(x[j]));
   float amax = 0.0f;
-  for (std::size_t j = 0; j < dim; ++j) amax = std::max(amax, std::fabs(x[j]));
+  for (float v : m) amax = std::max(amax, v);
   Quantised qz;
   if (amax == 0.0f) {
     std::fill(codes, codes + dim, std::int8_t{0});
     qz.scale = 1.0f;
     return qz;
   }
-  qz.scale = amax / 127.0f;
+  const float s = amax / 127.0f;
   const float inv = 127.0f / amax;
-  double e2 = 0.0, c2 = 0.0;
-  std::int32_t sum = 0;
-  for (std::size_t j = 0; j < dim; ++j) {
-    float c = std::nearbyint(x[j] * inv);
-    c = std::min(127.0f, std::max(-127.0f, c));
-    codes[j] = static_cast<std::int8_t>(c);
-    sum += codes[j];
-    const double diff = static_cast<double>(x[j]) - static_cast<double>(qz.scale) * c;
-    e2 += diff * diff;
-    c2 += static_cast<double>(c) * c;
+  float e2[8] = {};
+  std::int32_t c2[8] = {}, sum[8] = {};
+  auto step = [&](std::size_t i, std::size_t t) {
+    const float c = std::min(127.0f, std::max(-127.0f, round_nearest(x[i] * inv)));
+    const auto ci = static_cast<std::int32_t>(c);
+    codes[i] = static_cast<std::int8_t>(ci);
+    sum[t] += ci;
+    c2[t] += ci * ci;
+    const float diff = x[i] - s * c;
+    e2[t] += diff * diff;
+  };
+  for (j = 0; j + 8 <= dim; j += 8) {
+    for (std::size_t t = 0; t < 8; ++t) step(j + t, t);
   }
-  qz.err = float_up(std::sqrt(e2) * kErrInflate);
-  qz.norm2 = static_cast<float>(static_cast<double>(qz.scale) * qz.scale * c2);
-  qz.sum = sum;
+  for (; j < dim; ++j) step(j, 0);
+  double e2s = 0.0;
+  std::int64_t c2s = 0;
+  std::int32_t sums = 0;
+  for (std::size_t t = 0; t < 8; ++t) {
+    e2s += e2[t];
+    c2s += c2[t];
+    sums += sum[t];
+  }
+  qz.scale = s;
+  const double bound = std::sqrt(e2s) * (1.0 + static_cast<double>(dim) * 0x1p-24) +
+                       std::sqrt(static_cast<double>(dim)) * 2.0 * 0x1p-24 * amax;
+  qz.err = float_up(bound * kErrInflate);
+  qz.norm2 = static_cast<float>(static_cast<double>(s) * s * static_cast<double>(c2s));
+  qz.sum = sums;
   return qz;
 }
 
@@ -93,6 +132,17 @@ index_detail::DotKernel pick_kernel(DatabaseConfig::Kernel k, std::string& name)
   return index_detail::dot_portable;
 }
 
+// d2m[j] = the float estimate of |q^ - x^|^2 minus its slack (a lower estimate), for `rows` rows
+// from their dot products. Cloned for AVX-512 / AVX2 / baseline and picked at load time.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void bound_estimates(
+    const std::int32_t* dots, const float* scale, const float* norm2, float A, float B,
+    std::size_t rows, float* d2m) {
+  for (std::size_t j = 0; j < rows; ++j) {
+    const float mag = A + norm2[j];
+    d2m[j] = mag * (1.0f - kSlack) - B * scale[j] * static_cast<float>(dots[j]);
+  }
+}
+
 struct Candidate {
   float lb;
   std::size_t index;
@@ -102,6 +152,28 @@ struct Candidate {
 using Scored = std::pair<double, std::size_t>;
 
 }  // namespace
+
+namespace index_detail {
+
+void* alloc_big(std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  if (bytes < kHuge) {
+    void* p = std::malloc(std::max<std::size_t>(bytes, 1));
+    if (!p) throw std::bad_alloc();
+    return p;
+  }
+  const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = std::aligned_alloc(kHuge, rounded);
+  if (!p) throw std::bad_alloc();
+#ifdef __linux__
+  ::madvise(p, rounded, MADV_HUGEPAGE);  // advice only: failure is harmless
+#endif
+  return p;
+}
+
+void FreeBig::operator()(void* p) const noexcept { std::free(p); }
+
+}  // namespace index_detail
 
 double l2_squared(const float* a, const float* b, std::size_t dim) noexcept {
   double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
@@ -168,27 +240,34 @@ struct Database::Impl {
       dirs.push_back(std::move(next));
     }
     Chunk& ch = *chunks[c];
-    std::copy(key, key + dim, ch.keys.begin() + static_cast<std::ptrdiff_t>(r * dim));
+    std::copy(key, key + dim, ch.keys + r * dim);
     std::int8_t codes[4096];
     std::vector<std::int8_t> big;
     std::int8_t* cp = codes;
-    if (dim > sizeof codes) {
-      big.resize(dim);
+    if (groups * kGroupDims > sizeof codes) {
+      big.resize(groups * kGroupDims);
       cp = big.data();
     }
     const Quantised qz = quantise(key, dim, cp);
-    std::int8_t* blk = ch.codes.data() + (r / kBlockRows) * groups * kGroupBytes;
+    std::int8_t* blk = ch.codes + (r / kBlockRows) * groups * kGroupBytes;
     const std::size_t lane = r % kBlockRows;
-    for (std::size_t j = 0; j < dim; ++j) {
-      blk[(j / kGroupDims) * kGroupBytes + lane * kGroupDims + j % kGroupDims] = cp[j];
+    std::fill(cp + dim, cp + groups * kGroupDims, std::int8_t{0});  // padding dims
+    for (std::size_t g = 0; g < groups; ++g) {  // 4 dims at a time
+      std::memcpy(blk + g * kGroupBytes + lane * kGroupDims, cp + g * kGroupDims, kGroupDims);
     }
     ch.scale[r] = qz.scale;
     ch.err[r] = qz.err;
+    ch.block_err[r / kBlockRows] = lane == 0 ? qz.err : std::max(ch.block_err[r / kBlockRows], qz.err);
     ch.norm2[r] = qz.norm2;
     ch.codesum[r] = 128 * qz.sum;
     ch.time[r] = time;
     ch.frame[r] = frame;
-    ch.pose[r] = pose;
+    ch.has_pose[r] = pose.has_value();
+    if (pose) {
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 4; ++b) ch.pose[r * 12 + std::size_t(a * 4 + b)] = (*pose)(a, b);
+      }
+    }
     ch.payload[r] = std::move(payload);
     if (time < last_time && first_unsorted.load(std::memory_order_relaxed) == std::numeric_limits<std::size_t>::max()) {
       first_unsorted.store(i, std::memory_order_relaxed);
@@ -256,14 +335,17 @@ struct Database::Impl {
       const Chunk& ch = chunk_of(d, i);
       const std::size_t r = i % chunk_rows;
       if (!(ch.time[r] <= tlim)) continue;
-      const double dist = std::sqrt(l2_squared(key, ch.keys.data() + r * dim, dim));
+      const double dist = std::sqrt(l2_squared(key, ch.keys + r * dim, dim));
       offer(static_cast<float>(dist) * (1.0f - 1e-6f), float_up(dist), i);
     }
 
-    // The bound pass, in pieces of up to 64 blocks (1024 rows) within a chunk.
+    // The bound pass, in pieces of up to 64 blocks (1024 rows) within a chunk. The vectorised
+    // loop computes only d2m = (estimate of |q^ - x^|^2) - slack; a row can matter (lb <= tau,
+    // and ub < tau implies that) only if d2m <= (tau + eq + max err of the piece)^2, so the exact
+    // bounds (with square roots) are computed for those rows alone.
     constexpr std::size_t kPiece = 64;
     std::int32_t dots[kPiece * kBlockRows];
-    float lbs[kPiece * kBlockRows], ubv[kPiece * kBlockRows];
+    float d2m[kPiece * kBlockRows];
     const index_detail::QueryBytes qb{qs.data(), qu.data()};
     const std::size_t blocks_per_chunk = chunk_rows / kBlockRows;
     for (std::size_t b = 0; b < scan_blocks;) {
@@ -271,21 +353,27 @@ struct Database::Impl {
       const std::size_t nb = std::min({kPiece, scan_blocks - b, blocks_per_chunk - cb});
       const Chunk& ch = *d.chunks[c];
       const std::size_t r0 = cb * kBlockRows, rows = nb * kBlockRows;
-      kernel(ch.codes.data() + cb * groups * kGroupBytes, nb, groups, qb, ch.codesum.data() + r0, dots);
-      const float* sc = ch.scale.data() + r0;
-      const float* er = ch.err.data() + r0;
-      const float* n2 = ch.norm2.data() + r0;
-      for (std::size_t j = 0; j < rows; ++j) {  // vectorisable
-        const float d2 = A + n2[j] - B * sc[j] * static_cast<float>(dots[j]);
-        const float slack = kSlack * (A + n2[j]);
-        const float e = eq + er[j];
-        lbs[j] = std::sqrt(std::max(d2 - slack, 0.0f)) - e;
-        ubv[j] = std::sqrt(d2 + slack) + e;
-      }
-      const double* tm = ch.time.data() + r0;
+      kernel(ch.codes + cb * groups * kGroupBytes, nb, groups, qb, ch.codesum + r0, dots);
+      bound_estimates(dots, ch.scale + r0, ch.norm2 + r0, A, B, rows, d2m);
+      const float* er = ch.err + r0;
+      const float* bmax = ch.block_err + cb;
+      const double* tm = ch.time + r0;
       const std::size_t i0 = c * chunk_rows + r0;
-      for (std::size_t j = 0; j < rows; ++j) {
-        if ((ubv[j] < tau || lbs[j] <= tau) && tm[j] <= tlim) offer(lbs[j], ubv[j], i0 + j);
+      for (std::size_t k16 = 0; k16 < nb; ++k16) {
+        // Conservative per block: (tau + eq + the block's largest err)^2.
+        const float t = tau + eq + bmax[k16];
+        const float thr2 = t * t * (1.0f + 1e-6f);
+        const float* v = d2m + k16 * kBlockRows;
+        int any = 0;
+        for (std::size_t l = 0; l < kBlockRows; ++l) any |= v[l] <= thr2;  // vectorisable
+        if (!any) continue;
+        for (std::size_t l = 0; l < kBlockRows; ++l) {
+          const std::size_t j = k16 * kBlockRows + l;
+          if (!(d2m[j] <= thr2) || !(tm[j] <= tlim)) continue;
+          const float slack2 = 2.0f * kSlack * (A + ch.norm2[r0 + j]);
+          const float e = eq + er[j];
+          offer(std::sqrt(std::max(d2m[j], 0.0f)) - e, std::sqrt(d2m[j] + slack2) + e, i0 + j);
+        }
       }
       b += nb;
     }
@@ -303,7 +391,7 @@ struct Database::Impl {
     for (const Candidate& cd : cands) {
       if (best.size() == k && static_cast<double>(cd.lb) > std::sqrt(best.top().first)) break;
       const Chunk& ch = chunk_of(d, cd.index);
-      const double d2 = l2_squared(key, ch.keys.data() + (cd.index % chunk_rows) * dim, dim);
+      const double d2 = l2_squared(key, ch.keys + (cd.index % chunk_rows) * dim, dim);
       ++g_stats.refined;
       const Scored s{d2, cd.index};
       if (best.size() < k) {
@@ -330,7 +418,7 @@ struct Database::Impl {
     for (std::size_t i = 0; i < n; ++i) {
       const Chunk& ch = chunk_of(d, i);
       const std::size_t r = i % chunk_rows;
-      if (ch.time[r] <= tlim) all.push_back({l2_squared(key, ch.keys.data() + r * dim, dim), i});
+      if (ch.time[r] <= tlim) all.push_back({l2_squared(key, ch.keys + r * dim, dim), i});
     }
     const std::size_t kk = std::min(k, all.size());
     std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(kk), all.end());
@@ -356,6 +444,16 @@ Database& Database::operator=(Database&&) noexcept = default;
 std::size_t Database::dim() const noexcept { return impl_->dim; }
 std::size_t Database::size() const noexcept { return impl_->count.load(std::memory_order_acquire); }
 std::string Database::kernel_name() const { return impl_->kernel_name; }
+
+std::size_t Database::memory_bytes() const {
+  std::lock_guard<std::mutex> lock(impl_->write_mutex);
+  std::size_t total = 0;
+  for (const auto& ch : impl_->chunks) {
+    total += ch->bytes;
+    for (const auto& p : ch->payload) total += p.capacity() * sizeof(float);
+  }
+  return total;
+}
 QueryStats Database::query_stats() noexcept { return g_stats; }
 
 std::size_t Database::add(const std::vector<float>& key, FrameId frame, double time,
@@ -366,6 +464,11 @@ std::size_t Database::add(const std::vector<float>& key, FrameId frame, double t
                 Error::Kind::BadInput);
   }
   return impl_->add(key.data(), frame, time, pose, std::move(payload));
+}
+
+std::size_t Database::add(const float* key, FrameId frame, double time,
+                          const std::optional<Eigen::Matrix4d>& pose, std::vector<float> payload) {
+  return impl_->add(key, frame, time, pose, std::move(payload));
 }
 
 std::vector<Match> Database::query(const std::vector<float>& key, std::size_t k, double t_query,
@@ -401,7 +504,15 @@ Entry Database::entry(std::size_t index) const {
   check_index(index, size());
   const Chunk& ch = impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index);
   const std::size_t r = index % impl_->chunk_rows;
-  return {ch.frame[r], ch.time[r], ch.pose[r]};
+  Entry e{ch.frame[r], ch.time[r], std::nullopt};
+  if (ch.has_pose[r]) {
+    Eigen::Matrix4d P = Eigen::Matrix4d::Identity();
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 4; ++b) P(a, b) = ch.pose[r * 12 + std::size_t(a * 4 + b)];
+    }
+    e.pose = P;
+  }
+  return e;
 }
 
 double Database::time(std::size_t index) const {
@@ -417,7 +528,7 @@ FrameId Database::frame(std::size_t index) const {
 const float* Database::key(std::size_t index) const {
   check_index(index, size());
   const Chunk& ch = impl_->chunk_of(*impl_->dir.load(std::memory_order_acquire), index);
-  return ch.keys.data() + (index % impl_->chunk_rows) * impl_->dim;
+  return ch.keys + (index % impl_->chunk_rows) * impl_->dim;
 }
 
 const std::vector<float>& Database::payload(std::size_t index) const {
