@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "dsc/error.hpp"
+#include "polar_grid.hpp"
 
 namespace dsc {
 
@@ -32,11 +33,11 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
   if (config.min_points < 1) throw Error("features: min_points must be at least 1");
   const int S = seg.num_segments();
   std::vector<Accumulator> acc(static_cast<std::size_t>(S));
+  const detail::PolarGrid grid(seg);
 
-  for (const auto& p : cloud.points) {
-    if (!std::isfinite(p.z)) continue;
-    const std::int32_t s = segment_of(p.x, p.y, seg);
-    if (s == kNoSegment) continue;
+  grid.for_each(cloud.points.data(), cloud.size(), [&](std::size_t i, std::int32_t s) {
+    const Point& p = cloud.points[i];
+    if (s == kNoSegment || !std::isfinite(p.z)) return;
     Accumulator& a = acc[static_cast<std::size_t>(s)];
     if (a.n == 0) {
       a.ref[0] = p.x;
@@ -54,7 +55,7 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
     a.ss[4] += dy * dz;
     a.ss[5] += dz * dz;
     ++a.n;
-  }
+  });
 
   SegmentFeatures f;
   f.num_sectors = seg.num_sectors;

@@ -1,0 +1,120 @@
+// Per-stage cost of one DSC descriptor on KITTI 00 frame 0 (124 668 points):
+// read, segment, features, kNN graphs, network forward (fast path, and the torch path for
+// reference), whole describe(). ->Threads(2) runs two describe calls concurrently (throughput);
+// the torch forward is also measured with 2 intra-op threads.
+//
+//   build/bench/bench_descriptor --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+
+#include <benchmark/benchmark.h>
+
+#include "dsc/dsc_method.hpp"
+#include "dsc/features.hpp"
+#include "dsc/io.hpp"
+#include "dsc/segmentation.hpp"
+#include "fast_net.hpp"
+#include "graph.hpp"
+#include "method_impl.hpp"
+#include "network.hpp"
+
+namespace {
+
+std::filesystem::path frame_path() {
+  const char* env = std::getenv("DSC_SHARED_DATA");
+  const std::filesystem::path root = env ? env : DSC_SHARED_DATA;
+  return root / "kitti/sequences/00/velodyne/000000.bin";
+}
+
+struct Fixture {
+  bool ok = false;
+  dsc::PointCloud cloud;
+  dsc::NetworkConfig config;
+  dsc::SegmentFeatures features;
+  dsc::model::GraphInput graph;
+  std::unique_ptr<dsc::DscMethod> method;
+  mutable dsc::model::DscNet net{nullptr};
+
+  Fixture() {
+    if (!std::filesystem::exists(frame_path())) return;
+    dsc::set_num_threads(1);
+    cloud = dsc::io::read_kitti_bin(frame_path());
+    features = dsc::compute_segment_features(cloud, config.features);
+    graph = dsc::model::build_graph(features, config);
+    net = dsc::model::DscNet(config);
+    net->reset_parameters(1);
+    method = std::make_unique<dsc::DscMethod>(dsc::model::make_method(*net));
+    ok = true;
+  }
+};
+
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+bool skip(benchmark::State& state) {
+  if (fixture().ok) return false;
+  state.SkipWithError(("KITTI 00 frame 0 absent (" + frame_path().string() + "): set DSC_SHARED_DATA").c_str());
+  return true;
+}
+
+void BM_Read(benchmark::State& state) {
+  if (skip(state)) return;
+  for (auto _ : state) benchmark::DoNotOptimize(dsc::io::read_kitti_bin(frame_path()));
+}
+
+void BM_Segment(benchmark::State& state) {
+  if (skip(state)) return;
+  const auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(dsc::segment_indices(f.cloud, f.config.features.segmentation));
+}
+
+void BM_Features(benchmark::State& state) {  // segmentation included (one pass)
+  if (skip(state)) return;
+  const auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(dsc::compute_segment_features(f.cloud, f.config.features));
+  state.counters["valid_segments"] = f.features.num_valid();
+}
+
+void BM_Graph(benchmark::State& state) {  // node features + both kNN graphs
+  if (skip(state)) return;
+  const auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(dsc::model::build_graph(f.features, f.config));
+}
+
+void BM_ForwardFast(benchmark::State& state) {
+  if (skip(state)) return;
+  const auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(f.method->impl()->fast->forward(f.graph));
+}
+
+void BM_ForwardTorch(benchmark::State& state) {  // the training path, batch 1, no grad
+  if (skip(state)) return;
+  const auto& f = fixture();
+  dsc::set_num_threads(static_cast<int>(state.range(0)));
+  const auto batch = dsc::model::collate(std::vector<dsc::model::GraphInput>{f.graph});
+  c10::InferenceMode guard;
+  for (auto _ : state) benchmark::DoNotOptimize(f.net->forward(batch));
+  dsc::set_num_threads(1);
+}
+
+void BM_Describe(benchmark::State& state) {  // the whole descriptor from the point cloud
+  if (skip(state)) return;
+  const auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(f.method->describe(f.cloud));
+}
+
+}  // namespace
+
+BENCHMARK(BM_Read)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Graph)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ForwardFast)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
+BENCHMARK(BM_ForwardTorch)->Unit(benchmark::kMillisecond)->Arg(1)->Arg(2)->UseRealTime();
+BENCHMARK(BM_Describe)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
+
+BENCHMARK_MAIN();
