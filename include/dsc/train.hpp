@@ -56,9 +56,12 @@ SequenceFeatures load_features(const fs::path& path, const std::string& expected
 
 // Features of every frame of `source`, from the cache when a file with the same key exists,
 // computed with `threads` threads and written to the cache otherwise. cache_dir empty: no cache.
+// `only` (ascending, not empty): compute just these frames; the others get an all-zero mask
+// (validation needs a few hundred frames of a sequence). The subset is part of the key.
 SequenceFeatures cached_features(const FrameSource& source, const std::string& source_id,
                                  const FeatureConfig& config, const fs::path& cache_dir,
-                                 int threads = 2, const ProgressFn& progress = {});
+                                 int threads = 2, const ProgressFn& progress = {},
+                                 const std::vector<std::uint32_t>& only = {});
 
 // ---------------------------------------------------------------------------------------------
 // Tuples.
@@ -177,8 +180,14 @@ struct ValidationSet {
   SequenceFeatures seq;
   std::vector<eval::Pair> pairs;
 };
-// Pairs of `seq` by the protocol (eval::generate_pairs + the time rule) whose query is one of
-// `query_frames` (ascending); the database is every `db_stride`-th frame plus every positive.
+// Frames with at least one positive by the protocol (eval::generate_pairs + the time rule).
+std::vector<std::uint32_t> revisit_queries(const Trajectory& trajectory, const eval::GroundTruthConfig& gt);
+// The frames a validation set reads: the queries, every `db_stride`-th frame and every frame
+// closer than the positive distance to a query (ascending).
+std::vector<std::uint32_t> validation_frames(const Trajectory& trajectory, const eval::GroundTruthConfig& gt,
+                                             const std::vector<std::uint32_t>& query_frames, int db_stride);
+// Pairs (protocol + time rule, every negative kept) among validation_frames() whose query is one
+// of `query_frames`. `seq` needs features of those frames only.
 ValidationSet make_validation_set(SequenceFeatures seq, const eval::GroundTruthConfig& gt,
                                   const std::vector<std::uint32_t>& query_frames, int db_stride);
 // A Trajectory with the positions and times of `seq` (identity rotations) for the eval code.

@@ -188,9 +188,24 @@ SequenceFeatures load_features(const fs::path& path, const std::string& expected
 
 SequenceFeatures cached_features(const FrameSource& source, const std::string& source_id,
                                  const FeatureConfig& config, const fs::path& cache_dir, int threads,
-                                 const ProgressFn& progress) {
+                                 const ProgressFn& progress, const std::vector<std::uint32_t>& only) {
   const std::size_t n = source.size();
-  const std::string key = feature_cache_key(source_id, config, n);
+  std::string key = feature_cache_key(source_id, config, n);
+  std::vector<std::size_t> todo;
+  if (only.empty()) {
+    for (std::size_t i = 0; i < n; ++i) todo.push_back(i);
+  } else {
+    std::string list;
+    for (std::size_t k = 0; k < only.size(); ++k) {
+      if (only[k] >= n || (k > 0 && only[k] <= only[k - 1]))
+        throw Error(source.name() + ": frame subset must ascend and lie below " + std::to_string(n));
+      todo.push_back(only[k]);
+      list += std::to_string(only[k]) + ",";
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(list)));
+    key += ";only=" + std::to_string(only.size()) + ":" + hex;
+  }
   fs::path path;
   if (!cache_dir.empty()) {
     path = feature_cache_path(cache_dir, source_id, key);
@@ -209,28 +224,39 @@ SequenceFeatures cached_features(const FrameSource& source, const std::string& s
   seq.frames.resize(n);
   seq.positions.resize(n);
   seq.times.resize(n);
+  const auto& sc = config.segmentation;
   for (std::size_t i = 0; i < n; ++i) {
     seq.positions[i] = traj.ground_xz(i);
     seq.times[i] = traj.has_times() ? traj.times[i] : 0.1 * static_cast<double>(i);
+    if (only.empty()) continue;
+    SegmentFeatures& f = seq.frames[i];  // stays empty (mask 0) unless in the subset
+    f.num_sectors = sc.num_sectors;
+    f.num_rings = sc.num_rings;
+    const auto S = static_cast<std::size_t>(sc.num_segments());
+    f.centroids.assign(3 * S, 0.f);
+    f.eigenvalues.assign(3 * S, 0.f);
+    f.counts.assign(S, 0);
+    f.mask.assign(S, 0);
   }
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex mutex;
   std::string failure;
   auto work = [&] {
     for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= n) return;
+      const std::size_t k = next.fetch_add(1);
+      if (k >= todo.size()) return;
+      const std::size_t i = todo[k];
       try {
         seq.frames[i] = compute_segment_features(source.frame(i), config);
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mutex);
         if (failure.empty()) failure = source.name() + " frame " + std::to_string(i) + ": " + e.what();
-        next = n;
+        next = todo.size();
         return;
       }
       const std::size_t d = ++done;
       std::lock_guard<std::mutex> lock(mutex);
-      report(progress, d, n, seq.name);
+      report(progress, d, todo.size(), seq.name);
     }
   };
   const int t = std::max(1, threads);

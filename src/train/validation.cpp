@@ -1,6 +1,7 @@
 // Validation on held-out revisits with the evaluation engineer's ground truth and metrics.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "dsc/error.hpp"
@@ -19,19 +20,33 @@ Trajectory to_trajectory(const SequenceFeatures& seq) {
   return t;
 }
 
+std::vector<std::uint32_t> revisit_queries(const Trajectory& trajectory, const eval::GroundTruthConfig& gt) {
+  eval::GroundTruthConfig no_negatives = gt;
+  no_negatives.negatives_per_positive = 0;
+  const auto pairs = eval::apply_time_rule(eval::generate_pairs(trajectory, no_negatives), trajectory, gt);
+  std::set<std::uint32_t> q;
+  for (const auto& p : pairs)
+    if (p.label == 1) q.insert(p.query);
+  return {q.begin(), q.end()};
+}
+
+std::vector<std::uint32_t> validation_frames(const Trajectory& trajectory, const eval::GroundTruthConfig& gt,
+                                             const std::vector<std::uint32_t>& query_frames, int db_stride) {
+  if (db_stride < 1) throw Error("validation: database stride must be at least 1");
+  std::set<std::uint32_t> use(query_frames.begin(), query_frames.end());
+  const auto n = static_cast<std::uint32_t>(trajectory.size());
+  for (std::uint32_t i = 0; i < n; i += static_cast<std::uint32_t>(db_stride)) use.insert(i);
+  for (std::uint32_t q : query_frames)
+    for (std::uint32_t j = 0; j < q; ++j)
+      if (eval::ground_distance(trajectory, q, j) < gt.positive_distance_m) use.insert(j);
+  return {use.begin(), use.end()};
+}
+
 ValidationSet make_validation_set(SequenceFeatures seq, const eval::GroundTruthConfig& gt,
                                   const std::vector<std::uint32_t>& query_frames, int db_stride) {
-  if (db_stride < 1) throw Error("validation: database stride must be at least 1");
   const Trajectory traj = to_trajectory(seq);
   const std::set<std::uint32_t> queries(query_frames.begin(), query_frames.end());
-  // Frames the pairs may use: the queries and every db_stride-th frame, plus every frame that is
-  // a positive of a query (so that no positive is lost to the stride).
-  std::set<std::uint32_t> use(queries.begin(), queries.end());
-  for (std::uint32_t i = 0; i < seq.size(); i += static_cast<std::uint32_t>(db_stride)) use.insert(i);
-  for (std::uint32_t q : queries)
-    for (std::uint32_t j = 0; j < q; ++j)
-      if (eval::ground_distance(traj, q, j) < gt.positive_distance_m) use.insert(j);
-  std::vector<std::uint32_t> frames(use.begin(), use.end());
+  const std::vector<std::uint32_t> frames = validation_frames(traj, gt, query_frames, db_stride);
   eval::GroundTruthConfig all = gt;
   all.negatives_per_positive = std::numeric_limits<int>::max() / 4;  // keep every negative here
   std::vector<eval::Pair> pairs = eval::apply_time_rule(eval::generate_pairs(traj, all, frames), traj, gt);

@@ -1,0 +1,154 @@
+// `dsc train`: train the DSC network with the lazy quadruplet loss on simulated (or KITTI-layout)
+// sequences; features are computed once and cached; docs/training.md explains every default.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "dsc/error.hpp"
+#include "dsc/eval/sources.hpp"
+#include "dsc/train.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainArgs {
+  std::string train = "01,03,04,09,10";
+  std::string val = "09";
+  std::string sim_root, sensor = "hdl64e", cache = "cache/features", out;
+  std::uint64_t sim_seed = 1, val_seed = 2;
+  int val_stride = 4;
+  bool no_val = false;
+  dsc::train::TrainConfig c;
+  std::string eigen = "log", positive = "closest";
+  int k = 0;
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// "09" -> the simulator along KITTI 09's trajectory; anything with a '/' -> a KITTI-layout folder.
+dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed) {
+  if (spec.find('/') != std::string::npos) return dsc::eval::open_kitti(spec);
+  dsc::eval::SimSourceOptions so;
+  so.root = a.sim_root.empty() ? dsc::eval::default_shared_data() / "kitti" / "sequences" : fs::path(a.sim_root);
+  so.seed = seed;
+  so.sensor = a.sensor;
+  return dsc::eval::open_simulated(spec, so);
+}
+
+std::function<int()> setup_train(CLI::App& sub) {
+  auto a = std::make_shared<TrainArgs>();
+  auto& c = a->c;
+  c.epochs = 10;
+  sub.add_option("--train", a->train, "training sequences: simulated KITTI NN, or KITTI-layout folders")
+      ->capture_default_str();
+  sub.add_option("--val", a->val, "validation sequence (its revisits are the queries)")->capture_default_str();
+  sub.add_flag("--no-val", a->no_val, "no validation (the last epoch's model is the best)");
+  sub.add_option("--val-seed", a->val_seed, "simulator seed of the validation world (!= --sim-seed: unseen world)")
+      ->capture_default_str();
+  sub.add_option("--val-stride", a->val_stride, "validation database: every N-th frame (+ all positives)")
+      ->capture_default_str();
+  sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+  sub.add_option("--sim-seed", a->sim_seed, "simulator seed of the training worlds (eval uses 0)")->capture_default_str();
+  sub.add_option("--sensor", a->sensor, "simulated sensor preset")->capture_default_str();
+  sub.add_option("--cache", a->cache, "segment feature cache folder")->capture_default_str();
+  sub.add_option("--out", a->out, "output folder (checkpoint/, best.pt, last.pt, train_log.csv, train_curve.png)")
+      ->required();
+  sub.add_flag("--resume", c.resume, "continue from OUT/checkpoint");
+  sub.add_option("--epochs", c.epochs, "epochs")->capture_default_str();
+  sub.add_option("--tuples-per-epoch", c.tuples_per_epoch, "tuples (queries) per epoch")->capture_default_str();
+  sub.add_option("--batch", c.tuples_per_step, "tuples per optimiser step")->capture_default_str();
+  sub.add_option("--lr", c.learning_rate, "Adam learning rate")->capture_default_str();
+  sub.add_option("--final-lr", c.final_lr_fraction, "cosine schedule ends at lr * this")->capture_default_str();
+  sub.add_option("--weight-decay", c.weight_decay, "Adam weight decay")->capture_default_str();
+  sub.add_option("--positives", c.tuples.num_positives, "positives per tuple (P)")->capture_default_str();
+  sub.add_option("--negatives", c.tuples.num_negatives, "negatives per tuple (N)")->capture_default_str();
+  sub.add_option("--hard", c.tuples.hard_negatives, "of the N, hardest from the mining table")->capture_default_str();
+  sub.add_option("--mining-pool", c.mining_pool, "frames described per epoch for hard mining")->capture_default_str();
+  sub.add_option("--hard-from-epoch", c.hard_from_epoch, "first epoch (0-based) with hard mining")->capture_default_str();
+  sub.add_option("--positive-distance", c.tuples.positive_distance, "m")->capture_default_str();
+  sub.add_option("--negative-distance", c.tuples.negative_distance, "m")->capture_default_str();
+  sub.add_option("--min-positive-gap", c.tuples.min_positive_gap, "frames between query and positive")
+      ->capture_default_str();
+  sub.add_option("--alpha", c.loss.alpha, "margin of the query-negative term")->capture_default_str();
+  sub.add_option("--beta", c.loss.beta, "margin of the other-negative term")->capture_default_str();
+  sub.add_option("--positive", a->positive, "closest | mean | first")->capture_default_str();
+  sub.add_option("--yaw-prob", c.augment.yaw_probability, "probability of a random yaw")->capture_default_str();
+  sub.add_option("--occlusion-prob", c.augment.occlusion_probability, "probability of a 30 deg occlusion")
+      ->capture_default_str();
+  sub.add_option("--jitter", c.augment.jitter_sigma, "centroid jitter sigma (m)")->capture_default_str();
+  sub.add_option("--k", a->k, "k of both kNN graphs (default: the model's)");
+  sub.add_option("--clusters", c.network.netvlad_clusters, "NetVLAD clusters")->capture_default_str();
+  sub.add_option("--eigen", a->eigen, "eigenvalue transform raw | log | ratios")->capture_default_str();
+  sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
+  sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
+  sub.add_option("--time-budget", c.time_budget_s, "stop before an epoch that would pass this many seconds")
+      ->capture_default_str();
+  sub.add_option("--stop-after", c.stop_after_epochs, "stop after this many epochs (resume later)");
+  return [a] {
+    auto cfg = a->c;
+    cfg.out_dir = a->out;
+    cfg.network.eigen_transform = dsc::eigen_transform_from_string(a->eigen);
+    cfg.loss.positive = dsc::train::positive_choice_from_string(a->positive);
+    if (a->k > 0) cfg.network.k_euclidean = cfg.network.k_eigen = a->k;
+    cfg.network.validate();
+    const auto& fc = cfg.network.features;
+
+    std::vector<dsc::train::SequenceFeatures> training;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const auto& spec : split(a->train)) {
+      const auto src = open_source(spec, *a, a->sim_seed);
+      dsc::cli::ProgressBar bar("features " + src.label);
+      training.push_back(dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn()));
+      bar.finish();
+    }
+    std::unique_ptr<dsc::train::ValidationSet> val;
+    if (!a->no_val && !a->val.empty()) {
+      const auto src = open_source(a->val, *a, a->val_seed);
+      dsc::eval::GroundTruthConfig gt;
+      const auto queries = dsc::train::revisit_queries(src.source->trajectory(), gt);
+      if (queries.empty()) throw dsc::Error("validation sequence " + a->val + " has no revisits (use --no-val)");
+      const auto frames = dsc::train::validation_frames(src.source->trajectory(), gt, queries, a->val_stride);
+      dsc::cli::ProgressBar bar("features " + src.label + " (validation)");
+      auto seq = dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn(), frames);
+      bar.finish();
+      val = std::make_unique<dsc::train::ValidationSet>(
+          dsc::train::make_validation_set(std::move(seq), gt, queries, a->val_stride));
+      const auto counts = dsc::eval::count_pairs(val->pairs);
+      std::fprintf(stderr, "validation %s (seed %llu): %zu queries, %zu frames, %zu positive / %zu negative pairs\n",
+                   src.id.c_str(), static_cast<unsigned long long>(a->val_seed), queries.size(), frames.size(),
+                   counts.positives, counts.negatives);
+    }
+    const double feature_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::size_t frames = 0;
+    for (const auto& s : training) frames += s.size();
+    std::fprintf(stderr, "features of %zu training frames ready in %.1f s\n", frames, feature_s);
+
+    dsc::cli::ProgressBar bar("train");
+    const auto r = dsc::train::train(cfg, training, val.get(), bar.fn());
+    bar.finish();
+    std::printf("epoch  lr        loss    active  val_F1  val_EP  s/epoch  tuples/s\n");
+    for (const auto& e : r.epochs)
+      std::printf("%5d  %.2e  %.4f  %.3f   %.3f   %.3f   %7.1f  %.2f\n", e.epoch, e.learning_rate, e.loss, e.active,
+                  e.val_f1, e.val_ep, e.seconds, e.tuples_per_s);
+    std::printf("best epoch %d (validation F1max %.3f): %s\nlast: %s\n", r.best_epoch, r.best_val_f1,
+                r.best_model.string().c_str(), r.last_model.string().c_str());
+    return 0;
+  };
+}
+
+}  // namespace
+
+DSC_COMMAND("train", "Train the DSC network (lazy quadruplet loss) on simulated or KITTI-layout sequences",
+            setup_train);
