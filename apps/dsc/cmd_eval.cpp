@@ -142,6 +142,45 @@ int run_eval(const EvalArgs& a) {
   po.out_dir = out;
   po.plots = !a.no_plots;
 
+  // Describe-time bookkeeping of unperturbed scans, per method (for the timing table).
+  std::vector<double> describe_s(methods.size(), 0.0);
+  std::vector<std::size_t> described(methods.size(), 0);
+  auto account = [&](const ev::DescribeStats& st) {
+    for (std::size_t m = 0; m < methods.size(); ++m) {
+      describe_s[m] += st.methods[m].describe_seconds;
+      described[m] += st.methods[m].computed;
+    }
+  };
+  // Fill the cache in one pass per sequence: every frame loaded (rendered) once for all methods
+  // and perturbations.
+  if (!po.describe.cache_dir.empty()) {
+    std::vector<ev::PerturbConfig> perturbations;
+    if (!a.skip_plain) perturbations.push_back({});
+    for (int k = 0; k < 2; ++k) {
+      if (!(k == 0 ? a.rotate : a.occlude)) continue;
+      ev::PerturbConfig p;
+      p.rotate = k == 0;
+      p.occlude = k == 1;
+      p.seed = a.seed;
+      perturbations.push_back(p);
+    }
+    for (const auto& s : seqs) {
+      std::vector<ev::DescribeStats> st;
+      if (!perturbations.empty()) {
+        ev::prefetch_descriptors(*s.source, s.id, methods, ev::frames_of(s.pairs), perturbations, po.describe,
+                                 bars.factory()(s.label + " describe pair frames"), &st);
+        bars.finish();
+        if (!perturbations[0].active()) account(st[0]);
+      }
+      if (a.recall || a.timing) {
+        ev::prefetch_descriptors(*s.source, s.id, methods, ev::subsample_frames(s.source->size(), a.stride, a.max_frames),
+                                 {ev::PerturbConfig{}}, po.describe, bars.factory()(s.label + " describe all frames"), &st);
+        bars.finish();
+        account(st[0]);
+      }
+    }
+  }
+
   std::string tables;
   std::vector<ev::PairEvalResult> results;
   std::vector<std::string> robust_prefix;
@@ -183,6 +222,7 @@ int run_eval(const EvalArgs& a) {
       desc[s] = ev::describe_frames(*seqs[s].source, seqs[s].id, methods, frames, dopt, f(seqs[s].label + " describe all"),
                                     &stats[s]);
       bars.finish();
+      account(stats[s]);
     }
     if (a.recall) {
       if (a.stride > 1) throw dsc::Error("--recall needs every frame (no --stride): its exclusion window counts frames");
@@ -204,19 +244,14 @@ int run_eval(const EvalArgs& a) {
       std::vector<ev::TimingResult> rows;
       for (std::size_t m = 0; m < methods.size(); ++m) {
         std::vector<const dsc::Descriptor*> db;
-        double ms = 0;
-        std::size_t computed = 0;
-        for (std::size_t s = 0; s < seqs.size(); ++s) {
+        for (std::size_t s = 0; s < seqs.size(); ++s)
           for (const auto& d : desc[s][m])
             if (!d.empty()) db.push_back(&d);
-          ms += stats[s].methods[m].describe_seconds * 1e3;
-          computed += stats[s].methods[m].computed;
-        }
         ev::TimingConfig tc;
         tc.queries = a.timing_queries;
         tc.seed = a.seed;
         rows.push_back(ev::time_retrieval(*methods[m].method, db, tc));
-        rows.back().describe_ms = computed ? ms / static_cast<double>(computed) : 0.0;
+        rows.back().describe_ms = described[m] ? 1e3 * describe_s[m] / static_cast<double>(described[m]) : 0.0;
       }
       tables += "### Retrieval time (" + std::to_string(rows.empty() ? 0 : rows[0].database) + " frames, " +
                 std::to_string(a.timing_queries) + " random top-1 queries, " + std::to_string(a.threads) +

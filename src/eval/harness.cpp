@@ -152,11 +152,13 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
   if (error) std::rethrow_exception(error);
 }
 
-std::vector<std::vector<Descriptor>> describe_frames(const FrameSource& source, std::string source_id,
-                                                     const std::vector<MethodEntry>& methods,
-                                                     const std::vector<std::uint32_t>& frames,
-                                                     const DescribeOptions& options, const ProgressFn& progress,
-                                                     DescribeStats* stats) {
+namespace {
+
+// The one describing loop: result[p][m][frame] when keep, else only the cache is filled.
+std::vector<std::vector<std::vector<Descriptor>>> describe_multi(
+    const FrameSource& source, std::string source_id, const std::vector<MethodEntry>& methods,
+    const std::vector<std::uint32_t>& frames, const std::vector<PerturbConfig>& perturbations,
+    const DescribeOptions& options, const ProgressFn& progress, std::vector<DescribeStats>* stats, bool keep) {
   if (source_id.empty()) source_id = source.name();
   for (auto f : frames)
     if (f >= source.size())
@@ -164,54 +166,73 @@ std::vector<std::vector<Descriptor>> describe_frames(const FrameSource& source, 
                   std::to_string(source.size()) + " frames)");
   const std::optional<DescriptorCache> cache =
       options.cache_dir.empty() ? std::nullopt : std::optional<DescriptorCache>(DescriptorCache(options.cache_dir));
-  std::vector<std::vector<Descriptor>> result(methods.size(), std::vector<Descriptor>(source.size()));
-  DescribeStats st;
-  st.frames = frames.size();
-  st.methods.resize(methods.size());
+  if (!keep && !cache) throw Error("prefetch_descriptors needs a cache folder", Error::Kind::Internal);
+  const std::size_t np = perturbations.size(), nm = methods.size();
+  std::vector<std::vector<std::vector<Descriptor>>> result(
+      keep ? np : 0, std::vector<std::vector<Descriptor>>(nm, std::vector<Descriptor>(source.size())));
+  std::vector<DescribeStats> st(np);
+  for (auto& x : st) {
+    x.frames = frames.size();
+    x.methods.resize(nm);
+  }
   std::mutex mutex;  // guards st and progress
   std::size_t done = 0;
   const auto start = std::chrono::steady_clock::now();
 
   parallel_for(frames.size(), options.threads, [&](std::size_t k) {
     const std::uint32_t f = frames[k];
-    std::vector<bool> missing(methods.size(), true);
-    bool any_missing = false;
-    for (std::size_t m = 0; m < methods.size(); ++m) {
-      if (cache) {
-        if (auto d = cache->load(methods[m], source_id, options.perturbation, f)) {
-          result[m][f] = std::move(*d);
-          missing[m] = false;
+    // missing[p][m]: not in the cache (or no cache).
+    std::vector<std::vector<bool>> missing(np, std::vector<bool>(nm, true));
+    std::vector<bool> any_missing(np, false);
+    bool load = false;
+    for (std::size_t p = 0; p < np; ++p) {
+      for (std::size_t m = 0; m < nm; ++m) {
+        if (cache) {
+          if (keep) {
+            if (auto d = cache->load(methods[m], source_id, perturbations[p], f)) {
+              result[p][m][f] = std::move(*d);
+              missing[p][m] = false;
+            }
+          } else if (std::filesystem::exists(cache->path(methods[m], source_id, perturbations[p], f))) {
+            missing[p][m] = !read_descriptor(cache->path(methods[m], source_id, perturbations[p], f));
+          }
         }
+        any_missing[p] = any_missing[p] || missing[p][m];
       }
-      any_missing = any_missing || missing[m];
+      load = load || any_missing[p];
     }
     double load_s = 0;
-    std::vector<double> describe_s(methods.size(), 0.0);
-    if (any_missing) {
+    std::vector<std::vector<double>> describe_s(np, std::vector<double>(nm, 0.0));
+    if (load) {
       const auto t0 = std::chrono::steady_clock::now();
-      PointCloud cloud = source.frame(f);
-      if (options.perturbation.active()) cloud = perturb(cloud, options.perturbation, f);
+      const PointCloud raw = source.frame(f);
       load_s = seconds_since(t0);
-      for (std::size_t m = 0; m < methods.size(); ++m) {
-        if (!missing[m]) continue;
-        const auto t1 = std::chrono::steady_clock::now();
-        Descriptor d = methods[m].method->describe(cloud);
-        describe_s[m] = seconds_since(t1);
-        if (cache) cache->store(methods[m], source_id, options.perturbation, f, d);
-        result[m][f] = std::move(d);
+      for (std::size_t p = 0; p < np; ++p) {
+        if (!any_missing[p]) continue;
+        const PointCloud cloud = perturbations[p].active() ? perturb(raw, perturbations[p], f) : raw;
+        for (std::size_t m = 0; m < nm; ++m) {
+          if (!missing[p][m]) continue;
+          const auto t1 = std::chrono::steady_clock::now();
+          Descriptor d = methods[m].method->describe(cloud);
+          describe_s[p][m] = seconds_since(t1);
+          if (cache) cache->store(methods[m], source_id, perturbations[p], f, d);
+          if (keep) result[p][m][f] = std::move(d);
+        }
       }
     }
     std::lock_guard<std::mutex> lock(mutex);
-    if (any_missing) {
-      ++st.loaded;
-      st.load_seconds += load_s;
-    }
-    for (std::size_t m = 0; m < methods.size(); ++m) {
-      if (missing[m]) {
-        ++st.methods[m].computed;
-        st.methods[m].describe_seconds += describe_s[m];
-      } else {
-        ++st.methods[m].cached;
+    for (std::size_t p = 0; p < np; ++p) {
+      if (any_missing[p]) {
+        ++st[p].loaded;
+        st[p].load_seconds += load_s;
+      }
+      for (std::size_t m = 0; m < nm; ++m) {
+        if (missing[p][m]) {
+          ++st[p].methods[m].computed;
+          st[p].methods[m].describe_seconds += describe_s[p][m];
+        } else {
+          ++st[p].methods[m].cached;
+        }
       }
     }
     ++done;
@@ -224,6 +245,27 @@ std::vector<std::vector<Descriptor>> describe_frames(const FrameSource& source, 
   });
   if (stats) *stats = st;
   return result;
+}
+
+}  // namespace
+
+std::vector<std::vector<Descriptor>> describe_frames(const FrameSource& source, std::string source_id,
+                                                     const std::vector<MethodEntry>& methods,
+                                                     const std::vector<std::uint32_t>& frames,
+                                                     const DescribeOptions& options, const ProgressFn& progress,
+                                                     DescribeStats* stats) {
+  std::vector<DescribeStats> st;
+  auto r = describe_multi(source, std::move(source_id), methods, frames, {options.perturbation}, options, progress,
+                          &st, true);
+  if (stats) *stats = st[0];
+  return std::move(r[0]);
+}
+
+void prefetch_descriptors(const FrameSource& source, std::string source_id, const std::vector<MethodEntry>& methods,
+                          const std::vector<std::uint32_t>& frames, const std::vector<PerturbConfig>& perturbations,
+                          const DescribeOptions& options, const ProgressFn& progress,
+                          std::vector<DescribeStats>* stats) {
+  describe_multi(source, std::move(source_id), methods, frames, perturbations, options, progress, stats, false);
 }
 
 std::vector<double> score_pairs(const Method& method, const std::vector<Descriptor>& query_desc,

@@ -95,6 +95,33 @@ TEST(Harness, DescribesOnceAndHitsTheCacheOnTheSecondRun) {
   EXPECT_THROW(describe_frames(source, "", methods, {10}, opt), dsc::Error);
 }
 
+TEST(Harness, PrefetchLoadsEachFrameOnceForAllPerturbations) {
+  const auto dir = dsc::test::temp_dir("prefetch");
+  FakeSource source(8);
+  auto method = std::make_shared<FakeMethod>();
+  std::vector<MethodEntry> methods{{"fake", method, "1"}};
+  DescribeOptions opt;
+  opt.cache_dir = dir;
+  PerturbConfig rot, occ;
+  rot.rotate = true;
+  occ.occlude = true;
+  std::vector<DescribeStats> st;
+  prefetch_descriptors(source, "", methods, {0, 2, 4, 6}, {PerturbConfig{}, rot, occ}, opt, {}, &st);
+  EXPECT_EQ(source.loads.load(), 4);
+  EXPECT_EQ(method->calls.load(), 12);
+  ASSERT_EQ(st.size(), 3u);
+  EXPECT_EQ(st[1].methods[0].computed, 4u);
+  opt.perturbation = rot;
+  DescribeStats s1;
+  const auto d = describe_frames(source, "", methods, {0, 2, 4, 6}, opt, {}, &s1);
+  EXPECT_EQ(s1.methods[0].cached, 4u);
+  EXPECT_EQ(source.loads.load(), 4);
+  EXPECT_NEAR(d[0][2].values[0], 2 * std::cos(perturbation_yaw(rot, 2)), 1e-5);
+  prefetch_descriptors(source, "", methods, {0, 2, 4, 6, 7}, {rot}, opt, {}, &st);
+  EXPECT_EQ(source.loads.load(), 5);  // only frame 7 was missing
+  EXPECT_THROW(prefetch_descriptors(source, "", methods, {0}, {rot}, DescribeOptions{}), dsc::Error);
+}
+
 TEST(Harness, ScoresPairsWithSimilarity) {
   FakeSource source(6);
   auto method = std::make_shared<FakeMethod>();

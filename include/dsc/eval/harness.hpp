@@ -84,6 +84,15 @@ std::vector<std::vector<Descriptor>> describe_frames(const FrameSource& source, 
                                                      const ProgressFn& progress = {},
                                                      DescribeStats* stats = nullptr);
 
+// Fills the cache for several perturbations in one pass: each frame is loaded once (rendering a
+// simulated frame costs more than describing it) and described under every perturbation whose
+// descriptor is not cached yet. Nothing is returned (needs options.cache_dir); stats[p] per
+// perturbation when given.
+void prefetch_descriptors(const FrameSource& source, std::string source_id, const std::vector<MethodEntry>& methods,
+                          const std::vector<std::uint32_t>& frames, const std::vector<PerturbConfig>& perturbations,
+                          const DescribeOptions& options, const ProgressFn& progress = {},
+                          std::vector<DescribeStats>* stats = nullptr);
+
 // similarity(query_desc[p.query], database_desc[p.database]) for each pair, `threads` threads.
 // NaN similarities become -inf (never a match). Throws dsc::Error (Internal) when a needed
 // descriptor is missing.
