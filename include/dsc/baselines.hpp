@@ -78,6 +78,7 @@ struct IntensityScanContextConfig {
   int num_rings = 20;            // radial bins over [0, max_radius] (at most 64)
   int num_sectors = 60;          // azimuth bins over [0, 360) degrees
   double max_radius = 80.0;      // metres; points farther are dropped
+  bool mean_intensity = false;   // bin = mean instead of max intensity (an option; the paper uses max)
   int candidates = 10;           // ring-key candidates re-ranked by similarity()
 };
 

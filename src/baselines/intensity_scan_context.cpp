@@ -27,11 +27,24 @@ Descriptor IntensityScanContext::describe(const PointCloud& cloud) const {
   const std::size_t n = static_cast<std::size_t>(R) * S;
   std::vector<float> image(n, 0.f);
   std::vector<float> occupied(n, 0.f);
-  grid.for_each(cloud, [&](int bin, const Point& p) {
-    const float v = std::isfinite(p.intensity) ? p.intensity : 0.f;
-    if (occupied[bin] == 0.f || image[bin] < v) image[bin] = v;
-    occupied[bin] = 1.f;
-  });
+  if (config_.mean_intensity) {
+    std::vector<double> sum(n, 0.0);
+    grid.for_each(cloud, [&](int bin, const Point& p) {
+      sum[bin] += std::isfinite(p.intensity) ? p.intensity : 0.f;
+      occupied[bin] += 1.f;  // point count for now
+    });
+    for (std::size_t i = 0; i < n; ++i)
+      if (occupied[i] > 0.f) {
+        image[i] = static_cast<float>(sum[i] / occupied[i]);
+        occupied[i] = 1.f;
+      }
+  } else {
+    grid.for_each(cloud, [&](int bin, const Point& p) {
+      const float v = std::isfinite(p.intensity) ? p.intensity : 0.f;
+      if (occupied[bin] == 0.f || image[bin] < v) image[bin] = v;
+      occupied[bin] = 1.f;
+    });
+  }
   Descriptor d;
   d.rows = static_cast<std::uint32_t>(R);
   d.cols = static_cast<std::uint32_t>(S);

@@ -35,6 +35,18 @@ TEST(IntensityScanContext, LayoutMaxIntensityAndOccupancy) {
   EXPECT_FALSE(isc.retrieval().key_is_final);
 }
 
+TEST(IntensityScanContext, MeanIntensityOption) {
+  IntensityScanContextConfig cfg;
+  cfg.mean_intensity = true;
+  const IntensityScanContext isc(cfg);
+  PointCloud c;
+  c.points.push_back({1.f, 1.f, 0.f, 0.25f});
+  c.points.push_back({1.f, 1.f, 5.f, 0.75f});
+  const Descriptor d = isc.describe(c);
+  EXPECT_FLOAT_EQ(d.values[7], 0.5f);
+  EXPECT_EQ(d.aux[7], 1.f);
+}
+
 TEST(IntensityScanContext, SelfSimilarityIsOne) {
   const IntensityScanContext isc;
   const Descriptor d = isc.describe(bin_centre_cloud(7));

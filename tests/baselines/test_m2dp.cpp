@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "dsc/baselines.hpp"
 #include "dsc/error.hpp"
@@ -82,6 +83,21 @@ TEST(M2dp, DegenerateClouds) {
   Descriptor wrong = d1;
   wrong.values.pop_back();
   EXPECT_THROW(m.similarity(d1, wrong), Error);
+}
+
+TEST(Baselines, DescribeIsThreadSafe) {
+  const PointCloud s = scene();
+  for (const char* name : {"sc", "isc", "m2dp", "iris"}) {
+    const auto m = make_baseline(name);
+    const Descriptor ref = m->describe(s);
+    Descriptor other;
+    std::thread t([&] { other = m->describe(s); });
+    const Descriptor mine = m->describe(s);
+    t.join();
+    EXPECT_EQ(other.values, ref.values) << name;
+    EXPECT_EQ(mine.values, ref.values) << name;
+    EXPECT_EQ(other.aux, ref.aux) << name;
+  }
 }
 
 TEST(Baselines, FactoryByName) {
