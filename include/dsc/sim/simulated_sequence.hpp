@@ -1,0 +1,62 @@
+#pragma once
+// A FrameSource that renders every frame on the fly: Trajectory + WorldConfig + SensorConfig +
+// seed. The world (roads) is built from all LiDAR poses of the trajectory; frame(i) renders the
+// scan at lidar_pose(i) at times[i]. Thread-safe; nothing is ever written to disk.
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "dsc/frame_source.hpp"
+#include "dsc/sim/raycaster.hpp"
+#include "dsc/sim/sensor.hpp"
+#include "dsc/sim/world.hpp"
+
+namespace dsc::sim {
+
+class SimulatedSequence : public FrameSource {
+ public:
+  SimulatedSequence(Trajectory trajectory, WorldConfig world, SensorConfig sensor, std::uint64_t seed,
+                    std::string name = "sim");
+
+  std::string name() const override { return name_; }
+  std::size_t size() const override { return trajectory_.size(); }
+  PointCloud frame(std::size_t i) const override { return render(i).cloud; }
+  const Trajectory& trajectory() const override { return trajectory_; }
+
+  // Frame i with per-point ring / material / dynamic labels.
+  RenderedScan render(std::size_t i) const;
+  // The noise seed of frame i (a hash of the sequence seed and i).
+  std::uint64_t noise_seed(std::size_t i) const;
+
+  const World& world() const noexcept { return *world_; }
+  const Raycaster& raycaster() const noexcept { return *raycaster_; }
+  std::uint64_t seed() const noexcept { return seed_; }
+
+ private:
+  Trajectory trajectory_;
+  std::uint64_t seed_;
+  std::string name_;
+  std::shared_ptr<const World> world_;
+  std::unique_ptr<Raycaster> raycaster_;
+};
+
+// LiDAR origins of every frame (world = first LiDAR frame), what the road network is built from.
+std::vector<Eigen::Vector3d> lidar_positions(const Trajectory& trajectory);
+
+}  // namespace dsc::sim
+
+#include <filesystem>
+
+#include "dsc/progress.hpp"
+
+namespace dsc::sim {
+
+// Renders frames [first, last) of `seq` with `threads` worker threads and writes them in the
+// KITTI layout: DIR/velodyne/%06d.bin (renumbered from 0), DIR/poses.txt, DIR/times.txt,
+// DIR/calib.txt of those frames, so every tool reads the folder like real KITTI. Every file is
+// written atomically. Returns the number of points written.
+std::size_t write_kitti_sequence(const SimulatedSequence& seq, std::size_t first, std::size_t last,
+                                 const std::filesystem::path& dir, int threads = 2,
+                                 const ProgressFn& progress = {});
+
+}  // namespace dsc::sim
