@@ -1,0 +1,1 @@
+dsc_add_test(test_sim SOURCES test_sim.cpp LIBS dsc_sim dsc_io)
