@@ -1,0 +1,353 @@
+// `dsc loop`: online loop closure. Streams a KITTI-layout sequence or the simulator through a
+// method's describe() and the place database: each frame queries the frames older than
+// --exclude-seconds, then joins the map. Loop closures go out as CSV
+//   query_frame,match_frame,distance[,yaw_deg]
+// (yaw where the method estimates it: Scan Context's column shift), progress on stderr, and,
+// where the source has poses, the precision / recall of what was reported.
+//
+// Semantics are those of a strictly sequential online run; only describe() runs ahead on worker
+// threads (the database never sees a frame before its turn).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include "cli.hpp"
+#include "dsc/atomic_file.hpp"
+#include "dsc/database.hpp"
+#include "dsc/error.hpp"
+#include "dsc/eval/methods.hpp"
+#include "dsc/eval/sources.hpp"
+
+namespace {
+
+namespace ev = dsc::eval;
+
+constexpr double kDegPerRad = 57.29577951308232;
+
+struct LoopArgs {
+  std::string sequence;
+  std::string sim;
+  std::string sim_root;
+  std::uint64_t sim_seed = 0;
+  std::string sim_sensor = "hdl64e";
+  std::string method = "dsc";
+  std::string model;
+  std::optional<std::uint64_t> random_init;
+  double threshold = std::numeric_limits<double>::infinity();
+  double exclude_seconds = 30.0;
+  double positive_distance = 3.0;
+  std::string out;
+  std::string save_db, load_db;
+  std::optional<std::int64_t> frame_offset;
+  std::optional<double> time_offset;
+  std::size_t max_frames = 0;
+  int threads = 2;
+};
+
+// A method's full descriptor as database payload (rows, cols, |values|, |aux|, values, aux), so
+// that a re-ranking method still works on a map loaded with --load-db.
+std::vector<float> pack(const dsc::Descriptor& d) {
+  std::vector<float> p{float(d.rows), float(d.cols), float(d.values.size()), float(d.aux.size())};
+  p.insert(p.end(), d.values.begin(), d.values.end());
+  p.insert(p.end(), d.aux.begin(), d.aux.end());
+  return p;
+}
+
+dsc::Descriptor unpack(const std::vector<float>& p, const float* key, std::size_t dim) {
+  dsc::Descriptor d;
+  d.key.assign(key, key + dim);
+  if (p.size() < 4) return d;
+  const auto nv = std::size_t(p[2]), na = std::size_t(p[3]);
+  if (p.size() != 4 + nv + na) throw dsc::Error("loop: a stored descriptor payload is malformed");
+  d.rows = std::uint32_t(p[0]);
+  d.cols = std::uint32_t(p[1]);
+  d.values.assign(p.begin() + 4, p.begin() + 4 + std::ptrdiff_t(nv));
+  d.aux.assign(p.begin() + 4 + std::ptrdiff_t(nv), p.end());
+  return d;
+}
+
+// One frame's online outcome, for the precision/recall summary.
+struct Outcome {
+  double distance = std::numeric_limits<double>::infinity();  // best match (inf: no candidate)
+  bool correct = false;      // best match within positive_distance (camera x-z)
+  bool has_revisit = false;  // some candidate frame lies within positive_distance
+};
+
+struct PrSummary {
+  std::size_t reported = 0, true_pos = 0, revisits = 0;
+  double best_f1 = 0.0, best_threshold = 0.0, best_p = 0.0, best_r = 0.0;
+};
+
+PrSummary summarise(const std::vector<Outcome>& o, double threshold) {
+  PrSummary s;
+  std::vector<const Outcome*> by_distance;
+  for (const auto& x : o) {
+    s.revisits += x.has_revisit;
+    if (std::isfinite(x.distance)) by_distance.push_back(&x);
+    if (std::isfinite(x.distance) && x.distance <= threshold) {
+      ++s.reported;
+      s.true_pos += x.correct;
+    }
+  }
+  std::sort(by_distance.begin(), by_distance.end(),
+            [](const Outcome* a, const Outcome* b) { return a->distance < b->distance; });
+  std::size_t tp = 0;
+  for (std::size_t i = 0; i < by_distance.size(); ++i) {
+    tp += by_distance[i]->correct;
+    if (i + 1 < by_distance.size() && by_distance[i + 1]->distance == by_distance[i]->distance) continue;
+    const double p = double(tp) / double(i + 1);
+    const double r = s.revisits ? double(tp) / double(s.revisits) : 0.0;
+    const double f1 = p + r > 0 ? 2 * p * r / (p + r) : 0.0;
+    if (f1 > s.best_f1) s = PrSummary{s.reported, s.true_pos, s.revisits, f1, by_distance[i]->distance, p, r};
+  }
+  return s;
+}
+
+int run_loop(const LoopArgs& a) {
+  // The source.
+  ev::OpenedSource src;
+  if (!a.sequence.empty() && !a.sim.empty()) throw dsc::Error("loop: give --sequence or --sim, not both");
+  if (!a.sequence.empty()) {
+    src = ev::open_kitti(a.sequence);
+  } else if (!a.sim.empty()) {
+    ev::SimSourceOptions so;
+    so.root = a.sim_root.empty() ? ev::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.sim_root);
+    so.seed = a.sim_seed;
+    so.sensor = a.sim_sensor;
+    std::fprintf(stderr, "building the simulated world along %s ...\n", a.sim.c_str());
+    src = ev::open_simulated(a.sim, so);
+  } else {
+    throw dsc::Error("loop: nothing to stream: give --sequence DIR or --sim NN");
+  }
+  const dsc::FrameSource& source = *src.source;
+  const dsc::Trajectory& traj = source.trajectory();
+  const std::size_t n = a.max_frames ? std::min(a.max_frames, source.size()) : source.size();
+  const bool have_times = traj.has_times() && traj.size() >= n;
+  const bool have_poses = traj.size() >= n;
+  if (!have_times) {
+    std::fprintf(stderr, "loop: no times.txt: frames are taken 0.1 s apart (10 Hz) for the exclusion window\n");
+  }
+
+  ev::MethodOptions mo;
+  mo.model = a.model;
+  mo.random_init_seed = a.random_init;
+  const dsc::MethodPtr method = ev::make_method(a.method, mo);
+  const dsc::RetrievalTraits traits = method->retrieval();
+  std::fprintf(stderr, "method %s (%s); exclusion %.1f s; threshold %s\n", a.method.c_str(),
+               ev::method_origin(a.method, mo).c_str(), a.exclude_seconds,
+               std::isfinite(a.threshold) ? std::to_string(a.threshold).c_str() : "none (best match of every frame)");
+
+  // The map: loaded (continued) or empty until the first key tells its dimension.
+  std::unique_ptr<dsc::Database> db;
+  std::int64_t frame_offset = a.frame_offset.value_or(0);
+  double time_offset = a.time_offset.value_or(0.0);
+  if (!a.load_db.empty()) {
+    db = std::make_unique<dsc::Database>(dsc::Database::load(a.load_db));
+    std::int64_t max_id = -1;
+    double max_t = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < db->size(); ++i) {
+      max_id = std::max(max_id, db->frame(i));
+      max_t = std::max(max_t, db->time(i));
+    }
+    // New frames continue the map: ids after the last one, times starting --exclude-seconds
+    // after the last stored time (so every stored frame is a candidate from the first frame).
+    if (!a.frame_offset) frame_offset = max_id + 1;
+    if (!a.time_offset && db->size()) {
+      const double t0 = have_times ? traj.times[0] : 0.0;
+      time_offset = max_t + a.exclude_seconds + 1e-3 - t0;
+    }
+    std::fprintf(stderr, "loaded %zu entries from %s; new frames get ids from %lld, times shifted by %.3f s\n",
+                 db->size(), a.load_db.c_str(), static_cast<long long>(frame_offset), time_offset);
+  }
+  const bool need_descriptors = !traits.key_is_final;  // re-ranking (and yaw: SC, ISC, Iris)
+  std::vector<dsc::Descriptor> stored;  // by database index, when re-ranking or yaw needs them
+  std::unordered_map<dsc::FrameId, std::size_t> index_of;
+  // Ground-plane positions of the map entries with poses (camera x, z), for the P/R summary.
+  std::vector<double> map_time;
+  std::vector<Eigen::Vector2d> map_xz;
+  std::vector<bool> map_has_pose;
+  if (db) {
+    for (std::size_t i = 0; i < db->size(); ++i) {
+      const auto e = db->entry(i);
+      index_of[e.frame] = i;
+      map_time.push_back(e.time);
+      map_has_pose.push_back(e.pose.has_value());
+      map_xz.push_back(e.pose ? Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3)) : Eigen::Vector2d::Zero());
+      if (need_descriptors) stored.push_back(unpack(db->payload(i), db->key(i), db->dim()));
+    }
+  }
+
+  // Output.
+  std::string csv;
+  const bool to_stdout = a.out.empty();
+  auto emit = [&](const std::string& line) {
+    if (to_stdout) {
+      std::fputs(line.c_str(), stdout);
+      std::fflush(stdout);
+    } else {
+      csv += line;
+    }
+  };
+  bool header_done = false, with_yaw = false;
+
+  // describe() runs ahead on worker threads, in windows; the database part is sequential.
+  const std::size_t threads = std::size_t(std::max(1, a.threads));
+  const std::size_t window = threads * 4;
+  std::vector<dsc::Descriptor> desc(window);
+  std::vector<Outcome> outcomes;
+  dsc::cli::ProgressBar bar("loop " + source.name());
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t loops = 0;
+  for (std::size_t w0 = 0; w0 < n; w0 += window) {
+    const std::size_t w1 = std::min(n, w0 + window);
+    std::atomic<std::size_t> next{w0};
+    std::vector<std::thread> pool;
+    std::exception_ptr failure;
+    std::mutex fail_mutex;
+    for (std::size_t t = 0; t < std::min(threads, w1 - w0); ++t) {
+      pool.emplace_back([&] {
+        try {
+          for (std::size_t i = next++; i < w1; i = next++) desc[i - w0] = method->describe(source.frame(i));
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(fail_mutex);
+          failure = std::current_exception();
+        }
+      });
+    }
+    for (auto& th : pool) th.join();
+    if (failure) std::rethrow_exception(failure);
+
+    for (std::size_t i = w0; i < w1; ++i) {
+      dsc::Descriptor& d = desc[i - w0];
+      if (d.key.empty()) throw dsc::Error("loop: method " + a.method + " gives no retrieval key");
+      if (!db) db = std::make_unique<dsc::Database>(d.key.size());
+      if (d.key.size() != db->dim()) {
+        throw dsc::Error("loop: the map holds " + std::to_string(db->dim()) + "-d keys, method " + a.method +
+                         " gives " + std::to_string(d.key.size()) + "-d (another method?)");
+      }
+      if (!header_done) {
+        with_yaw = method->relative_yaw(d, d).has_value();
+        emit(with_yaw ? "query_frame,match_frame,distance,yaw_deg\n" : "query_frame,match_frame,distance\n");
+        header_done = true;
+      }
+      const double t = (have_times ? traj.times[i] : 0.1 * double(i)) + time_offset;
+      const dsc::FrameId id = frame_offset + std::int64_t(i);
+
+      // Query the map (frames at least exclude_seconds older), best match by the method's score.
+      auto sim = [&](dsc::FrameId f) { return method->similarity(d, stored.at(index_of.at(f))); };
+      const auto best = dsc::retrieve(*db, d.key, 1, traits, sim, t, a.exclude_seconds);
+      Outcome o;
+      if (!best.empty()) {
+        const auto& m = best[0];
+        o.distance = -m.score;
+        if (o.distance <= a.threshold) {
+          std::ostringstream line;
+          line.precision(6);
+          line << id << ',' << m.frame << ',' << o.distance;
+          if (with_yaw) {
+            line << ',';
+            if (m.index < stored.size()) {
+              if (const auto yaw = method->relative_yaw(d, stored[m.index])) line << *yaw * kDegPerRad;
+            }
+          }
+          line << '\n';
+          emit(line.str());
+          ++loops;
+        }
+      }
+      std::optional<Eigen::Matrix4d> pose;
+      if (have_poses) {
+        pose = traj.camera_poses[i];
+        const Eigen::Vector2d xz = traj.ground_xz(i);
+        const double tlim = t - a.exclude_seconds;
+        for (std::size_t j = 0; j < map_xz.size() && !o.has_revisit; ++j) {
+          o.has_revisit = map_has_pose[j] && map_time[j] <= tlim && (map_xz[j] - xz).norm() < a.positive_distance;
+        }
+        if (!best.empty() && map_has_pose[best[0].index]) {
+          o.correct = (map_xz[best[0].index] - xz).norm() < a.positive_distance;
+        }
+        outcomes.push_back(o);
+      }
+
+      // Join the map.
+      const std::size_t idx = db->add(d.key, id, t, pose, !traits.key_is_final ? pack(d) : std::vector<float>{});
+      index_of[id] = idx;
+      map_time.push_back(t);
+      map_has_pose.push_back(pose.has_value());
+      map_xz.push_back(pose ? traj.ground_xz(i) : Eigen::Vector2d::Zero());
+      if (need_descriptors) stored.push_back(std::move(d));
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    char status[96];
+    std::snprintf(status, sizeof status, "%.1f frames/s, %zu loops", double(w1) / std::max(secs, 1e-9), loops);
+    bar(w1, n, status);
+  }
+  bar.finish();
+
+  if (!to_stdout) dsc::write_file_atomic(a.out, csv);
+  if (!a.save_db.empty() && db) {
+    db->save(a.save_db);
+    std::fprintf(stderr, "saved %zu entries to %s\n", db->size(), a.save_db.c_str());
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::fprintf(stderr, "%zu frames in %.1f s (%.1f frames/s), %zu loop closures reported\n", n, secs,
+               double(n) / std::max(secs, 1e-9), loops);
+  if (have_poses && !outcomes.empty()) {
+    const PrSummary s = summarise(outcomes, a.threshold);
+    std::fprintf(stderr,
+                 "ground truth (a frame's best match is correct if < %.1f m apart in camera x-z; recall is over the "
+                 "%zu frames with such a frame >= %.0f s older in the map):\n"
+                 "  at the threshold: %zu reported, precision %.3f, recall %.3f\n"
+                 "  best F1 over thresholds: %.3f at distance <= %.6g (precision %.3f, recall %.3f)\n",
+                 a.positive_distance, s.revisits, a.exclude_seconds, s.reported,
+                 s.reported ? double(s.true_pos) / double(s.reported) : 0.0,
+                 s.revisits ? double(s.true_pos) / double(s.revisits) : 0.0, s.best_f1, s.best_threshold, s.best_p,
+                 s.best_r);
+  }
+  return 0;
+}
+
+}  // namespace
+
+DSC_COMMAND("loop", "Online loop closure over a sequence: CSV of query_frame,match_frame,distance[,yaw_deg]",
+            [](CLI::App& sub) {
+              auto a = std::make_shared<LoopArgs>();
+              sub.add_option("--sequence", a->sequence, "KITTI-layout folder (DIR or DIR/velodyne)");
+              sub.add_option("--sim", a->sim, "stream the simulator along this real KITTI trajectory, e.g. 00");
+              sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+              sub.add_option("--sim-seed", a->sim_seed, "world + sensor seed of the simulator")->capture_default_str();
+              sub.add_option("--sim-sensor", a->sim_sensor, "sensor preset: hdl64e, vlp16, os1-64")->capture_default_str();
+              sub.add_option("--method", a->method, "dsc, sc, isc, m2dp, iris")->capture_default_str();
+              sub.add_option("--model", a->model, "DSC model file (default models/dsc-default.pt)");
+              sub.add_option("--random-init", a->random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
+              sub.add_option("--threshold", a->threshold,
+                             "report a match when its distance (L2 of keys for dsc; -similarity for re-ranking "
+                             "methods) is <= this (default: report every frame's best match)");
+              sub.add_option("--exclude-seconds", a->exclude_seconds,
+                             "only frames at least this much older than the query are candidates")
+                  ->capture_default_str();
+              sub.add_option("--positive-distance", a->positive_distance,
+                             "metres (camera x-z) below which a match counts as correct in the summary")
+                  ->capture_default_str();
+              sub.add_option("--out", a->out, "write the CSV here (atomically) instead of stdout");
+              sub.add_option("--save-db", a->save_db, "save the map (database file) at the end");
+              sub.add_option("--load-db", a->load_db, "continue the map of this database file");
+              sub.add_option("--frame-offset", a->frame_offset, "id of the first new frame (default 0, or after --load-db's last)");
+              sub.add_option("--time-offset", a->time_offset,
+                             "seconds added to the new frames' times (default 0, or after --load-db's last + exclusion)");
+              sub.add_option("--max-frames", a->max_frames, "stream only the first N frames");
+              sub.add_option("--threads", a->threads, "describe() worker threads")->capture_default_str();
+              return [a] { return run_loop(*a); };
+            });
