@@ -84,6 +84,10 @@ class DscMethod : public Method {
   static DscMethod load(const std::filesystem::path& path);
   // Writes weights + configuration atomically.
   void save(const std::filesystem::path& path) const;
+  // Where the shipped model is looked for: $DSC_MODEL when set, else models/dsc-default.pt
+  // under the current directory when it exists, else models/dsc-default.pt in the source tree
+  // this library was built from. (The file may not exist: callers report that.)
+  static std::filesystem::path default_model_path();
 
   explicit DscMethod(std::shared_ptr<const Impl> impl);
 

@@ -1,6 +1,7 @@
 #include "dsc/dsc_method.hpp"
 
 #include <cmath>
+#include <cstdlib>
 
 #include <cblas.h>
 
@@ -34,6 +35,13 @@ DscMethod DscMethod::load(const std::filesystem::path& path) {
 
 void DscMethod::save(const std::filesystem::path& path) const {
   write_file_atomic(path, model::encode_model(impl_->blob));
+}
+
+std::filesystem::path DscMethod::default_model_path() {
+  if (const char* env = std::getenv("DSC_MODEL"); env && *env) return env;
+  const std::filesystem::path rel = "models/dsc-default.pt";
+  if (std::filesystem::exists(rel)) return rel;
+  return std::filesystem::path(DSC_MODEL_SOURCE_DIR) / rel;
 }
 
 const NetworkConfig& DscMethod::config() const { return impl_->blob.config; }

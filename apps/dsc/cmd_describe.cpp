@@ -1,0 +1,110 @@
+// `dsc describe`: DSC descriptors of one scan file or of every frame of a KITTI-layout sequence,
+// written to one descriptor file (include/dsc/descriptor_file.hpp).
+//
+//   dsc describe --input ../shared/data/kitti/sequences/00 --allow-sparse --out 00.dscd
+//   dsc describe --model my.pt --input scan.pcd --out scan.dscd
+//   dsc describe --random-init 1 --input scan.bin --out scan.dscd    # untrained network
+//
+// The model: --model FILE, else $DSC_MODEL, else models/dsc-default.pt (current directory, then
+// the source tree). Frames are described by --threads worker threads (each describe() runs on
+// one thread). Bad input: exit 2 and no output file; the output is written atomically at the end.
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "cli.hpp"
+#include "dsc/descriptor_file.hpp"
+#include "dsc/dsc_method.hpp"
+#include "dsc/error.hpp"
+#include "dsc/io.hpp"
+
+namespace {
+
+struct DescribeArgs {
+  std::string model;
+  std::optional<std::uint64_t> random_init;
+  std::string input;
+  std::string out;
+  int threads = 1;
+  bool allow_sparse = false;
+};
+
+dsc::DscMethod open_method(const DescribeArgs& a) {
+  if (a.random_init) return dsc::DscMethod::random_init(*a.random_init);
+  const std::filesystem::path path = a.model.empty() ? dsc::DscMethod::default_model_path() : std::filesystem::path(a.model);
+  if (!std::filesystem::exists(path))
+    throw dsc::file_error(path.string(), "DSC model not found (pass --model FILE, set DSC_MODEL, train one with "
+                                         "`dsc train`, or use --random-init SEED for an untrained network)");
+  return dsc::DscMethod::load(path);
+}
+
+int run_describe(const DescribeArgs& a) {
+  if (a.threads < 1) throw dsc::Error("describe: --threads must be at least 1");
+  dsc::set_num_threads(1);
+  const dsc::DscMethod method = open_method(a);
+  const auto t0 = std::chrono::steady_clock::now();
+  dsc::io::DescriptorFile file;
+  file.method = method.name();
+
+  if (!std::filesystem::is_directory(a.input)) {
+    const dsc::PointCloud cloud = dsc::io::read_cloud(a.input);
+    file.append(0, method.describe(cloud));
+  } else {
+    dsc::io::KittiSequenceOptions opt;
+    opt.allow_sparse = a.allow_sparse;
+    const dsc::io::KittiSequence seq(a.input, opt);
+    if (seq.size() == 0) throw dsc::file_error(a.input, "no frames");
+    std::vector<dsc::Descriptor> out(seq.size());
+    std::atomic<std::size_t> next{0}, done{0};
+    std::mutex mutex;
+    std::exception_ptr error;
+    dsc::cli::ProgressBar bar("describe " + seq.name());
+    auto work = [&] {
+      for (std::size_t i; (i = next++) < seq.size();) {
+        try {
+          out[i] = method.describe(seq.frame(i));
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (!error) error = std::current_exception();
+          next = seq.size();
+          return;
+        }
+        const std::size_t d = ++done;
+        std::lock_guard<std::mutex> lock(mutex);
+        bar(d, seq.size(), "");
+      }
+    };
+    std::vector<std::thread> pool;
+    const int n = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(a.threads), seq.size()));
+    for (int t = 1; t < n; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+    bar.finish();
+    if (error) std::rethrow_exception(error);
+    for (std::size_t i = 0; i < seq.size(); ++i) file.append(seq.frame_index(i), out[i]);
+  }
+  dsc::io::write_descriptor_file(a.out, file);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%zu descriptor%s (%u x %u) in %.2f s (%.2f ms a frame) -> %s\n", file.size(), file.size() == 1 ? "" : "s",
+              file.rows, file.cols, s, 1e3 * s / static_cast<double>(file.size()), a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+DSC_COMMAND("describe", "DSC descriptors of a scan file or a KITTI sequence folder", [](CLI::App& sub) {
+  auto a = std::make_shared<DescribeArgs>();
+  auto* model = sub.add_option("--model", a->model,
+                               "DSC model file (default: $DSC_MODEL, else models/dsc-default.pt)");
+  sub.add_option("--random-init", a->random_init, "Use an untrained network with random weights from SEED")
+      ->excludes(model);
+  sub.add_option("--input", a->input, "Scan file (.bin KITTI, .pcd) or KITTI-layout sequence folder")->required();
+  sub.add_option("--out", a->out, "Descriptor file to write")->required();
+  sub.add_option("--threads", a->threads, "Worker threads (frames described in parallel)")->capture_default_str();
+  sub.add_flag("--allow-sparse", a->allow_sparse, "Sequence folders: accept a subset of the frames of poses.txt");
+  return [a] { return run_describe(*a); };
+});
