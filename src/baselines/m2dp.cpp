@@ -89,30 +89,43 @@ inline int octant(float u, float v) {
   return 2 * q + upper;
 }
 
+// For m points of one plane: ceil(y) (the ring lookup index) and the sector. Vectorised, with
+// AVX2 / AVX-512 clones (polar.hpp).
+DSC_VECTOR_CLONES
+void project_block(const PlaneAxes& a, const float* X, const float* Y, const float* Z, int m,
+                   float y_scale, float max_c, bool octants, int L, float sector_scale,
+                   int* ceil_y, int* sector) {
+  if (octants) {
+    for (int i = 0; i < m; ++i) {
+      const float u = a.ux * X[i] + a.uy * Y[i] + a.uz * Z[i];
+      const float v = a.vx * X[i] + a.vy * Y[i] + a.vz * Z[i];
+      ceil_y[i] = ceil_pos(std::min(std::sqrt(u * u + v * v) * y_scale, max_c));
+      sector[i] = octant(u, v);
+    }
+  } else {
+    for (int i = 0; i < m; ++i) {
+      const float u = a.ux * X[i] + a.uy * Y[i] + a.uz * Z[i];
+      const float v = a.vx * X[i] + a.vy * Y[i] + a.vz * Z[i];
+      ceil_y[i] = ceil_pos(std::min(std::sqrt(u * u + v * v) * y_scale, max_c));
+      sector[i] = std::min(static_cast<int>(fast_azimuth(u, v) * sector_scale), L - 1);
+    }
+  }
+}
+
 // counts[(plane * T * L + ring * L + sector) * kWays + way] += 1 for every point and plane.
-template <bool kOctants>
 void accumulate(const Aligned& pts, const std::vector<PlaneAxes>& axes, int T, int L,
                 float y_scale, const std::vector<int>& ring_of, int* counts) {
   const std::size_t n = pts.x.size();
-  const int bins = T * L, max_c = T * T;
+  const int bins = T * L;
+  const float max_c = static_cast<float>(T * T);
   const float sector_scale = static_cast<float>(L / (2.0 * kPi));
   constexpr std::size_t kBlock = 512;
   int ceil_y[kBlock], sector[kBlock];
   for (std::size_t base = 0; base < n; base += kBlock) {
     const int m = static_cast<int>(std::min(kBlock, n - base));
-    const float* X = pts.x.data() + base;
-    const float* Y = pts.y.data() + base;
-    const float* Z = pts.z.data() + base;
     for (std::size_t k = 0; k < axes.size(); ++k) {
-      const PlaneAxes& a = axes[k];
-      for (int i = 0; i < m; ++i) {  // vectorised
-        const float u = a.ux * X[i] + a.uy * Y[i] + a.uz * Z[i];
-        const float v = a.vx * X[i] + a.vy * Y[i] + a.vz * Z[i];
-        const float y = std::min(std::sqrt(u * u + v * v) * y_scale, float(max_c));
-        ceil_y[i] = ceil_pos(y);
-        sector[i] = kOctants ? octant(u, v)
-                             : std::min(static_cast<int>(fast_azimuth(u, v) * sector_scale), L - 1);
-      }
+      project_block(axes[k], pts.x.data() + base, pts.y.data() + base, pts.z.data() + base, m,
+                    y_scale, max_c, L == 8, L, sector_scale, ceil_y, sector);
       int* hist = counts + k * bins * kWays;
       for (int i = 0; i < m; ++i) ++hist[(ring_of[ceil_y[i]] * L + sector[i]) * kWays + (i & (kWays - 1))];
     }
@@ -161,10 +174,7 @@ Descriptor M2dp::describe(const PointCloud& cloud) const {
     }
 
   std::vector<int> counts(static_cast<std::size_t>(planes) * bins * kWays, 0);
-  if (L == 8)
-    accumulate<true>(pts, axes, T, L, y_scale, ring_of, counts.data());
-  else
-    accumulate<false>(pts, axes, T, L, y_scale, ring_of, counts.data());
+  accumulate(pts, axes, T, L, y_scale, ring_of, counts.data());
 
   Eigen::MatrixXd A(planes, bins);
   for (int k = 0; k < planes; ++k)

@@ -77,34 +77,17 @@ class PolarGrid {
   }
 
   // Calls f(bin, point) for every point inside the grid. A fast path (float range, polynomial
-  // azimuth) decides every point that is not within 1e-3 of a bin edge (in bin units, about
+  // azimuth) decides every point that is not within kEdge of a bin edge (in bin units, about
   // 100x the fast azimuth's error); those few are binned with exact_bin().
   template <class F>
   void for_each(const PointCloud& cloud, F&& f) const {
-    constexpr int kBlock = 256;
-    constexpr float kEdge = 1e-3f;
-    constexpr int kOut = -1, kNearEdge = -2;
     int code[kBlock];
-    const float limit_r = static_cast<float>(rings_ + 1), limit_s = static_cast<float>(sectors_);
     const Point* pts = cloud.points.data();
     const std::size_t n = cloud.points.size();
     for (std::size_t base = 0; base < n; base += kBlock) {
       const int m = static_cast<int>(std::min<std::size_t>(kBlock, n - base));
       const Point* p = pts + base;
-      for (int i = 0; i < m; ++i) {  // branch-free: vectorised
-        const float x = p[i].x, y = p[i].y;
-        const float r = std::sqrt(x * x + y * y);
-        const float tr = std::min(r * ring_scale_, limit_r);  // keeps the int casts defined
-        const float ts = std::min(fast_azimuth(x, y) * sector_scale_, limit_s);
-        const int ir = static_cast<int>(tr), is = static_cast<int>(ts);
-        const float fr = tr - static_cast<float>(ir), fs = ts - static_cast<float>(is);
-        const int near = (fr < kEdge) | (fr > 1.f - kEdge) | (fs < kEdge) | (fs > 1.f - kEdge);
-        // Not near an edge: ceil(t) = trunc(t) + 1 and t > 0, so only the upper clamp remains.
-        const int ring = std::min(ir + 1, rings_), sector = std::min(is + 1, sectors_);
-        const int bin = (ring - 1) * sectors_ + (sector - 1);
-        const int inside = r <= max_radius_f_;  // NaN: out
-        code[i] = near ? kNearEdge : (inside ? bin : kOut);
-      }
+      fast_codes(p, m, code);
       for (int i = 0; i < m; ++i) {
         int bin = code[i];
         if (bin == kNearEdge) bin = exact_bin(p[i].x, p[i].y);
@@ -112,6 +95,14 @@ class PolarGrid {
       }
     }
   }
+
+  static constexpr int kBlock = 256;
+  static constexpr float kEdge = 1e-3f;
+  static constexpr int kOut = -1, kNearEdge = -2;
+
+  // code[i] = the bin of p[i], kOut, or kNearEdge (m <= kBlock). Vectorised, with AVX2 /
+  // AVX-512 clones chosen at run time where the compiler supports it (polar.cpp).
+  void fast_codes(const Point* p, int m, int* code) const;
 
  private:
   int rings_, sectors_;
@@ -161,6 +152,15 @@ inline void check_shape(const Descriptor& d, const char* method, std::uint32_t r
                 std::to_string(aux) + ")");
   }
 }
+
+// Function multi-versioning for the hot vector loops: the best of AVX-512 / AVX2 / baseline
+// x86-64 is picked when the library loads. IEEE results are the same in every clone (the
+// library is built with -ffp-contract=off and without fast-math).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__ELF__)
+#define DSC_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define DSC_VECTOR_CLONES
+#endif
 
 inline int popcount64(std::uint64_t v) { return __builtin_popcountll(v); }
 
