@@ -56,6 +56,30 @@ Descriptor IntensityScanContext::describe(const PointCloud& cloud) const {
   return d;
 }
 
+namespace {
+
+// The shift s minimising sum_j popcount(a[j] xor b[j - s]) over every shift (ties: the
+// smallest), and that count.
+DSC_POPCNT_CLONES
+int best_xor_shift(const std::vector<std::uint64_t>& a, const std::vector<std::uint64_t>& b,
+                   int& shift) {
+  const int S = static_cast<int>(a.size());
+  int best = std::numeric_limits<int>::max();
+  shift = 0;
+  for (int s = 0; s < S; ++s) {
+    int x = 0;
+    for (int j = 0; j < s; ++j) x += __builtin_popcountll(a[j] ^ b[j - s + S]);
+    for (int j = s; j < S; ++j) x += __builtin_popcountll(a[j] ^ b[j - s]);
+    if (x < best) {
+      best = x;
+      shift = s;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
 IntensityScanContext::Match IntensityScanContext::match(const Descriptor& a,
                                                         const Descriptor& b) const {
   const int R = config_.num_rings, S = config_.num_sectors;
@@ -77,15 +101,7 @@ IntensityScanContext::Match IntensityScanContext::match(const Descriptor& a,
   const auto ca = columns(a, count_a), cb = columns(b, count_b);
 
   Match m;
-  int best_xor = std::numeric_limits<int>::max();
-  for (int s = 0; s < S; ++s) {  // every shift: S * S popcounts
-    int x = 0;
-    for (int j = 0; j < S; ++j) x += popcount64(ca[j] ^ cb[j >= s ? j - s : j - s + S]);
-    if (x < best_xor) {
-      best_xor = x;
-      m.shift = s;
-    }
-  }
+  const int best_xor = best_xor_shift(ca, cb, m.shift);
   const double half = 0.5 * (count_a + count_b);
   m.geometric_similarity = half > 0 ? 1.0 - best_xor / half : 0.0;
   const auto na = column_sq_norms(a.values.data(), R, S);

@@ -171,8 +171,8 @@ IrisBits unpack(const Descriptor& d, int A, int W16) {
 
 // Mismatching / valid bit ratio at one shift (column j of a against column j - s of b), NaN
 // where no bit is valid in both.
-template <int kUnused = 0>
-inline double hamming_impl(const IrisBits& a, const IrisBits& b, int A, int s) {
+DSC_POPCNT_CLONES
+double hamming(const IrisBits& a, const IrisBits& b, int A, int s) {
   const int W = a.w64;
   long mismatch = 0, valid = 0;
   for (int j = 0; j < A; ++j) {
@@ -192,19 +192,6 @@ inline double hamming_impl(const IrisBits& a, const IrisBits& b, int A, int s) {
   return valid ? double(mismatch) / (2.0 * double(valid)) : std::numeric_limits<double>::quiet_NaN();
 }
 
-#if defined(__x86_64__) && defined(__GNUC__)
-// The same compiled for the POPCNT instruction (every x86-64 CPU since 2008), chosen at run time.
-__attribute__((target("popcnt"))) double hamming_popcnt(const IrisBits& a, const IrisBits& b,
-                                                        int A, int s) {
-  return hamming_impl<1>(a, b, A, s);
-}
-double hamming(const IrisBits& a, const IrisBits& b, int A, int s) {
-  static const bool has_popcnt = __builtin_cpu_supports("popcnt");
-  return has_popcnt ? hamming_popcnt(a, b, A, s) : hamming_impl<0>(a, b, A, s);
-}
-#else
-double hamming(const IrisBits& a, const IrisBits& b, int A, int s) { return hamming_impl<0>(a, b, A, s); }
-#endif
 
 }  // namespace
 

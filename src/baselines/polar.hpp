@@ -158,8 +158,11 @@ inline void check_shape(const Descriptor& d, const char* method, std::uint32_t r
 // library is built with -ffp-contract=off and without fast-math).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__ELF__)
 #define DSC_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+// The POPCNT instruction (every x86-64 CPU since 2008) instead of libgcc's table popcount.
+#define DSC_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
 #else
 #define DSC_VECTOR_CLONES
+#define DSC_POPCNT_CLONES
 #endif
 
 inline int popcount64(std::uint64_t v) { return __builtin_popcountll(v); }
