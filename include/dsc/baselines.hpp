@@ -3,14 +3,14 @@
 //   ScanContext          "sc"    Kim & Kim, IROS 2018 (+ the sector-key alignment of its public code)
 //   IntensityScanContext "isc"   Wang, Wang & Xie, ICRA 2020
 //   M2DP                 "m2dp"  He, Wang & Zhang, IROS 2016
-//   LidarIris            "iris"  Wang, Sun, Xu, Liu & Chen, IROS 2020
+//   LidarIris            "iris"  Wang et al., "LiDAR Iris for Loop-Closure Detection", IROS 2020
 // Design choices, defaults and measured numbers: docs/baselines.md.
 //
 // Common behaviour:
 //  * describe() of an EMPTY cloud (or one with no point inside the grid) is not an error: it
 //    gives a descriptor of the normal shape whose image is all zeros. Such a descriptor matches
-//    nothing: its distance to anything is the method's "no evidence" value (1.0 for SC, ISC
-//    (similarity 0) and Iris; M2DP gives the zero vector, so it is just far from every real scan).
+//    nothing: SC and Iris give distance 1.0 (similarity -1) and ISC similarity 0 wherever no
+//    column / bit is valid in both; M2DP gives the zero vector, far from every real scan.
 //  * similarity() of descriptors whose shape does not fit the method's configuration (e.g. one
 //    made by another method or another configuration) throws dsc::Error (BadInput).
 //  * Every method is stateless after construction: describe/similarity are thread-safe.

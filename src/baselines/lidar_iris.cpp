@@ -1,4 +1,4 @@
-// LiDAR-Iris (Wang, Sun, Xu, Liu & Chen, IROS 2020), written from the paper. See docs/baselines.md.
+// LiDAR-Iris (Wang et al., IROS 2020), written from the paper. See docs/baselines.md.
 #include <unsupported/Eigen/FFT>
 
 #include <algorithm>
