@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "dsc/error.hpp"
+#include "bounds.hpp"
 #include "kernels.hpp"
 #include "storage.hpp"
 
@@ -26,121 +27,27 @@ using index_detail::Directory;
 using index_detail::kBlockRows;
 using index_detail::kGroupBytes;
 using index_detail::kGroupDims;
+using index_detail::kSlack;
+using index_detail::Quantised;
+using index_detail::float_up;
 
 namespace {
 
 thread_local QueryStats g_stats;
 
-// Rounds a non-negative double up to a float that is >= it.
-float float_up(double v) {
-  auto f = static_cast<float>(v);
-  if (static_cast<double>(f) < v) f = std::nextafter(f, std::numeric_limits<float>::infinity());
-  return f;
-}
-
-// Relative inflation of the stored quantisation errors: covers the rounding of the float bound
-// arithmetic in the scan (all of it is <= a few float ulps, i.e. ~1e-7 relative).
-constexpr double kErrInflate = 1.0 + 1e-6;
-// Absolute slack on the float estimate of |q^ - x^|^2, relative to |q^|^2 + |x^|^2: bounds the
-// cancellation error of A + X - 2 s_q s_x D evaluated in float (~4 ulps of the magnitudes).
-constexpr float kSlack = 1e-5f;
-
-// Scalar quantisation of one vector with its own scale: codes in [-127, 127].
-struct Quantised {
-  float scale = 1.0f;
-  float err = 0.0f;    // |x - scale * code|, rounded up
-  float norm2 = 0.0f;  // scale^2 |code|^2
-  std::int32_t sum = 0;
-};
-
-// Round to nearest (ties to even) for |v| < 2^22 in plain float arithmetic: no libm call, and
-// the loop below vectorises (without -ffast-math the compiler may not fold it away).
-inline float round_nearest(float v) {
-  constexpr float kShift = 12582912.0f;  // 1.5 * 2^23
-  return (v + kShift) - kShift;
-}
-
-// Float arithmetic, 8 lanes of accumulators (the loops vectorise; cloned per instruction set).
-// The error bound stays rigorous: with u = 2^-24, each float difference x - s*c is off by at most
-// u*amax + u*|diff| <= 2u*amax, i.e. by sqrt(dim)*2u*amax in L2, and the float sum of squares by
-// at most dim*u relative (the sqrt halves it; we keep the whole).
-__attribute__((target_clones("avx512f", "avx2", "default"))) Quantised quantise(
-    const float* x, std::size_t dim, std::int8_t* codes) {
-  float m[8] = {};
-  std::size_t j = 0;
-  for (; j + 8 <= dim; j += 8) {
-    for (std::size_t t = 0; t < 8; ++t) m[t] = std::max(m[t], std::fabs(x[j + t]));
-  }
-  for (; j < dim; ++j) m[0] = std::max(m[0], std::fabs(x[j]));
-  float amax = 0.0f;
-  for (float v : m) amax = std::max(amax, v);
-  Quantised qz;
-  if (amax == 0.0f) {
-    std::fill(codes, codes + dim, std::int8_t{0});
-    qz.scale = 1.0f;
-    return qz;
-  }
-  const float s = amax / 127.0f;
-  const float inv = 127.0f / amax;
-  float e2[8] = {};
-  std::int32_t c2[8] = {}, sum[8] = {};
-  auto step = [&](std::size_t i, std::size_t t) {
-    const float c = std::min(127.0f, std::max(-127.0f, round_nearest(x[i] * inv)));
-    const auto ci = static_cast<std::int32_t>(c);
-    codes[i] = static_cast<std::int8_t>(ci);
-    sum[t] += ci;
-    c2[t] += ci * ci;
-    const float diff = x[i] - s * c;
-    e2[t] += diff * diff;
-  };
-  for (j = 0; j + 8 <= dim; j += 8) {
-    for (std::size_t t = 0; t < 8; ++t) step(j + t, t);
-  }
-  for (; j < dim; ++j) step(j, 0);
-  double e2s = 0.0;
-  std::int64_t c2s = 0;
-  std::int32_t sums = 0;
-  for (std::size_t t = 0; t < 8; ++t) {
-    e2s += e2[t];
-    c2s += c2[t];
-    sums += sum[t];
-  }
-  qz.scale = s;
-  const double bound = std::sqrt(e2s) * (1.0 + static_cast<double>(dim) * 0x1p-24) +
-                       std::sqrt(static_cast<double>(dim)) * 2.0 * 0x1p-24 * amax;
-  qz.err = float_up(bound * kErrInflate);
-  qz.norm2 = static_cast<float>(static_cast<double>(s) * s * static_cast<double>(c2s));
-  qz.sum = sums;
-  return qz;
-}
-
-index_detail::DotKernel pick_kernel(DatabaseConfig::Kernel k, std::string& name) {
+index_detail::Kernels pick_kernels(DatabaseConfig::Kernel k) {
   using K = DatabaseConfig::Kernel;
   const bool vnni = index_detail::cpu_has_avx512_vnni();
   const bool avx2 = index_detail::cpu_has_avx2();
   if (k == K::Avx512Vnni || (k == K::Auto && vnni)) {
     if (!vnni) throw Error("database: this CPU has no AVX-512 VNNI", Error::Kind::BadInput);
-    name = "avx512-vnni";
-    return index_detail::dot_avx512_vnni;
+    return index_detail::avx512_vnni_kernels();
   }
   if (k == K::Avx2 || (k == K::Auto && avx2)) {
     if (!avx2) throw Error("database: this CPU has no AVX2", Error::Kind::BadInput);
-    name = "avx2";
-    return index_detail::dot_avx2;
+    return index_detail::avx2_kernels();
   }
-  name = "portable";
-  return index_detail::dot_portable;
-}
-
-// d2m[j] = the float estimate of |q^ - x^|^2 minus its slack (a lower estimate), for `rows` rows
-// from their dot products. Cloned for AVX-512 / AVX2 / baseline and picked at load time.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void bound_estimates(
-    const std::int32_t* dots, const float* scale, const float* norm2, float A, float B,
-    std::size_t rows, float* d2m) {
-  for (std::size_t j = 0; j < rows; ++j) {
-    const float mag = A + norm2[j];
-    d2m[j] = mag * (1.0f - kSlack) - B * scale[j] * static_cast<float>(dots[j]);
-  }
+  return index_detail::portable_kernels();
 }
 
 struct Candidate {
@@ -200,8 +107,7 @@ struct Database::Impl {
   std::size_t groups;      // ceil(dim / 4)
   std::size_t chunk_rows;  // multiple of 16
   DatabaseConfig config;
-  index_detail::DotKernel kernel;
-  std::string kernel_name;
+  index_detail::Kernels kernels;
 
   std::mutex write_mutex;
   std::vector<std::unique_ptr<Chunk>> chunks;     // writer side
@@ -217,7 +123,7 @@ struct Database::Impl {
       : dim(d), groups((d + kGroupDims - 1) / kGroupDims), config(c) {
     if (d == 0) throw Error("database: key dimension must be positive", Error::Kind::BadInput);
     chunk_rows = std::max<std::size_t>(kBlockRows, (c.chunk_rows + kBlockRows - 1) / kBlockRows * kBlockRows);
-    kernel = pick_kernel(c.kernel, kernel_name);
+    kernels = pick_kernels(c.kernel);
   }
 
   const Chunk& chunk_of(const Directory& d, std::size_t i) const { return *d.chunks[i / chunk_rows]; }
@@ -248,7 +154,7 @@ struct Database::Impl {
       big.resize(groups * kGroupDims);
       cp = big.data();
     }
-    const Quantised qz = quantise(key, dim, cp);
+    const Quantised qz = kernels.quantise(key, dim, cp);
     std::int8_t* blk = ch.codes + (r / kBlockRows) * groups * kGroupBytes;
     const std::size_t lane = r % kBlockRows;
     std::fill(cp + dim, cp + groups * kGroupDims, std::int8_t{0});  // padding dims
@@ -308,7 +214,7 @@ struct Database::Impl {
     const std::size_t dim4 = groups * kGroupDims;
     std::vector<std::int8_t> qs(dim4, 0);
     std::vector<std::uint8_t> qu(dim4, 128);
-    const Quantised qq = quantise(key, dim, qs.data());
+    const Quantised qq = kernels.quantise(key, dim, qs.data());
     for (std::size_t j = 0; j < dim4; ++j) qu[j] = static_cast<std::uint8_t>(qs[j] + 128);
     const float A = qq.norm2;
     const float B = 2.0f * qq.scale;
@@ -353,8 +259,8 @@ struct Database::Impl {
       const std::size_t nb = std::min({kPiece, scan_blocks - b, blocks_per_chunk - cb});
       const Chunk& ch = *d.chunks[c];
       const std::size_t r0 = cb * kBlockRows, rows = nb * kBlockRows;
-      kernel(ch.codes + cb * groups * kGroupBytes, nb, groups, qb, ch.codesum + r0, dots);
-      bound_estimates(dots, ch.scale + r0, ch.norm2 + r0, A, B, rows, d2m);
+      kernels.dot(ch.codes + cb * groups * kGroupBytes, nb, groups, qb, ch.codesum + r0, dots);
+      kernels.bound(dots, ch.scale + r0, ch.norm2 + r0, A, B, rows, d2m);
       const float* er = ch.err + r0;
       const float* bmax = ch.block_err + cb;
       const double* tm = ch.time + r0;
@@ -443,7 +349,7 @@ Database& Database::operator=(Database&&) noexcept = default;
 
 std::size_t Database::dim() const noexcept { return impl_->dim; }
 std::size_t Database::size() const noexcept { return impl_->count.load(std::memory_order_acquire); }
-std::string Database::kernel_name() const { return impl_->kernel_name; }
+std::string Database::kernel_name() const { return impl_->kernels.name; }
 
 std::size_t Database::memory_bytes() const {
   std::lock_guard<std::mutex> lock(impl_->write_mutex);

@@ -3,6 +3,8 @@
 // needs no -march flag.
 #include "kernels.hpp"
 
+#include "bounds.hpp"
+
 #include <cstring>
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -11,6 +13,18 @@
 #endif
 
 namespace dsc::index_detail {
+
+namespace {
+Quantised quantise_portable(const float* x, std::size_t dim, std::int8_t* codes) {
+  return quantise_body(x, dim, codes);
+}
+void bound_portable(const std::int32_t* dots, const float* scale, const float* norm2, float A, float B,
+                    std::size_t rows, float* d2m) {
+  bound_body(dots, scale, norm2, A, B, rows, d2m);
+}
+}  // namespace
+
+Kernels portable_kernels() { return {dot_portable, quantise_portable, bound_portable, "portable"}; }
 
 void dot_portable(const std::int8_t* blocks, std::size_t nblocks, std::size_t groups, QueryBytes q,
                   const std::int32_t* /*codesum*/, std::int32_t* out) {
@@ -94,8 +108,33 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void dot_avx512_vnni(
   }
 }
 
+namespace {
+__attribute__((target("avx2"))) Quantised quantise_avx2(const float* x, std::size_t dim, std::int8_t* codes) {
+  return quantise_body(x, dim, codes);
+}
+__attribute__((target("avx2"))) void bound_avx2(const std::int32_t* dots, const float* scale,
+                                                const float* norm2, float A, float B, std::size_t rows,
+                                                float* d2m) {
+  bound_body(dots, scale, norm2, A, B, rows, d2m);
+}
+__attribute__((target("avx512f,avx512bw"))) Quantised quantise_avx512(const float* x, std::size_t dim,
+                                                                      std::int8_t* codes) {
+  return quantise_body(x, dim, codes);
+}
+__attribute__((target("avx512f,avx512bw"))) void bound_avx512(const std::int32_t* dots, const float* scale,
+                                                              const float* norm2, float A, float B,
+                                                              std::size_t rows, float* d2m) {
+  bound_body(dots, scale, norm2, A, B, rows, d2m);
+}
+}  // namespace
+
+Kernels avx2_kernels() { return {dot_avx2, quantise_avx2, bound_avx2, "avx2"}; }
+Kernels avx512_vnni_kernels() { return {dot_avx512_vnni, quantise_avx512, bound_avx512, "avx512-vnni"}; }
+
 #else
 
+Kernels avx2_kernels() { return portable_kernels(); }
+Kernels avx512_vnni_kernels() { return portable_kernels(); }
 bool cpu_has_avx2() { return false; }
 bool cpu_has_avx512_vnni() { return false; }
 void dot_avx2(const std::int8_t* blocks, std::size_t nblocks, std::size_t groups, QueryBytes q,

@@ -34,6 +34,24 @@ void dot_avx2(const std::int8_t* blocks, std::size_t nblocks, std::size_t groups
 void dot_avx512_vnni(const std::int8_t* blocks, std::size_t nblocks, std::size_t groups,
                      QueryBytes q, const std::int32_t* codesum, std::int32_t* out);
 
+struct Quantised;
+// Quantises dim floats to int8 codes; returns scale, rigorous error bound, |x^|^2, code sum.
+using QuantiseFn = Quantised (*)(const float* x, std::size_t dim, std::int8_t* codes);
+// d2m[j] = lower float estimate of |q^ - x^|^2 for `rows` rows (see bounds.hpp).
+using BoundFn = void (*)(const std::int32_t* dots, const float* scale, const float* norm2, float A,
+                         float B, std::size_t rows, float* d2m);
+
+// One instruction set's kernels.
+struct Kernels {
+  DotKernel dot;
+  QuantiseFn quantise;
+  BoundFn bound;
+  const char* name;  // "avx512-vnni", "avx2", "portable"
+};
+Kernels portable_kernels();
+Kernels avx2_kernels();         // only where cpu_has_avx2()
+Kernels avx512_vnni_kernels();  // only where cpu_has_avx512_vnni()
+
 bool cpu_has_avx2();
 bool cpu_has_avx512_vnni();
 
