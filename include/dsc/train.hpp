@@ -233,6 +233,10 @@ struct EpochStats {
   double mining_seconds = 0;
   double val_seconds = 0;
   double tuples_per_s = 0;   // tuples / train_seconds
+  double prep_seconds = 0;      // of train_seconds: tuples, augmentation, graphs, collate
+  double forward_seconds = 0;   // network forward + loss
+  double backward_seconds = 0;  // backward + Adam step
+  double mean_nodes = 0;        // valid nodes per scan fed to the network
 };
 
 struct TrainResult {

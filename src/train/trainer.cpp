@@ -17,6 +17,7 @@
 #include "loss.hpp"
 #include "network.hpp"
 #include "plot.hpp"
+#include "train_forward.hpp"
 
 namespace dsc::train {
 
@@ -61,7 +62,9 @@ nlohmann::json stats_to_json(const EpochStats& e) {
   return {{"epoch", e.epoch}, {"lr", e.learning_rate}, {"loss", e.loss}, {"active", e.active},
           {"val_f1", e.val_f1}, {"val_ep", e.val_ep}, {"seconds", e.seconds},
           {"train_seconds", e.train_seconds}, {"mining_seconds", e.mining_seconds},
-          {"val_seconds", e.val_seconds}, {"tuples_per_s", e.tuples_per_s}};
+          {"val_seconds", e.val_seconds}, {"tuples_per_s", e.tuples_per_s},
+          {"prep_seconds", e.prep_seconds}, {"forward_seconds", e.forward_seconds},
+          {"backward_seconds", e.backward_seconds}, {"nodes", e.mean_nodes}};
 }
 EpochStats stats_from_json(const nlohmann::json& j) {
   EpochStats e;
@@ -76,17 +79,23 @@ EpochStats stats_from_json(const nlohmann::json& j) {
   e.mining_seconds = j.at("mining_seconds").get<double>();
   e.val_seconds = j.at("val_seconds").get<double>();
   e.tuples_per_s = j.at("tuples_per_s").get<double>();
+  e.prep_seconds = j.at("prep_seconds").get<double>();
+  e.forward_seconds = j.at("forward_seconds").get<double>();
+  e.backward_seconds = j.at("backward_seconds").get<double>();
+  e.mean_nodes = j.at("nodes").get<double>();
   return e;
 }
 
 void write_log_csv(const fs::path& path, const std::vector<EpochStats>& epochs) {
   std::ostringstream os;
-  os << "epoch,lr,loss,active,val_f1,val_ep,seconds,train_seconds,mining_seconds,val_seconds,tuples_per_s\n";
+  os << "epoch,lr,loss,active,val_f1,val_ep,seconds,train_seconds,mining_seconds,val_seconds,tuples_per_s,"
+        "prep_seconds,forward_seconds,backward_seconds,mean_nodes\n";
   char line[512];
   for (const auto& e : epochs) {
-    std::snprintf(line, sizeof line, "%d,%.6g,%.6f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%.3f\n", e.epoch,
-                  e.learning_rate, e.loss, e.active, e.val_f1, e.val_ep, e.seconds, e.train_seconds,
-                  e.mining_seconds, e.val_seconds, e.tuples_per_s);
+    std::snprintf(line, sizeof line, "%d,%.6g,%.6f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%.3f,%.1f,%.1f,%.1f,%.0f\n",
+                  e.epoch, e.learning_rate, e.loss, e.active, e.val_f1, e.val_ep, e.seconds, e.train_seconds,
+                  e.mining_seconds, e.val_seconds, e.tuples_per_s, e.prep_seconds, e.forward_seconds,
+                  e.backward_seconds, e.mean_nodes);
     os << line;
   }
   write_file_atomic(path, os.str());
@@ -286,10 +295,13 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     const auto train_start = Clock::now();
     double loss_sum = 0;
     int active = 0, done_tuples = 0;
+    double node_sum = 0;
+    std::size_t graph_count = 0;
     for (int step = 0; step < steps_per_epoch; ++step) {
       const std::int64_t global_step = static_cast<std::int64_t>(epoch) * steps_per_epoch + step;
       st.learning_rate = scheduled_lr(config, global_step, total_steps);
       set_lr(opt, st.learning_rate);
+      const auto step_start = Clock::now();
       const int b0 = step * config.tuples_per_step;
       const int b1 = std::min(tuples_per_epoch, b0 + config.tuples_per_step);
       std::vector<model::GraphInput> graphs;
@@ -309,19 +321,26 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
         }
       }
       const model::GraphBatch batch = model::collate(graphs);
-      const torch::Tensor d = net->forward(batch).view({b1 - b0, per_tuple, -1});
+      const auto forward_start = Clock::now();
+      st.prep_seconds += std::chrono::duration<double>(forward_start - step_start).count();
+      const torch::Tensor d = train_forward(*net, batch).view({b1 - b0, per_tuple, -1});
       const torch::Tensor losses = lazy_quadruplet_loss(
           d.select(1, 0), d.slice(1, 1, 1 + P), d.slice(1, 1 + P, 1 + P + N), d.select(1, per_tuple - 1),
           config.loss);
       const torch::Tensor loss = losses.mean();
+      const auto backward_start = Clock::now();
+      st.forward_seconds += std::chrono::duration<double>(backward_start - forward_start).count();
       opt.zero_grad();
       loss.backward();
       opt.step();
+      st.backward_seconds += seconds_since(backward_start);
       const double l = loss.item<double>();
       if (!std::isfinite(l)) throw Error("training diverged: loss is " + std::to_string(l), Error::Kind::Internal);
       loss_sum += losses.sum().item<double>();
       active += static_cast<int>((losses > 0).sum().item<std::int64_t>());
       done_tuples += b1 - b0;
+      for (const auto& g : graphs) node_sum += g.num_nodes;
+      graph_count += graphs.size();
       ck.step_losses.push_back(static_cast<float>(l));
       char status[160];
       std::snprintf(status, sizeof status, "epoch %d/%d loss %.3f %.2f tuples/s", epoch + 1, config.epochs,
@@ -332,6 +351,7 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     st.loss = loss_sum / std::max(1, done_tuples);
     st.active = static_cast<double>(active) / std::max(1, done_tuples);
     st.tuples_per_s = done_tuples / std::max(1e-9, st.train_seconds);
+    st.mean_nodes = node_sum / static_cast<double>(std::max<std::size_t>(1, graph_count));
 
     // Validation and the best model.
     const auto val_start = Clock::now();
