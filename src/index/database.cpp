@@ -338,7 +338,15 @@ double time_limit(double t_query, double exclude_seconds) {
   if (std::isnan(t_query) || std::isnan(exclude_seconds)) {
     throw Error("database: query time or exclusion window is NaN", Error::Kind::BadInput);
   }
-  return t_query - exclude_seconds;
+  const double tlim = t_query - exclude_seconds;
+  if (std::isnan(tlim)) throw Error("database: query time minus exclusion window is undefined", Error::Kind::BadInput);
+  return tlim;
+}
+
+void check_finite(const float* key, std::size_t dim) {
+  for (std::size_t j = 0; j < dim; ++j) {
+    if (!std::isfinite(key[j])) throw Error("database: query key has a non-finite value", Error::Kind::BadInput);
+  }
 }
 }  // namespace
 
@@ -389,6 +397,7 @@ std::vector<Match> Database::query(const std::vector<float>& key, std::size_t k,
 
 std::vector<Match> Database::query(const float* key, std::size_t k, double t_query,
                                    double exclude_seconds) const {
+  check_finite(key, impl_->dim);
   return impl_->query(key, k, time_limit(t_query, exclude_seconds));
 }
 

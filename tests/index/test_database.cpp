@@ -118,6 +118,8 @@ TEST(Database, HandMadeNearestAndDistances) {
   EXPECT_THROW(db.add({1, 2}, 1, 0.0), dsc::Error);           // wrong dimension
   EXPECT_THROW(db.query({1, 2}, 1), dsc::Error);
   EXPECT_THROW(db.add({NAN, 0, 0}, 1, 0.0), dsc::Error);      // non-finite key
+  EXPECT_THROW(db.query({0, INFINITY, 0}, 1), dsc::Error);
+  EXPECT_THROW(db.query({0, 0, 0}, 1, INFINITY, INFINITY), dsc::Error);
   EXPECT_TRUE(Database(3).query({0, 0, 0}, 5).empty());       // empty database
 }
 
