@@ -107,8 +107,18 @@ void BM_Describe(benchmark::State& state) {  // the whole descriptor from the po
   for (auto _ : state) benchmark::DoNotOptimize(f.method->describe(f.cloud));
 }
 
+// The whole descriptor for other k (both graphs): what the choice of k costs.
+void BM_DescribeK(benchmark::State& state) {
+  if (skip(state)) return;
+  dsc::NetworkConfig c;
+  c.k_euclidean = c.k_eigen = static_cast<int>(state.range(0));
+  const auto m = dsc::DscMethod::random_init(1, c);
+  for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
+}
+
 }  // namespace
 
+BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
 BENCHMARK(BM_Read)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond);

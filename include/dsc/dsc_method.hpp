@@ -42,9 +42,11 @@ struct NetworkConfig {
   // Neighbours of each node in the two static graphs. The node itself is its first neighbour
   // (DGCNN convention), so an isolated node still has a well-defined edge set; when a scan has
   // fewer valid nodes than k the list is padded by repeating the farthest found neighbour, which
-  // leaves the max over neighbours unchanged.
-  int k_euclidean = 16;
-  int k_eigen = 16;
+  // leaves the max over neighbours unchanged. 12: the whole descriptor of a KITTI scan costs
+  // 2.2 / 2.5 / 2.9 / 3.1 ms for k = 8 / 12 / 16 / 20 (docs/model.md); 12 keeps a margin under
+  // the 3 ms target on a loaded machine. Training may ablate it.
+  int k_euclidean = 12;
+  int k_eigen = 12;
 
   // Output widths of the stacked EdgeConv layers of each branch (input width 3). Each layer is
   // one Linear on the edge feature (f_j - f_i, f_j) + LeakyReLU, max over the k neighbours.

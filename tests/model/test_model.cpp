@@ -299,7 +299,7 @@ TEST_F(ModelTest, FewAndNoNodes) {
   auto m = model::make_method(*net);
   const auto e = m.describe(PointCloud{});
   EXPECT_NEAR(norm(e.values), 1.f, 1e-5f);
-  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{model::GraphInput{0, 16, 16, {}, {}, {}, {}, {}}})), 0),
+  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{model::GraphInput{0, config.k_euclidean, config.k_eigen, {}, {}, {}, {}, {}}})), 0),
               e.values, 1e-5f);
 }
 
@@ -412,8 +412,8 @@ void expect_golden(const std::vector<float>& d, const float (&first)[8], float s
 
 TEST(Golden, SyntheticScene) {
   const auto d = DscMethod::random_init(2024).describe(synthetic_scene(7)).values;
-  const float first[8] = {-0.092807f, -0.004354f, -0.019381f, -0.009279f, -0.013515f, 0.058841f, -0.112550f, -0.004512f};
-  expect_golden(d, first, -0.491587f);
+  const float first[8] = {-0.093748f, -0.003555f, -0.019644f, -0.008950f, -0.012928f, 0.059054f, -0.112533f, -0.004908f};
+  expect_golden(d, first, -0.485719f);
 }
 
 TEST(Golden, Kitti00Frame0) {
@@ -425,8 +425,8 @@ TEST(Golden, Kitti00Frame0) {
   std::memcpy(cloud.points.data(), bytes.data(), cloud.points.size() * 16);
   ASSERT_EQ(cloud.points.size(), 124668u);
   const auto d = DscMethod::random_init(2024).describe(cloud).values;
-  const float first[8] = {-0.084668f, -0.014533f, -0.028149f, -0.016505f, -0.021460f, 0.057539f, -0.105044f, -0.004618f};
-  expect_golden(d, first, -0.513087f);
+  const float first[8] = {-0.086164f, -0.014248f, -0.028735f, -0.015744f, -0.020826f, 0.057947f, -0.105559f, -0.004483f};
+  expect_golden(d, first, -0.516668f);
 }
 
 }  // namespace
