@@ -78,7 +78,6 @@ struct Fixture {
   std::vector<float> keys, queries;
   std::unique_ptr<dsc::Database> db;
   double db_mib = 0;
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> X;
   Eigen::VectorXf norms;
   std::unique_ptr<faiss::IndexFlatL2> flat;
   std::unique_ptr<dsc::ApproximateIndex> ivf;
@@ -104,12 +103,10 @@ struct Fixture {
     }
     return *db;
   }
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::Map<const RowMajor> X() const { return {keys.data(), Eigen::Index(n), Eigen::Index(kDim)}; }
   void eigen() {
-    if (X.rows() == 0) {
-      X = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          keys.data(), Eigen::Index(n), Eigen::Index(kDim));
-      norms = X.rowwise().squaredNorm();
-    }
+    if (norms.size() == 0) norms = X().rowwise().squaredNorm();
   }
   faiss::IndexFlatL2& faiss_flat() {
     if (!flat) {
@@ -165,7 +162,7 @@ void bm_eigen(benchmark::State& st, std::size_t n, bool clustered, std::size_t k
   std::vector<std::pair<float, std::size_t>> top;
   for (auto _ : st) {
     const Eigen::Map<const Eigen::VectorXf> qv(&f.queries[(q++ % kQueries) * kDim], Eigen::Index(kDim));
-    d2.noalias() = f.norms - 2.0f * (f.X * qv);
+    d2.noalias() = f.norms - 2.0f * (f.X() * qv);
     top.clear();
     for (std::size_t i = 0; i < n; ++i) {  // partial top-k
       const float v = d2[Eigen::Index(i)];
