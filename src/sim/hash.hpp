@@ -35,6 +35,13 @@ class Rng {
     return r;
   }
   float uniform() { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
+  // Approximately standard normal from one draw: the sum of four 16-bit uniforms, scaled to unit
+  // variance (Irwin-Hall; tails cut at +-3.46 sigma, plenty for range noise).
+  float normal_fast() {
+    const std::uint64_t r = next();
+    const float s = static_cast<float>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) + ((r >> 32) & 0xFFFF) + (r >> 48));
+    return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
+  }
   // Standard normal (Box-Muller, one value per call).
   float normal() {
     const float u1 = (static_cast<float>(next() >> 40) + 1.0f) * (1.0f / 16777217.0f);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -155,7 +156,7 @@ std::shared_ptr<const TileScene> build_tile(RTCDevice device, const TileContent&
   for (const auto& b : c.boxes) mesh.box(b, to_local);
 
   tile->scene = rtcNewScene(device);
-  rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_HIGH);  // built once, traced often
   mesh.attach(device, tile->scene, kTriGeom);
   if (!c.spheres.empty()) {
     RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
@@ -192,6 +193,7 @@ struct Raycaster::Impl {
   std::vector<float> dir;        // unit ray directions, beam-major: (beam * steps + az) * 3
   std::vector<int> traced_beams;  // beams with at least one ray not hidden by the ego car
   std::vector<std::uint8_t> blocked;  // per ray: hidden by the ego car (never traced)
+  std::array<float, static_cast<std::size_t>(Material::Count)> reflectivity = detail::reflectivity_table();
 
   mutable std::mutex mu;
   struct Entry {
@@ -360,6 +362,9 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  float Rtf[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Rtf[r * 3 + c] = static_cast<float>(Rt(r, c));
   alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[kPacket];
   for (int b : I.traced_beams) {
@@ -392,10 +397,14 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
         const std::size_t idx = static_cast<std::size_t>(b * steps + a0 + l);
         detail::RayHit& h = hits[idx];
         h.t = rh.ray.tfar[l];
-        Eigen::Vector3d n(rh.hit.Ng_x[l], rh.hit.Ng_y[l], rh.hit.Ng_z[l]);
+        float nx = rh.hit.Ng_x[l], ny = rh.hit.Ng_y[l], nz = rh.hit.Ng_z[l];
         const unsigned inst = rh.hit.instID[0][l];
         if (inst != RTC_INVALID_GEOMETRY_ID && inst < tiles.size()) {
-          n = Rt * n;  // tile objects are axis-aligned with the world: rotate into the sensor frame
+          // Tile objects are axis-aligned with the world: rotate the normal into the sensor frame.
+          const float wx = nx, wy = ny, wz = nz;
+          nx = Rtf[0] * wx + Rtf[1] * wy + Rtf[2] * wz;
+          ny = Rtf[3] * wx + Rtf[4] * wy + Rtf[5] * wz;
+          nz = Rtf[6] * wx + Rtf[7] * wy + Rtf[8] * wz;
           const auto& tile = *tiles[inst];
           h.material = rh.hit.geomID[l] == kTriGeom ? tile.tri_material[rh.hit.primID[l]] : Material::Vegetation;
           h.dynamic = false;
@@ -403,9 +412,9 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
           h.material = dyn_mesh.material[rh.hit.primID[l]];
           h.dynamic = true;
         }
-        const double nn = n.norm();
-        const float* d = &I.dir[idx * 3];
-        h.cos_inc = nn > 0 ? static_cast<float>(std::abs(n.x() * d[0] + n.y() * d[1] + n.z() * d[2]) / nn) : 1.f;
+        const float nn2 = nx * nx + ny * ny + nz * nz;
+        const float dot = nx * rh.ray.dir_x[l] + ny * rh.ray.dir_y[l] + nz * rh.ray.dir_z[l];
+        h.cos_inc = nn2 > 0 ? std::abs(dot) / std::sqrt(nn2) : 1.f;
         hit_ok[idx] = 1;
       }
     }
@@ -423,7 +432,7 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
       const std::size_t idx = static_cast<std::size_t>(b * steps + a);
       if (!hit_ok[idx]) continue;
       float r = 0.f, inten = 0.f;
-      if (!detail::sensor_return(S, hits[idx], rng, &r, &inten)) continue;
+      if (!detail::sensor_return(S, I.reflectivity.data(), hits[idx], rng, &r, &inten)) continue;
       const float* d = &I.dir[idx * 3];
       const Point p{d[0] * r, d[1] * r, d[2] * r, inten};
       if (p.x > S.ego_box_min[0] && p.x < S.ego_box_max[0] && p.y > S.ego_box_min[1] && p.y < S.ego_box_max[1] &&
