@@ -50,9 +50,11 @@ PointCloud probe_cloud() {
 }  // namespace
 
 std::filesystem::path default_model_path() {
-  const std::filesystem::path rel = "models/dsc-default.pt";
-  if (std::filesystem::exists(rel)) return rel;
-  return std::filesystem::path(DSC_EVAL_SOURCE_DIR) / rel;
+#ifdef DSC_HAVE_MODEL
+  return DscMethod::default_model_path();
+#else
+  return std::filesystem::path(DSC_EVAL_SOURCE_DIR) / "models" / "dsc-default.pt";
+#endif
 }
 
 std::vector<std::string> available_methods() {

@@ -23,7 +23,8 @@ struct MethodOptions {
   std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
 };
 
-// "models/dsc-default.pt" under the current directory, else under the source tree.
+// DscMethod::default_model_path(): $DSC_MODEL, else models/dsc-default.pt (current directory,
+// then the source tree).
 std::filesystem::path default_model_path();
 
 // Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris"
