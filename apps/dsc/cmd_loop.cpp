@@ -26,6 +26,7 @@
 #include "cli.hpp"
 #include "dsc/atomic_file.hpp"
 #include "dsc/database.hpp"
+#include "dsc/loop_closure.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/methods.hpp"
 #include "dsc/eval/sources.hpp"
@@ -56,65 +57,6 @@ struct LoopArgs {
   int threads = 2;
 };
 
-// A method's full descriptor as database payload (rows, cols, |values|, |aux|, values, aux), so
-// that a re-ranking method still works on a map loaded with --load-db.
-std::vector<float> pack(const dsc::Descriptor& d) {
-  std::vector<float> p{float(d.rows), float(d.cols), float(d.values.size()), float(d.aux.size())};
-  p.insert(p.end(), d.values.begin(), d.values.end());
-  p.insert(p.end(), d.aux.begin(), d.aux.end());
-  return p;
-}
-
-dsc::Descriptor unpack(const std::vector<float>& p, const float* key, std::size_t dim) {
-  dsc::Descriptor d;
-  d.key.assign(key, key + dim);
-  if (p.size() < 4) return d;
-  const auto nv = std::size_t(p[2]), na = std::size_t(p[3]);
-  if (p.size() != 4 + nv + na) throw dsc::Error("loop: a stored descriptor payload is malformed");
-  d.rows = std::uint32_t(p[0]);
-  d.cols = std::uint32_t(p[1]);
-  d.values.assign(p.begin() + 4, p.begin() + 4 + std::ptrdiff_t(nv));
-  d.aux.assign(p.begin() + 4 + std::ptrdiff_t(nv), p.end());
-  return d;
-}
-
-// One frame's online outcome, for the precision/recall summary.
-struct Outcome {
-  double distance = std::numeric_limits<double>::infinity();  // best match (inf: no candidate)
-  bool correct = false;      // best match within positive_distance (camera x-z)
-  bool has_revisit = false;  // some candidate frame lies within positive_distance
-};
-
-struct PrSummary {
-  std::size_t reported = 0, true_pos = 0, revisits = 0;
-  double best_f1 = 0.0, best_threshold = 0.0, best_p = 0.0, best_r = 0.0;
-};
-
-PrSummary summarise(const std::vector<Outcome>& o, double threshold) {
-  PrSummary s;
-  std::vector<const Outcome*> by_distance;
-  for (const auto& x : o) {
-    s.revisits += x.has_revisit;
-    if (std::isfinite(x.distance)) by_distance.push_back(&x);
-    if (std::isfinite(x.distance) && x.distance <= threshold) {
-      ++s.reported;
-      s.true_pos += x.correct;
-    }
-  }
-  std::sort(by_distance.begin(), by_distance.end(),
-            [](const Outcome* a, const Outcome* b) { return a->distance < b->distance; });
-  std::size_t tp = 0;
-  for (std::size_t i = 0; i < by_distance.size(); ++i) {
-    tp += by_distance[i]->correct;
-    if (i + 1 < by_distance.size() && by_distance[i + 1]->distance == by_distance[i]->distance) continue;
-    const double p = double(tp) / double(i + 1);
-    const double r = s.revisits ? double(tp) / double(s.revisits) : 0.0;
-    const double f1 = p + r > 0 ? 2 * p * r / (p + r) : 0.0;
-    if (f1 > s.best_f1) s = PrSummary{s.reported, s.true_pos, s.revisits, f1, by_distance[i]->distance, p, r};
-  }
-  return s;
-}
-
 int run_loop(const LoopArgs& a) {
   // The source.
   ev::OpenedSource src;
@@ -144,49 +86,30 @@ int run_loop(const LoopArgs& a) {
   mo.model = a.model;
   mo.random_init_seed = a.random_init;
   const dsc::MethodPtr method = ev::make_method(a.method, mo);
-  const dsc::RetrievalTraits traits = method->retrieval();
   std::fprintf(stderr, "method %s (%s); exclusion %.1f s; threshold %s\n", a.method.c_str(),
                ev::method_origin(a.method, mo).c_str(), a.exclude_seconds,
                std::isfinite(a.threshold) ? std::to_string(a.threshold).c_str() : "none (best match of every frame)");
 
   // The map: loaded (continued) or empty until the first key tells its dimension.
-  std::unique_ptr<dsc::Database> db;
+  dsc::LoopClosureConfig lc_config;
+  lc_config.exclude_seconds = a.exclude_seconds;
+  lc_config.threshold = a.threshold;
+  lc_config.positive_distance_m = a.positive_distance;
+  std::optional<dsc::Database> map;
+  if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
+  dsc::LoopClosure lc(method, lc_config, std::move(map));
   std::int64_t frame_offset = a.frame_offset.value_or(0);
   double time_offset = a.time_offset.value_or(0.0);
   if (!a.load_db.empty()) {
-    db = std::make_unique<dsc::Database>(dsc::Database::load(a.load_db));
-    std::int64_t max_id = -1;
-    double max_t = -std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < db->size(); ++i) {
-      max_id = std::max(max_id, db->frame(i));
-      max_t = std::max(max_t, db->time(i));
-    }
     // New frames continue the map: ids after the last one, times starting --exclude-seconds
     // after the last stored time (so every stored frame is a candidate from the first frame).
-    if (!a.frame_offset) frame_offset = max_id + 1;
-    if (!a.time_offset && db->size()) {
+    if (!a.frame_offset) frame_offset = lc.last_frame().value_or(-1) + 1;
+    if (!a.time_offset && lc.last_time()) {
       const double t0 = have_times ? traj.times[0] : 0.0;
-      time_offset = max_t + a.exclude_seconds + 1e-3 - t0;
+      time_offset = *lc.last_time() + a.exclude_seconds + 1e-3 - t0;
     }
     std::fprintf(stderr, "loaded %zu entries from %s; new frames get ids from %lld, times shifted by %.3f s\n",
-                 db->size(), a.load_db.c_str(), static_cast<long long>(frame_offset), time_offset);
-  }
-  const bool need_descriptors = !traits.key_is_final;  // re-ranking (and yaw: SC, ISC, Iris)
-  std::vector<dsc::Descriptor> stored;  // by database index, when re-ranking or yaw needs them
-  std::unordered_map<dsc::FrameId, std::size_t> index_of;
-  // Ground-plane positions of the map entries with poses (camera x, z), for the P/R summary.
-  std::vector<double> map_time;
-  std::vector<Eigen::Vector2d> map_xz;
-  std::vector<bool> map_has_pose;
-  if (db) {
-    for (std::size_t i = 0; i < db->size(); ++i) {
-      const auto e = db->entry(i);
-      index_of[e.frame] = i;
-      map_time.push_back(e.time);
-      map_has_pose.push_back(e.pose.has_value());
-      map_xz.push_back(e.pose ? Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3)) : Eigen::Vector2d::Zero());
-      if (need_descriptors) stored.push_back(unpack(db->payload(i), db->key(i), db->dim()));
-    }
+                 lc.database().size(), a.load_db.c_str(), static_cast<long long>(frame_offset), time_offset);
   }
 
   // Output.
@@ -206,7 +129,6 @@ int run_loop(const LoopArgs& a) {
   const std::size_t threads = std::size_t(std::max(1, a.threads));
   const std::size_t window = threads * 4;
   std::vector<dsc::Descriptor> desc(window);
-  std::vector<Outcome> outcomes;
   dsc::cli::ProgressBar bar("loop " + source.name());
   const auto start = std::chrono::steady_clock::now();
   std::size_t loops = 0;
@@ -231,12 +153,6 @@ int run_loop(const LoopArgs& a) {
 
     for (std::size_t i = w0; i < w1; ++i) {
       dsc::Descriptor& d = desc[i - w0];
-      if (d.key.empty()) throw dsc::Error("loop: method " + a.method + " gives no retrieval key");
-      if (!db) db = std::make_unique<dsc::Database>(d.key.size());
-      if (d.key.size() != db->dim()) {
-        throw dsc::Error("loop: the map holds " + std::to_string(db->dim()) + "-d keys, method " + a.method +
-                         " gives " + std::to_string(d.key.size()) + "-d (another method?)");
-      }
       if (!header_done) {
         with_yaw = method->relative_yaw(d, d).has_value();
         emit(with_yaw ? "query_frame,match_frame,distance,yaw_deg\n" : "query_frame,match_frame,distance\n");
@@ -244,50 +160,21 @@ int run_loop(const LoopArgs& a) {
       }
       const double t = (have_times ? traj.times[i] : 0.1 * double(i)) + time_offset;
       const dsc::FrameId id = frame_offset + std::int64_t(i);
-
-      // Query the map (frames at least exclude_seconds older), best match by the method's score.
-      auto sim = [&](dsc::FrameId f) { return method->similarity(d, stored.at(index_of.at(f))); };
-      const auto best = dsc::retrieve(*db, d.key, 1, traits, sim, t, a.exclude_seconds);
-      Outcome o;
-      if (!best.empty()) {
-        const auto& m = best[0];
-        o.distance = -m.score;
-        if (o.distance <= a.threshold) {
-          std::ostringstream line;
-          line.precision(6);
-          line << id << ',' << m.frame << ',' << o.distance;
-          if (with_yaw) {
-            line << ',';
-            if (m.index < stored.size()) {
-              if (const auto yaw = method->relative_yaw(d, stored[m.index])) line << *yaw * kDegPerRad;
-            }
-          }
-          line << '\n';
-          emit(line.str());
-          ++loops;
-        }
-      }
       std::optional<Eigen::Matrix4d> pose;
-      if (have_poses) {
-        pose = traj.camera_poses[i];
-        const Eigen::Vector2d xz = traj.ground_xz(i);
-        const double tlim = t - a.exclude_seconds;
-        for (std::size_t j = 0; j < map_xz.size() && !o.has_revisit; ++j) {
-          o.has_revisit = map_has_pose[j] && map_time[j] <= tlim && (map_xz[j] - xz).norm() < a.positive_distance;
+      if (have_poses) pose = traj.camera_poses[i];
+      const auto m = lc.process(std::move(d), id, t, pose);
+      if (m && m->reported) {
+        std::ostringstream line;
+        line.precision(6);
+        line << m->query << ',' << m->match << ',' << m->distance;
+        if (with_yaw) {
+          line << ',';
+          if (m->yaw) line << *m->yaw * kDegPerRad;
         }
-        if (!best.empty() && map_has_pose[best[0].index]) {
-          o.correct = (map_xz[best[0].index] - xz).norm() < a.positive_distance;
-        }
-        outcomes.push_back(o);
+        line << '\n';
+        emit(line.str());
+        ++loops;
       }
-
-      // Join the map.
-      const std::size_t idx = db->add(d.key, id, t, pose, !traits.key_is_final ? pack(d) : std::vector<float>{});
-      index_of[id] = idx;
-      map_time.push_back(t);
-      map_has_pose.push_back(pose.has_value());
-      map_xz.push_back(pose ? traj.ground_xz(i) : Eigen::Vector2d::Zero());
-      if (need_descriptors) stored.push_back(std::move(d));
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char status[96];
@@ -297,24 +184,22 @@ int run_loop(const LoopArgs& a) {
   bar.finish();
 
   if (!to_stdout) dsc::write_file_atomic(a.out, csv);
-  if (!a.save_db.empty() && db) {
-    db->save(a.save_db);
-    std::fprintf(stderr, "saved %zu entries to %s\n", db->size(), a.save_db.c_str());
+  if (!a.save_db.empty() && lc.has_map()) {
+    lc.database().save(a.save_db);
+    std::fprintf(stderr, "saved %zu entries to %s\n", lc.database().size(), a.save_db.c_str());
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::fprintf(stderr, "%zu frames in %.1f s (%.1f frames/s), %zu loop closures reported\n", n, secs,
                double(n) / std::max(secs, 1e-9), loops);
-  if (have_poses && !outcomes.empty()) {
-    const PrSummary s = summarise(outcomes, a.threshold);
+  if (have_poses && !lc.outcomes().empty()) {
+    const dsc::LoopSummary s = lc.summary();
     std::fprintf(stderr,
                  "ground truth (a frame's best match is correct if < %.1f m apart in camera x-z; recall is over the "
                  "%zu frames with such a frame >= %.0f s older in the map):\n"
                  "  at the threshold: %zu reported, precision %.3f, recall %.3f\n"
                  "  best F1 over thresholds: %.3f at distance <= %.6g (precision %.3f, recall %.3f)\n",
-                 a.positive_distance, s.revisits, a.exclude_seconds, s.reported,
-                 s.reported ? double(s.true_pos) / double(s.reported) : 0.0,
-                 s.revisits ? double(s.true_pos) / double(s.revisits) : 0.0, s.best_f1, s.best_threshold, s.best_p,
-                 s.best_r);
+                 a.positive_distance, s.revisits, a.exclude_seconds, s.reported, s.precision(), s.recall(), s.best_f1,
+                 s.best_threshold, s.best_precision, s.best_recall);
   }
   return 0;
 }

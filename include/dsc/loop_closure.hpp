@@ -1,0 +1,104 @@
+#pragma once
+// Online loop closure on top of the place database: each frame's descriptor first queries the map
+// (frames at least `exclude_seconds` older), then joins it. `dsc loop` is this plus a frame
+// source, worker threads for describe() and CSV output.
+//
+//   dsc::LoopClosure lc(method, {});                       // or with a loaded map: continue it
+//   for (...) if (auto m = lc.process(method->describe(cloud), id, t, pose); m && m->reported) ...
+//   lc.summary();                                          // precision / recall where poses exist
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dsc/database.hpp"
+#include "dsc/method.hpp"
+
+namespace dsc {
+
+struct LoopClosureConfig {
+  // Only frames at least this much older than the query are candidates (the paper's 30 s rule:
+  // the frames just driven through are always similar and never a loop).
+  double exclude_seconds = 30.0;
+  // A best match is reported when its distance is <= threshold. Distance: key L2 for methods whose
+  // key is final (DSC, M2DP), -similarity for re-ranking ones (Scan Context: its cosine distance).
+  // Default: no threshold (every frame's best match), useful to choose one from the summary.
+  double threshold = std::numeric_limits<double>::infinity();
+  // Ground truth of the summary: a match is correct when the two camera positions
+  // (Trajectory::ground_xz, camera x-z) are closer than this (the papers' 3 m).
+  double positive_distance_m = 3.0;
+};
+
+struct LoopMatch {
+  FrameId query = 0;
+  FrameId match = 0;
+  std::size_t match_index = 0;  // database index of the match
+  double distance = 0.0;
+  std::optional<double> yaw;    // radians, where the method estimates it (Method::relative_yaw)
+  bool reported = false;        // distance <= threshold
+};
+
+// One frame with a pose, for the summary.
+struct LoopOutcome {
+  double distance = std::numeric_limits<double>::infinity();  // best match (inf: none)
+  bool correct = false;      // the best match lies within positive_distance_m
+  bool has_revisit = false;  // some candidate frame (old enough, with a pose) lies within it
+};
+
+struct LoopSummary {
+  std::size_t frames = 0;     // frames with a pose
+  std::size_t revisits = 0;   // of them, frames that had a true revisit among their candidates
+  std::size_t reported = 0;   // reported matches (distance <= threshold)
+  std::size_t correct = 0;    // reported and correct
+  double precision() const { return reported ? double(correct) / double(reported) : 0.0; }
+  double recall() const { return revisits ? double(correct) / double(revisits) : 0.0; }
+  // The best F1 over every threshold, and the threshold reaching it.
+  double best_f1 = 0.0, best_threshold = 0.0, best_precision = 0.0, best_recall = 0.0;
+};
+
+// Precision/recall of `outcomes` at `threshold`, and the best F1 over all thresholds
+// (recall = correct / frames with a revisit).
+LoopSummary summarise_loops(const std::vector<LoopOutcome>& outcomes, double threshold);
+
+class LoopClosure {
+ public:
+  // Starts an empty map (its dimension is the first key's), or continues `map`. Entries of a
+  // continued map keep what they were saved with: re-ranking methods need the full descriptor
+  // in their payload (process() stores it), poses are used by the summary.
+  LoopClosure(MethodPtr method, LoopClosureConfig config, std::optional<Database> map = std::nullopt);
+
+  // Queries the map with `d` at `time`, then adds it as frame `id`. Returns the best match where
+  // the map has a candidate. Throws dsc::Error if the key's dimension differs from the map's.
+  std::optional<LoopMatch> process(Descriptor d, FrameId id, double time,
+                                   const std::optional<Eigen::Matrix4d>& camera_pose = std::nullopt);
+
+  bool has_map() const noexcept { return db_.has_value(); }
+  const Database& database() const;  // throws before the first frame of an empty start
+  const std::vector<LoopOutcome>& outcomes() const noexcept { return outcomes_; }
+  LoopSummary summary() const { return summarise_loops(outcomes_, config_.threshold); }
+
+  // Largest frame id / time in the map (for continuing ids and times); nullopt when empty.
+  std::optional<FrameId> last_frame() const;
+  std::optional<double> last_time() const;
+
+ private:
+  MethodPtr method_;
+  RetrievalTraits traits_;
+  LoopClosureConfig config_;
+  std::optional<Database> db_;
+  std::vector<Descriptor> stored_;  // by database index, for re-ranking methods
+  std::unordered_map<FrameId, std::size_t> index_of_;
+  std::vector<double> time_;
+  std::vector<Eigen::Vector2d> xz_;
+  std::vector<bool> has_pose_;
+  std::vector<LoopOutcome> outcomes_;
+};
+
+// A descriptor as database payload and back (rows, cols, |values|, |aux|, values, aux).
+std::vector<float> pack_descriptor(const Descriptor& d);
+Descriptor unpack_descriptor(const std::vector<float>& payload, const float* key, std::size_t dim);
+
+}  // namespace dsc

@@ -1,0 +1,165 @@
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "dsc/database.hpp"
+#include "dsc/error.hpp"
+#include "dsc/loop_closure.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+// A method on hand-made descriptors: values = key. Final: similarity = -L2 of keys. Re-ranking:
+// similarity prefers the candidate whose values[0] is closest (a different order than the key's
+// L2) and the yaw is values[1] of b minus values[1] of a.
+class FakeMethod : public dsc::Method {
+ public:
+  explicit FakeMethod(bool final_key) : final_(final_key) {}
+  std::string name() const override { return final_ ? "fake-final" : "fake-rerank"; }
+  dsc::Descriptor describe(const dsc::PointCloud&) const override { return {}; }
+  double similarity(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    if (final_) return -std::sqrt(dsc::l2_squared(a.key.data(), b.key.data(), a.key.size()));
+    return -std::fabs(a.values[0] - b.values[0]);
+  }
+  dsc::RetrievalTraits retrieval() const override { return {final_, 3}; }
+  std::optional<double> relative_yaw(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    if (final_) return std::nullopt;
+    return double(b.values[1] - a.values[1]);
+  }
+
+ private:
+  bool final_;
+};
+
+dsc::Descriptor desc(std::vector<float> key, std::vector<float> values = {}) {
+  dsc::Descriptor d;
+  d.rows = 1;
+  d.cols = std::uint32_t(key.size());
+  d.key = std::move(key);
+  d.values = values.empty() ? d.key : std::move(values);
+  return d;
+}
+
+Eigen::Matrix4d at(double x, double z) {
+  Eigen::Matrix4d P = Eigen::Matrix4d::Identity();
+  P(0, 3) = x;
+  P(2, 3) = z;
+  return P;
+}
+
+}  // namespace
+
+// A drive out along x (1 m/s, one frame a second) and back: frame 100 + i revisits frame 99 - i.
+TEST(LoopClosure, OutAndBackFindsTheRevisitsAndHonoursTheWindow) {
+  auto method = std::make_shared<FakeMethod>(true);
+  dsc::LoopClosureConfig cfg;
+  cfg.threshold = 0.5;
+  dsc::LoopClosure lc(method, cfg);
+  std::vector<dsc::LoopMatch> reported;
+  for (int i = 0; i < 200; ++i) {
+    const double x = i < 100 ? i : 199 - i;
+    auto m = lc.process(desc({float(x), 0.0f}), 1000 + i, double(i), at(x, 0));
+    if (i < 30) {
+      EXPECT_FALSE(m) << "frame " << i << " has no frame 30 s older";
+    } else {
+      ASSERT_TRUE(m);
+      EXPECT_LE(m->match, 1000 + i - 30) << "the window excludes the last 30 s";
+    }
+    if (m && m->reported) reported.push_back(*m);
+  }
+  // On the way out every old-enough frame is >= 30 m away, far above the threshold.
+  for (const auto& m : reported) {
+    EXPECT_GE(m.query, 1100);
+    EXPECT_EQ(m.match, 1000 + (1199 - m.query)) << m.query;  // x = 199 - i
+    EXPECT_EQ(m.distance, 0.0);
+    EXPECT_FALSE(m.yaw);
+  }
+  // Return leg: frame i (x = 199 - i) was passed at frame 199 - i, which is >= 30 s older only
+  // for i >= 115: 85 frames, all correct.
+  EXPECT_EQ(reported.size(), 85u);
+  const dsc::LoopSummary s = lc.summary();
+  EXPECT_EQ(s.frames, 200u);
+  EXPECT_EQ(s.reported, 85u);
+  EXPECT_EQ(s.correct, 85u);
+  // Revisits (< 3 m, >= 30 s older): i = 114..199; frame 114's best (frame 84, 1 m) is correct
+  // but above the threshold, so recall is 85/86 and the best F1 (1.0) needs threshold 1.
+  EXPECT_EQ(s.revisits, 86u);
+  EXPECT_DOUBLE_EQ(s.precision(), 1.0);
+  EXPECT_DOUBLE_EQ(s.recall(), 85.0 / 86.0);
+  EXPECT_DOUBLE_EQ(s.best_f1, 1.0);
+  EXPECT_DOUBLE_EQ(s.best_threshold, 1.0);
+}
+
+TEST(LoopClosure, SummaryHandMade) {
+  std::vector<dsc::LoopOutcome> o(5);
+  o[0] = {0.1, true, true};
+  o[1] = {0.2, false, false};
+  o[2] = {0.3, true, true};
+  o[3] = {std::numeric_limits<double>::infinity(), false, false};  // no candidate
+  o[4] = {0.9, false, true};                                      // revisit missed
+  const auto s = dsc::summarise_loops(o, 0.25);
+  EXPECT_EQ(s.frames, 5u);
+  EXPECT_EQ(s.revisits, 3u);
+  EXPECT_EQ(s.reported, 2u);
+  EXPECT_EQ(s.correct, 1u);
+  EXPECT_DOUBLE_EQ(s.precision(), 0.5);
+  EXPECT_DOUBLE_EQ(s.recall(), 1.0 / 3.0);
+  // Thresholds: 0.1 -> P 1, R 1/3, F1 .5; 0.2 -> P .5 R 1/3 F1 .4; 0.3 -> P 2/3 R 2/3 F1 2/3.
+  EXPECT_DOUBLE_EQ(s.best_threshold, 0.3);
+  EXPECT_NEAR(s.best_f1, 2.0 / 3.0, 1e-12);
+}
+
+TEST(LoopClosure, RerankingMethodUsesSimilarityAndYaw) {
+  auto method = std::make_shared<FakeMethod>(false);
+  dsc::LoopClosure lc(method, {});
+  // Keys: frame 0 nearest to the query's key, but frame 1's values[0] matches the query's.
+  lc.process(desc({0.0f}, {5.0f, 10.0f}), 0, 0.0);
+  lc.process(desc({1.0f}, {7.0f, 30.0f}), 1, 1.0);
+  lc.process(desc({9.0f}, {7.0f, 0.0f}), 2, 2.0);  // candidate 3 of 3: key far away
+  const auto m = lc.process(desc({0.1f}, {7.0f, 40.0f}), 3, 100.0);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->match, 1);  // among the 3 key candidates, the best by similarity (tie with 2: nearer key)
+  EXPECT_DOUBLE_EQ(m->distance, 0.0);
+  ASSERT_TRUE(m->yaw);
+  EXPECT_DOUBLE_EQ(*m->yaw, -10.0);
+}
+
+TEST(LoopClosure, ContinuesASavedMap) {
+  auto method = std::make_shared<FakeMethod>(false);
+  const auto path = dsc::test::temp_dir("loopmap") / "map.dscdb";
+  {
+    dsc::LoopClosure lc(method, {});
+    for (int i = 0; i < 10; ++i) lc.process(desc({float(i)}, {float(i), float(i)}), i, double(i), at(i, 0));
+    lc.database().save(path);
+  }
+  dsc::LoopClosure lc(method, {}, dsc::Database::load(path));
+  EXPECT_EQ(lc.last_frame(), 9);
+  EXPECT_EQ(lc.last_time(), 9.0);
+  // Re-ranking works on loaded entries (their descriptors came back from the payload).
+  const auto m = lc.process(desc({4.2f}, {4.0f, 1.0f}), 10, 100.0, at(4, 0));
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->match, 4);
+  EXPECT_DOUBLE_EQ(*m->yaw, 3.0);
+  EXPECT_EQ(lc.summary().correct, 1u);  // poses were saved too
+  // A map of another key dimension is refused.
+  EXPECT_THROW(lc.process(desc({1.0f, 2.0f}), 11, 200.0), dsc::Error);
+}
+
+TEST(LoopClosure, DescriptorPayloadRoundTrip) {
+  dsc::Descriptor d;
+  d.rows = 2;
+  d.cols = 3;
+  d.values = {1, 2, 3, 4, 5, 6};
+  d.aux = {7, 8};
+  d.key = {0.5f, 0.25f};
+  const auto back = dsc::unpack_descriptor(dsc::pack_descriptor(d), d.key.data(), d.key.size());
+  EXPECT_EQ(back.rows, 2u);
+  EXPECT_EQ(back.cols, 3u);
+  EXPECT_EQ(back.values, d.values);
+  EXPECT_EQ(back.aux, d.aux);
+  EXPECT_EQ(back.key, d.key);
+  EXPECT_THROW(dsc::unpack_descriptor({1, 2, 9, 0}, d.key.data(), 2), dsc::Error);
+}
