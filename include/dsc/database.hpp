@@ -122,7 +122,8 @@ class Database {
   std::string kernel_name() const;
 
   // Versioned, checksummed binary file (layout in docs/database.md), written atomically. A
-  // missing, truncated or corrupt file is a dsc::Error naming it. Do not save while adding.
+  // missing, truncated or corrupt file is a dsc::Error naming it. Safe while a writer adds: it
+  // saves the prefix published when save() starts.
   void save(const std::filesystem::path& path) const;
   static Database load(const std::filesystem::path& path, DatabaseConfig config = {});
 
