@@ -83,8 +83,39 @@ __attribute__((target("avx512f,avx512bw,avx512vnni"))) void dot_avx512_vnni(
     const std::int8_t* blocks, std::size_t nblocks, std::size_t groups, QueryBytes q,
     const std::int32_t* codesum, std::int32_t* out) {
   const std::size_t g4 = groups / 4 * 4;
-  for (std::size_t b = 0; b < nblocks; ++b) {
-    const std::int8_t* blk = blocks + b * groups * kGroupBytes;
+  const std::size_t stride = groups * kGroupBytes;
+  std::size_t b = 0;
+  // Two blocks at a time: each broadcast of query bytes feeds two multiplies.
+  for (; b + 2 <= nblocks; b += 2) {
+    const std::int8_t* p0 = blocks + b * stride;
+    const std::int8_t* p1 = p0 + stride;
+    __m512i a0 = _mm512_setzero_si512(), a1 = _mm512_setzero_si512();
+    __m512i c0 = _mm512_setzero_si512(), c1 = _mm512_setzero_si512();
+    std::size_t g = 0;
+    for (; g + 2 <= groups; g += 2) {
+      std::int32_t qq[2];
+      std::memcpy(qq, q.u8 + 4 * g, 8);
+      const __m512i q0 = _mm512_set1_epi32(qq[0]), q1 = _mm512_set1_epi32(qq[1]);
+      a0 = _mm512_dpbusd_epi32(a0, q0, _mm512_loadu_si512(p0 + g * kGroupBytes));
+      c0 = _mm512_dpbusd_epi32(c0, q0, _mm512_loadu_si512(p1 + g * kGroupBytes));
+      a1 = _mm512_dpbusd_epi32(a1, q1, _mm512_loadu_si512(p0 + (g + 1) * kGroupBytes));
+      c1 = _mm512_dpbusd_epi32(c1, q1, _mm512_loadu_si512(p1 + (g + 1) * kGroupBytes));
+    }
+    for (; g < groups; ++g) {
+      std::int32_t qq;
+      std::memcpy(&qq, q.u8 + 4 * g, 4);
+      const __m512i q0 = _mm512_set1_epi32(qq);
+      a0 = _mm512_dpbusd_epi32(a0, q0, _mm512_loadu_si512(p0 + g * kGroupBytes));
+      c0 = _mm512_dpbusd_epi32(c0, q0, _mm512_loadu_si512(p1 + g * kGroupBytes));
+    }
+    const __m512i r0 = _mm512_sub_epi32(_mm512_add_epi32(a0, a1), _mm512_loadu_si512(codesum + b * kBlockRows));
+    const __m512i r1 =
+        _mm512_sub_epi32(_mm512_add_epi32(c0, c1), _mm512_loadu_si512(codesum + (b + 1) * kBlockRows));
+    _mm512_storeu_si512(out + b * kBlockRows, r0);
+    _mm512_storeu_si512(out + (b + 1) * kBlockRows, r1);
+  }
+  for (; b < nblocks; ++b) {
+    const std::int8_t* blk = blocks + b * stride;
     __m512i a0 = _mm512_setzero_si512(), a1 = _mm512_setzero_si512();
     __m512i a2 = _mm512_setzero_si512(), a3 = _mm512_setzero_si512();
     std::size_t g = 0;
