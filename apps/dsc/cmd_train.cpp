@@ -135,6 +135,10 @@ std::function<int()> setup_train(CLI::App& sub) {
     for (const auto& s : training) frames += s.size();
     std::fprintf(stderr, "features of %zu training frames ready in %.1f s\n", frames, feature_s);
 
+    if (val && !cfg.resume) {
+      const auto m0 = dsc::train::validate(dsc::DscMethod::random_init(cfg.seed, cfg.network), *val, cfg.threads);
+      std::fprintf(stderr, "validation of the initial (random) network: F1max %.3f EP %.3f\n", m0.f1_max, m0.ep);
+    }
     dsc::cli::ProgressBar bar("train");
     const auto r = dsc::train::train(cfg, training, val.get(), bar.fn());
     bar.finish();
