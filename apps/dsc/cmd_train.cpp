@@ -24,7 +24,7 @@ struct TrainArgs {
   int val_stride = 4;
   bool no_val = false;
   dsc::train::TrainConfig c;
-  std::string eigen = "log", positive = "closest";
+  std::string eigen = "log", positive = "closest", ablation = "none";
   int k = 0;
 };
 
@@ -91,6 +91,8 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--k", a->k, "k of both kNN graphs (default: the model's)");
   sub.add_option("--clusters", c.network.netvlad_clusters, "NetVLAD clusters")->capture_default_str();
   sub.add_option("--eigen", a->eigen, "eigenvalue transform raw | log | ratios")->capture_default_str();
+  sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
+      ->capture_default_str();
   sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
   sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
   sub.add_option("--time-budget", c.time_budget_s, "stop before an epoch that would pass this many seconds")
@@ -104,6 +106,7 @@ std::function<int()> setup_train(CLI::App& sub) {
     if (a->k > 0) cfg.network.k_euclidean = cfg.network.k_eigen = a->k;
     cfg.network.validate();
     const auto& fc = cfg.network.features;
+    const auto ablation = dsc::train::feature_ablation_from_string(a->ablation);
 
     std::vector<dsc::train::SequenceFeatures> training;
     const auto t0 = std::chrono::steady_clock::now();
@@ -111,6 +114,7 @@ std::function<int()> setup_train(CLI::App& sub) {
       const auto src = open_source(spec, *a, a->sim_seed);
       dsc::cli::ProgressBar bar("features " + src.label);
       training.push_back(dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn()));
+      dsc::train::apply_ablation(training.back(), ablation);
       bar.finish();
     }
     std::unique_ptr<dsc::train::ValidationSet> val;
@@ -122,6 +126,7 @@ std::function<int()> setup_train(CLI::App& sub) {
       const auto frames = dsc::train::validation_frames(src.source->trajectory(), gt, queries, a->val_stride);
       dsc::cli::ProgressBar bar("features " + src.label + " (validation)");
       auto seq = dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn(), frames);
+      dsc::train::apply_ablation(seq, ablation);
       bar.finish();
       val = std::make_unique<dsc::train::ValidationSet>(
           dsc::train::make_validation_set(std::move(seq), gt, queries, a->val_stride));

@@ -153,6 +153,17 @@ int occlude_sector(SegmentFeatures& f, double start, double width);
 // Everything random is a function of `seed` alone.
 AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint64_t seed);
 
+// Feature-level ablations (training and validation data alike; the shipped model uses none):
+//  YawInvariant: every centroid (x, y, z) becomes (r, 0, z), r = sqrt(x^2 + y^2), so node
+//    features, edge features and the Euclidean kNN graph are exactly invariant to yaw.
+//  NoEigen: every eigenvalue triple becomes (1, 1, 1): the eigenvalue branch carries no
+//    information (its kNN graph degenerates to ties).
+// A network trained so must be evaluated on features transformed the same way.
+enum class FeatureAblation { None, YawInvariant, NoEigen };
+FeatureAblation feature_ablation_from_string(const std::string& s);  // "none" | "yaw-invariant" | "no-eigen"
+void apply_ablation(SegmentFeatures& f, FeatureAblation a);
+void apply_ablation(SequenceFeatures& seq, FeatureAblation a);
+
 // A 64-bit mix of several values (SplitMix64 steps): the per-sample seeds of training, so that
 // any epoch can be replayed from (seed, epoch, index) alone.
 std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0, std::uint64_t d = 0);

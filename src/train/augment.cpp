@@ -3,6 +3,7 @@
 // node sets, so a rotated centroid need not fall in the segment it is stored in.
 #include <cmath>
 
+#include "dsc/error.hpp"
 #include "dsc/train.hpp"
 
 namespace dsc::train {
@@ -84,6 +85,31 @@ AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint
     p.dropped = occlude_sector(f, occ, config.occlusion_width_deg * kTwoPi / 360.0);
   }
   return p;
+}
+
+FeatureAblation feature_ablation_from_string(const std::string& s) {
+  if (s == "none") return FeatureAblation::None;
+  if (s == "yaw-invariant") return FeatureAblation::YawInvariant;
+  if (s == "no-eigen") return FeatureAblation::NoEigen;
+  throw Error("unknown feature ablation '" + s + "' (none | yaw-invariant | no-eigen)");
+}
+
+void apply_ablation(SegmentFeatures& f, FeatureAblation a) {
+  const std::size_t S = static_cast<std::size_t>(f.num_segments());
+  for (std::size_t i = 0; i < S; ++i) {
+    if (a == FeatureAblation::YawInvariant) {
+      const float x = f.centroids[3 * i], y = f.centroids[3 * i + 1];
+      f.centroids[3 * i] = std::sqrt(x * x + y * y);
+      f.centroids[3 * i + 1] = 0.f;
+    } else if (a == FeatureAblation::NoEigen) {
+      for (std::size_t k = 0; k < 3; ++k) f.eigenvalues[3 * i + k] = 1.f;
+    }
+  }
+}
+
+void apply_ablation(SequenceFeatures& seq, FeatureAblation a) {
+  if (a == FeatureAblation::None) return;
+  for (auto& f : seq.frames) apply_ablation(f, a);
 }
 
 }  // namespace dsc::train

@@ -266,6 +266,23 @@ TEST(Augment, DeterministicFromTheSeed) {
   EXPECT_EQ(h.centroids, e.centroids);
 }
 
+TEST(Ablation, YawInvariantFeaturesIgnoreRotation) {
+  SegmentFeatures a = tiny_features(1.f), b = tiny_features(1.f);
+  rotate_yaw(b, 1.234);
+  apply_ablation(a, FeatureAblation::YawInvariant);
+  apply_ablation(b, FeatureAblation::YawInvariant);
+  for (std::size_t i = 0; i < a.centroids.size(); ++i) EXPECT_NEAR(a.centroids[i], b.centroids[i], 1e-5);
+  // (x, y, z) = (1, 1.25, 1.5) of segment 0 becomes (sqrt(1 + 1.5625), 0, 1.5).
+  EXPECT_NEAR(a.centroids[0], std::sqrt(2.5625), 1e-6);
+  EXPECT_EQ(a.centroids[1], 0.f);
+  EXPECT_EQ(a.centroids[2], 1.5f);
+  SegmentFeatures c = tiny_features(1.f);
+  apply_ablation(c, FeatureAblation::NoEigen);
+  for (float e : c.eigenvalues) EXPECT_EQ(e, 1.f);
+  EXPECT_EQ(c.centroids, tiny_features(1.f).centroids);
+  EXPECT_THROW(feature_ablation_from_string("nope"), dsc::Error);
+}
+
 TEST(Augment, MixSeedSeparatesItsArguments) {
   std::set<std::uint64_t> seen;
   for (std::uint64_t a = 0; a < 4; ++a)
