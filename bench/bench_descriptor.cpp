@@ -107,6 +107,14 @@ void BM_Describe(benchmark::State& state) {  // the whole descriptor from the po
   for (auto _ : state) benchmark::DoNotOptimize(f.method->describe(f.cloud));
 }
 
+// One kNN graph (k = 12) of the scan's nodes: arg 0 Euclidean, 1 eigenvalue space.
+void BM_Knn(benchmark::State& state) {
+  if (skip(state)) return;
+  const auto& g = fixture().graph;
+  const auto& pts = state.range(0) == 0 ? g.euclidean : g.eigen;
+  for (auto _ : state) benchmark::DoNotOptimize(dsc::model::knn_graph(pts, g.num_nodes, 12));
+}
+
 // The whole descriptor for other k (both graphs): what the choice of k costs.
 void BM_DescribeK(benchmark::State& state) {
   if (skip(state)) return;
@@ -118,6 +126,7 @@ void BM_DescribeK(benchmark::State& state) {
 
 }  // namespace
 
+BENCHMARK(BM_Knn)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
 BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
 BENCHMARK(BM_Read)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond);

@@ -98,10 +98,33 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 
 }  // namespace
 
-std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int k) {
+namespace {
+
+void check_points(const std::vector<float>& points, int n, int k) {
   if (k < 1) throw Error("knn_graph: k must be positive", Error::Kind::Internal);
-  if (points.size() != static_cast<std::size_t>(n) * 3)
+  if (n < 0 || points.size() != static_cast<std::size_t>(n) * 3)
     throw Error("knn_graph: points must hold n x 3 floats", Error::Kind::Internal);
+  for (float v : points)
+    if (!std::isfinite(v)) throw Error("knn_graph: non-finite node feature", Error::Kind::Internal);
+}
+
+// Row i of the output from the `found` nearest (nearest first, self usually among them): the
+// node itself first, then the others in order (an exact duplicate position may come before the
+// node itself), padded with the last one (a repeated neighbour leaves a max unchanged).
+template <class Index>
+void write_row(int i, const Index* idx, std::size_t found, int k, std::int32_t* row) {
+  int m = 0;
+  row[m++] = i;
+  for (std::size_t r = 0; r < found && m < k; ++r)
+    if (static_cast<int>(idx[r]) != i) row[m++] = static_cast<std::int32_t>(idx[r]);
+  const std::int32_t last = row[m - 1];
+  while (m < k) row[m++] = last;
+}
+
+}  // namespace
+
+std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int k) {
+  check_points(points, n, k);
   std::vector<std::int32_t> out(static_cast<std::size_t>(n) * static_cast<std::size_t>(k));
   if (n == 0) return out;
   const Points3 cloud{points.data(), static_cast<std::size_t>(n)};
@@ -111,17 +134,7 @@ std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int
   std::vector<float> dist(want);
   for (int i = 0; i < n; ++i) {
     const std::size_t found = tree.knnSearch(&points[3 * static_cast<std::size_t>(i)], want, idx.data(), dist.data());
-    std::int32_t* row = &out[static_cast<std::size_t>(i) * static_cast<std::size_t>(k)];
-    // The node itself first, then the others nearest first (an exact duplicate position may
-    // come before the node itself in the tree's order).
-    int m = 0;
-    row[m++] = i;
-    for (std::size_t r = 0; r < found && m < k; ++r)
-      if (static_cast<int>(idx[r]) != i) row[m++] = static_cast<std::int32_t>(idx[r]);
-    // Fewer than k nodes, or self was not among the `found`: pad with the last neighbour found
-    // (a repeated neighbour leaves the max over neighbours unchanged).
-    const std::int32_t last = row[m - 1];
-    while (m < k) row[m++] = last;
+    write_row(i, idx.data(), found, k, &out[static_cast<std::size_t>(i) * static_cast<std::size_t>(k)]);
   }
   return out;
 }

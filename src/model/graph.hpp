@@ -29,7 +29,9 @@ struct GraphInput {
 // The eigenvalue-branch features of one segment (3 floats) from its eigenvalues (l1 >= l2 >= l3).
 void transform_eigenvalues(const float* lambda, EigenTransform t, float log_epsilon, float* out);
 
-// kNN lists (node itself first) over n points of dimension 3 (row-major), k per node.
+// kNN lists (node itself first) over n points of dimension 3 (row-major), k per node, exact
+// (nanoflann kd-tree, leaf size 24). Throws dsc::Error (Internal) on non-finite input.
+// (A uniform-grid search was tried: no faster on a scan's ~600 nodes, slower in eigen space.)
 std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int k);
 
 // Valid nodes, their features and both kNN graphs. The features must come from the same

@@ -1,5 +1,6 @@
 // Tests of the DSC network: descriptor properties, invariances, the fast inference path against
 // the torch training path, model file round trips and failures, golden values.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -139,6 +140,57 @@ TEST(Graph, KnnOnALineIsExactWithSelfFirstAndPadding) {
   const std::vector<float> two = {0, 0, 0, 2, 0, 0};
   EXPECT_EQ(model::knn_graph(two, 2, 4), (std::vector<std::int32_t>{0, 1, 1, 1, 1, 0, 0, 0}));
   EXPECT_TRUE(model::knn_graph({}, 0, 4).empty());
+}
+
+// Distances of each row's neighbours, against the k smallest by brute force (self first).
+void expect_exact_knn(const std::vector<float>& pts, int n, int k, const std::vector<std::int32_t>& knn) {
+  auto d2 = [&](int i, int j) {
+    double s = 0;
+    for (int d = 0; d < 3; ++d) s += std::pow(static_cast<double>(pts[3 * i + d]) - pts[3 * j + d], 2);
+    return s;
+  };
+  int bad = 0;
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> all;
+    for (int j = 0; j < n; ++j)
+      if (j != i) all.push_back(d2(i, j));
+    std::sort(all.begin(), all.end());
+    const std::int32_t* row = &knn[static_cast<std::size_t>(i) * k];
+    if (row[0] != i) ++bad;
+    const int others = std::min(k - 1, n - 1);
+    for (int j = 1; j <= others; ++j)
+      if (std::abs(d2(i, row[j]) - all[static_cast<std::size_t>(j - 1)]) > 1e-9 || row[j] == i) ++bad;
+  }
+  EXPECT_EQ(bad, 0);
+}
+
+TEST(Graph, KnnIsExactOnVariedClouds) {
+  Rng r(5);
+  for (int kind = 0; kind < 6; ++kind) {
+    const int n = kind == 5 ? 7 : 400 + 50 * kind;
+    std::vector<float> p(3 * static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      float* q = &p[3 * static_cast<std::size_t>(i)];
+      switch (kind) {
+        case 0: q[0] = r.u(-1, 1), q[1] = r.u(-1, 1), q[2] = r.u(-1, 1); break;           // uniform cube
+        case 1: q[0] = r.u(-1, 1), q[1] = r.u(-1, 1), q[2] = 0.05f; break;                // flat
+        case 2: {                                                                          // clusters + outliers
+          const float c = static_cast<float>(i % 4);
+          q[0] = 3.f * c + 0.01f * r.u(), q[1] = -2.f * c + 0.01f * r.u(), q[2] = (i % 50 == 0) ? 40.f * r.u() : 0.01f * r.u();
+          break;
+        }
+        case 3: { const float rho = 1.f / (0.02f + r.u()), th = r.u(0, 6.28f);            // dense centre, sparse rim
+          q[0] = rho * std::cos(th), q[1] = rho * std::sin(th), q[2] = r.u(-0.1f, 0.1f); break; }
+        case 4: q[0] = std::floor(r.u(0, 5)), q[1] = std::floor(r.u(0, 5)), q[2] = 0.f; break;  // many duplicates
+        default: q[0] = r.u(), q[1] = r.u(), q[2] = r.u(); break;                           // fewer than k
+      }
+    }
+    for (int k : {1, 5, 12, 16}) {
+      const auto g = model::knn_graph(p, n, k);
+      expect_exact_knn(p, n, k, g);
+    }
+  }
+  EXPECT_THROW(model::knn_graph({0.f, NAN, 0.f}, 1, 3), dsc::Error);
 }
 
 TEST(Graph, EigenTransforms) {
