@@ -43,7 +43,7 @@ struct NetworkConfig {
   // (DGCNN convention), so an isolated node still has a well-defined edge set; when a scan has
   // fewer valid nodes than k the list is padded by repeating the farthest found neighbour, which
   // leaves the max over neighbours unchanged. 12: the whole descriptor of a KITTI scan costs
-  // 2.2 / 2.5 / 2.9 / 3.1 ms for k = 8 / 12 / 16 / 20 (docs/model.md); 12 keeps a margin under
+  // 2.2 / 2.5 / 2.7 / 3.0 ms for k = 8 / 12 / 16 / 20 (docs/model.md); 12 keeps a margin under
   // the 3 ms target on a loaded machine. Training may ablate it.
   int k_euclidean = 12;
   int k_eigen = 12;
