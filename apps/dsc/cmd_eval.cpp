@@ -60,7 +60,7 @@ struct Bars {
   }
 };
 
-std::string protocol_line(const EvalArgs& a, const ev::PerturbConfig* p) {
+std::string protocol_line(const EvalArgs& a, const std::vector<const ev::PairEvalResult*>& perturbed = {}) {
   std::ostringstream s;
   if (a.pairs == "generated") s << "pairs: generated with SSC's rule (seed " << a.seed << ")";
   else s << "pairs: " << a.pairs << " (SSC lists; missing lists generated with SSC's rule, seed " << a.seed << ")";
@@ -70,8 +70,9 @@ std::string protocol_line(const EvalArgs& a, const ev::PerturbConfig* p) {
   else if (a.time_rule == "positives") s << "positives <= " << a.min_time_gap << " s apart dropped, negatives kept";
   else s << "off";
   if (a.stride > 1 || a.max_frames) s << "; SUBSAMPLED: stride " << a.stride << ", max frames " << a.max_frames;
-  if (p && p->active())
-    s << "; perturbation " << p->tag() << " on " << a.side << (a.side == "both" ? " frames" : " frame") << " of each pair";
+  for (std::size_t i = 0; i < perturbed.size(); ++i)
+    s << (i ? ", " : "; perturbations (seeded per frame) ") << perturbed[i]->perturbation.tag();
+  if (!perturbed.empty()) s << " on " << (a.side == "both" ? "both frames" : "the query frame") << " of each pair";
   return s.str();
 }
 
@@ -187,7 +188,7 @@ int run_eval(const EvalArgs& a) {
   if (!a.skip_plain) {
     results.push_back(ev::run_pair_evaluation(seqs, methods, po, bars.factory()));
     bars.finish();
-    tables += "### F1max / EP\n\n" + protocol_line(a, nullptr) + "\n\n" + ev::f1_ep_table(results.back()) + "\n";
+    tables += "### F1max / EP\n\n" + protocol_line(a) + "\n\n" + ev::f1_ep_table(results.back()) + "\n";
   }
   std::vector<std::size_t> robust;
   for (int k = 0; k < 2; ++k) {
@@ -204,7 +205,7 @@ int run_eval(const EvalArgs& a) {
   if (!robust.empty()) {
     std::vector<const ev::PairEvalResult*> rr;
     for (auto i : robust) rr.push_back(&results[i]);
-    tables += "### Robustness (F1max)\n\n" + protocol_line(a, &rr[0]->perturbation) + "\n\n" +
+    tables += "### Robustness (F1max)\n\n" + protocol_line(a, rr) + "\n\n" +
               ev::f1_table(rr, robust_prefix) + "\n";
   }
   std::vector<const ev::PairEvalResult*> all;
