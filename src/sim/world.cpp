@@ -51,7 +51,7 @@ struct ZoneParams {
 
 constexpr ZoneParams kZones[kZoneKinds] = {
     // urban: continuous facades close to the street, tall
-    {0.0, 2.0, 0.80, 10, 16, 9, 22, 0.7, 0.22, 0.12, 0.60, 0.0, 0.05, 0.05, 0.02, 1.0, 0.05, 0.0,
+    {0.0, 2.0, 0.65, 10, 16, 9, 22, 0.7, 0.35, 0.12, 0.60, 0.0, 0.05, 0.05, 0.02, 1.0, 0.05, 0.0,
      Material::Sidewalk},
     // residential: houses behind front gardens, hedges and fences
     {3.0, 8.0, 0.50, 8, 12, 5, 9, 0.2, 0.15, 0.10, 0.50, 0.35, 0.25, 0.0, 0.40, 0.6, 0.25, 0.0,
@@ -482,7 +482,8 @@ void World::generate_lot(std::int64_t i, std::int64_t j, TileContent* tile) cons
     return;
   }
 
-  const double front = w + sw + zone.setback;
+  // Building line: the zone's setback, jittered per lot so facades do not form one flat corridor.
+  const double front = w + sw + zone.setback + config_.setback_jitter * h(60);
   if (d < front) {  // between sidewalk and building line: occasional tree
     if (h(30) < 0.5 * P.garden_trees * trees) B.tree(c, hash(cell, 31), config_.crown_sphere_density);
     return;
