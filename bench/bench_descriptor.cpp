@@ -1,7 +1,8 @@
 // Per-stage cost of one DSC descriptor on KITTI 00 frame 0 (124 668 points):
 // read, segment, features, kNN graphs, network forward (fast path, and the torch path for
-// reference), whole describe(). ->Threads(2) runs two describe calls concurrently (throughput);
-// the torch forward is also measured with 2 intra-op threads.
+// reference, with and without tune_malloc_for_tensors()), whole describe(), and describe() for
+// other k. ->Threads(2) runs two calls concurrently (throughput); the torch forward is also
+// measured with 2 intra-op threads.
 //
 //   build/bench/bench_descriptor --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <cstdio>
@@ -95,6 +96,7 @@ void BM_ForwardTorch(benchmark::State& state) {  // the training path, batch 1, 
   if (skip(state)) return;
   const auto& f = fixture();
   dsc::set_num_threads(static_cast<int>(state.range(0)));
+  if (state.range(1)) dsc::tune_malloc_for_tensors();  // process-wide from here on
   const auto batch = dsc::model::collate(std::vector<dsc::model::GraphInput>{f.graph});
   c10::InferenceMode guard;
   for (auto _ : state) benchmark::DoNotOptimize(f.net->forward(batch));
@@ -126,14 +128,16 @@ void BM_DescribeK(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_Knn)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
-BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
+// Args: intra-op threads, tune_malloc_for_tensors() called. Registered first: the untuned case
+// is only meaningful before anything has raised glibc's dynamic mmap threshold.
+BENCHMARK(BM_ForwardTorch)->Unit(benchmark::kMillisecond)->Args({1, 0})->Args({1, 1})->Args({2, 1})->UseRealTime();
 BENCHMARK(BM_Read)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Segment)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Graph)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Knn)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
 BENCHMARK(BM_ForwardFast)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
-BENCHMARK(BM_ForwardTorch)->Unit(benchmark::kMillisecond)->Arg(1)->Arg(2)->UseRealTime();
 BENCHMARK(BM_Describe)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
+BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
 
 BENCHMARK_MAIN();

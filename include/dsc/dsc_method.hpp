@@ -9,6 +9,7 @@
 // Pipeline of describe(): segmentation -> segment features -> graph (valid segments are the
 // nodes; kNN in Euclidean space and in eigenvalue space) -> two EdgeConv branches -> NetVLAD over
 // the valid nodes -> FC -> L2 normalisation. docs/model.md explains every default.
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -73,6 +74,14 @@ struct NetworkConfig {
 // fight torch's OpenMP threads). DscMethod::describe itself always runs on the calling thread;
 // describe many scans in parallel by calling it from several threads.
 void set_num_threads(int n);
+
+// glibc serves every block above its mmap threshold (128 KiB at start) with a fresh mmap and
+// returns it on free, so each large tensor costs page faults on every use: the torch forward of
+// one scan takes 31-33 ms that way and 2.5 ms after this call (bench_descriptor,
+// BM_ForwardTorch). Sets the mmap and trim thresholds to `bytes` (process-wide; call it once at
+// the start of training or of anything running the torch path; the fast describe() path does
+// not need it).
+void tune_malloc_for_tensors(std::size_t bytes = std::size_t{256} << 20);
 
 class DscMethod : public Method {
  public:

@@ -1,6 +1,8 @@
 #include "dsc/dsc_method.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <malloc.h>
 #include <cstdlib>
 
 #include <cblas.h>
@@ -16,6 +18,12 @@ void set_num_threads(int n) {
   if (n < 1) throw Error("set_num_threads: need at least 1 thread");
   openblas_set_num_threads(1);
   torch::set_num_threads(n);
+}
+
+void tune_malloc_for_tensors(std::size_t bytes) {
+  const int b = static_cast<int>(std::min<std::size_t>(bytes, static_cast<std::size_t>(1) << 30));
+  mallopt(M_MMAP_THRESHOLD, b);
+  mallopt(M_TRIM_THRESHOLD, b);
 }
 
 DscMethod::DscMethod(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {
