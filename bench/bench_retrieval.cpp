@@ -61,3 +61,4 @@ void BM_TimeRetrieval(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_TimeRetrieval)->Args({20, 1})->Args({20, 0})->Args({256, 1})->Args({256, 0})->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();
