@@ -51,7 +51,7 @@ struct ZoneParams {
 
 constexpr ZoneParams kZones[kZoneKinds] = {
     // urban: continuous facades close to the street, tall
-    {0.0, 2.0, 0.65, 10, 16, 9, 22, 0.7, 0.35, 0.12, 0.60, 0.0, 0.05, 0.05, 0.02, 1.0, 0.05, 0.0,
+    {0.0, 2.0, 0.80, 10, 16, 9, 22, 0.7, 0.22, 0.12, 0.60, 0.0, 0.05, 0.05, 0.02, 1.0, 0.05, 0.0,
      Material::Sidewalk},
     // residential: houses behind front gardens, hedges and fences
     {3.0, 8.0, 0.50, 8, 12, 5, 9, 0.2, 0.15, 0.10, 0.50, 0.35, 0.25, 0.0, 0.40, 0.6, 0.25, 0.0,

@@ -98,24 +98,24 @@ struct WorldConfig {
   double w_urban = 0.30;
   double w_residential = 0.30;
   double w_green = 0.15;
-  double w_open = 0.10;
+  double w_open = 0.15;
   double w_industrial = 0.10;
   // Catalogue size: object parameters are drawn from `variety` variants per zone, so a small value
   // makes streets look alike (hard negatives), a large one makes every place unique.
-  int variety = 24;
-  double setback_jitter = 2.0;       // metres added per lot (uniform 0..this) to the zone's setback
+  int variety = 8;
+  double setback_jitter = 0.0;       // metres added per lot (uniform 0..this) to the zone's setback
   double background_density = 0.22;  // chance a cell behind the front row holds a building
   double tree_density = 1.0;         // multiplies every tree probability
   double crown_sphere_density = 1.1;  // crown spheres per cubic metre (porosity)
 
   // Scene change between visits.
   double parked_occupancy = 0.55;     // chance a parking slot is occupied in a time bucket
-  double parked_period_min = 15.0;    // seconds; each slot re-draws its car every period,
-  double parked_period_max = 120.0;   //   period uniform in [min, max], random phase
+  double parked_period_min = 25.0;    // seconds; each slot re-draws its car every period,
+  double parked_period_max = 240.0;   //   period uniform in [min, max], random phase
   double pedestrian_density = 0.25;   // chance a sidewalk cell has a pedestrian slot
   double pedestrian_occupancy = 0.35;
   double pedestrian_period = 15.0;
-  double moving_vehicle_spacing = 50.0;  // metres of path per oncoming vehicle
+  double moving_vehicle_spacing = 70.0;  // metres of path per oncoming vehicle
   double moving_vehicle_lateral = 3.0;   // metres left of the path
 
   double sensor_height = 1.73;  // the path is the sensor; the road is this far below it
