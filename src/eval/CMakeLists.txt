@@ -1,20 +1,26 @@
-# dsc_eval: ground truth, metrics, perturbations, descriptor cache + harness, retrieval timing,
-# cairo plots, tables and the method factory used by `dsc eval` and `dsc loop`.
-add_library(dsc_eval
+# Two libraries:
+#  dsc_eval_core  ground truth, metrics, perturbations, descriptor cache + harness, retrieval,
+#                 cairo plots, the pair-evaluation runner and tables (no method, no torch: its
+#                 tests start fast)
+#  dsc_eval       + the method factory (methods.cpp) and the sources (KITTI folders, simulator),
+#                 linking whichever of io/model/baselines/sim exist; what `dsc eval`/`dsc loop` use.
+add_library(dsc_eval_core
   ground_truth.cpp
   metrics.cpp
   perturb.cpp
   harness.cpp
   retrieval.cpp
   plot.cpp
-  methods.cpp
   eval.cpp
-  sources.cpp
 )
-target_include_directories(dsc_eval PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(dsc_eval PUBLIC dsc_core Threads::Threads PRIVATE faiss PkgConfig::CAIRO nlohmann_json::nlohmann_json)
-# The method factory (methods.cpp) uses whichever of model/baselines exist. DSC_EVAL_METHODS=OFF
-# builds the evaluation core alone (tests with fake methods) while those are being written.
+target_include_directories(dsc_eval_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE faiss PkgConfig::CAIRO)
+dsc_warnings(dsc_eval_core)
+
+add_library(dsc_eval methods.cpp sources.cpp)
+target_link_libraries(dsc_eval PUBLIC dsc_eval_core)
+# DSC_EVAL_METHODS=OFF builds dsc_eval without model/baselines/sim (only while those are being
+# written: the factory then knows no method).
 option(DSC_EVAL_METHODS "dsc_eval links dsc_model / dsc_baselines / dsc_sim for the method factory" ON)
 set(DSC_EVAL_DEPS io)
 if(DSC_EVAL_METHODS)

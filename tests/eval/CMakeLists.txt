@@ -1,4 +1,4 @@
-set(DSC_EVAL_TEST_LIBS dsc_eval PkgConfig::CAIRO)
+set(DSC_EVAL_TEST_LIBS dsc_eval_core PkgConfig::CAIRO)
 if(TARGET dsc_io)
   list(APPEND DSC_EVAL_TEST_LIBS dsc_io)
 endif()
