@@ -1,7 +1,5 @@
+# The LiDAR simulator: world description, sensor model, Embree ray caster, SimulatedSequence.
 add_library(dsc_sim world.cpp sensor.cpp raycaster.cpp simulated_sequence.cpp scan_stats.cpp
   demo_trajectory.cpp bev.cpp realism.cpp)
-target_link_libraries(dsc_sim PUBLIC dsc_core PRIVATE embree PkgConfig::CAIRO Threads::Threads)
-if(TARGET dsc_io)
-  target_link_libraries(dsc_sim PUBLIC dsc_io)
-endif()
+target_link_libraries(dsc_sim PUBLIC dsc_core dsc_io PRIVATE embree PkgConfig::CAIRO Threads::Threads)
 dsc_warnings(dsc_sim)
