@@ -52,7 +52,7 @@ SensorConfig SensorConfig::os1_64() {
   SensorConfig s;
   s.name = "OS1-64";
   for (int i = 0; i < 64; ++i) s.elevations_deg.push_back(16.6f - 33.2f * static_cast<float>(i) / 63.0f);
-  s.azimuth_steps = 2048;
+  s.azimuth_steps = 1024;  // the common 1024 x 10 Hz mode
   s.max_range = 120.0f;
   s.range_50 = 55.0f;
   s.range_noise_sigma = 0.03f;

@@ -52,7 +52,7 @@ struct SensorConfig {
   static SensorConfig hdl64e();
   // Velodyne VLP-16: 16 beams, +-15 deg every 2 deg, 1800 azimuth steps at 10 Hz, 100 m.
   static SensorConfig vlp16();
-  // Ouster OS1-64 (gen 1): 64 beams evenly over +-16.6 deg, 2048 columns, 120 m.
+  // Ouster OS1-64 (gen 1): 64 beams evenly over +-16.6 deg, 1024 columns (1024 x 10 Hz), 120 m.
   static SensorConfig os1_64();
   // By name: "hdl64e" / "HDL-64E", "vlp16" / "VLP-16", "os1-64" / "OS1-64". Throws dsc::Error.
   static SensorConfig preset(const std::string& name);
