@@ -77,6 +77,8 @@ std::string protocol_line(const EvalArgs& a, const std::vector<const ev::PairEva
 }
 
 int run_eval(const EvalArgs& a) {
+  if (a.recall && a.stride > 1)
+    throw dsc::Error("--recall needs every frame (no --stride; --max-frames is fine): its exclusion window counts frames");
   const auto shared = ev::default_shared_data();
   std::vector<ev::OpenedSource> sources;
   for (const auto& dir : a.sequences) sources.push_back(ev::open_kitti(dir, a.allow_sparse));
@@ -226,7 +228,6 @@ int run_eval(const EvalArgs& a) {
       account(stats[s]);
     }
     if (a.recall) {
-      if (a.stride > 1) throw dsc::Error("--recall needs every frame (no --stride): its exclusion window counts frames");
       std::vector<ev::RecallRow> rows;
       for (std::size_t m = 0; m < methods.size(); ++m)
         for (std::size_t s = 0; s < seqs.size(); ++s) {
