@@ -14,7 +14,7 @@ add_library(dsc_eval_core
   eval.cpp
 )
 target_include_directories(dsc_eval_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE faiss PkgConfig::CAIRO)
+target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE dsc_index faiss PkgConfig::CAIRO)
 dsc_warnings(dsc_eval_core)
 
 add_library(dsc_eval methods.cpp sources.cpp)

@@ -9,8 +9,9 @@
 #include <numeric>
 #include <set>
 
-#include <faiss/IndexFlat.h>
 #include <nanoflann.hpp>
+
+#include "dsc/database.hpp"
 
 #include "dsc/error.hpp"
 #include "dsc/eval/harness.hpp"
@@ -192,19 +193,19 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
       query_s += seconds_since(t1);
     }
   } else {
-    r.index = "FAISS IndexFlatL2";
+    // Above the KD-tree's useful dimension: the project's exact database (int8 bound pass +
+    // exact re-rank, docs/database.md), ~20x faster than FAISS IndexFlatL2 single queries here.
+    r.index = "dsc::Database (exact)";
     const auto t0 = std::chrono::steady_clock::now();
-    faiss::IndexFlatL2 index(static_cast<faiss::Index::idx_t>(dim));
-    index.add(static_cast<faiss::Index::idx_t>(keys.n), keys.data.data());
+    Database index(dim);
+    for (std::size_t i = 0; i < keys.n; ++i) index.add(&keys.data[i * dim], static_cast<FrameId>(i), 0.0);
     r.build_s = seconds_since(t0);
-    std::vector<faiss::Index::idx_t> idx(k);
-    std::vector<float> dist(k);
     for (std::size_t q : r.query_ids) {
       const auto t1 = std::chrono::steady_clock::now();
-      index.search(1, &keys.data[q * dim], static_cast<faiss::Index::idx_t>(k), dist.data(), idx.data());
+      const auto matches = index.query(&keys.data[q * dim], k);
       std::vector<std::pair<double, std::size_t>> found;
-      for (std::size_t i = 0; i < k; ++i)
-        if (idx[i] >= 0) found.push_back({dist[i], static_cast<std::size_t>(idx[i])});
+      found.reserve(matches.size());
+      for (const auto& m : matches) found.push_back({m.distance * m.distance, m.index});
       r.answers.push_back(answer(q, std::move(found)));
       query_s += seconds_since(t1);
     }

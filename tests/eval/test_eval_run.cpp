@@ -92,7 +92,7 @@ TEST(Recall, ExactOnAnOutAndBackDrive) {
   EXPECT_LT(evaluate_recall(c, describe_all(*src, c), src->trajectory(), cfg).queries, 77u);
 }
 
-TEST(Timing, KdTreeAndFaissGiveTheSameExactAnswers) {
+TEST(Timing, KdTreeAndExactDatabaseGiveTheSameAnswers) {
   std::vector<std::pair<double, double>> xz;
   std::vector<double> t;
   for (int i = 0; i < 300; ++i) {
@@ -111,7 +111,7 @@ TEST(Timing, KdTreeAndFaissGiveTheSameExactAnswers) {
     cfg.kdtree_max_dim = 0;
     const auto flat = time_retrieval(m, db, cfg);
     EXPECT_EQ(kd.index, "nanoflann KD-tree");
-    EXPECT_EQ(flat.index, "FAISS IndexFlatL2");
+    EXPECT_EQ(flat.index, "dsc::Database (exact)");
     ASSERT_EQ(kd.query_ids.size(), 10u);
     EXPECT_EQ(kd.query_ids, flat.query_ids);
     EXPECT_EQ(kd.answers, flat.answers);
