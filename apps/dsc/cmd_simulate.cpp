@@ -36,7 +36,9 @@ std::function<int()> setup_simulate(CLI::App& sub) {
     std::uint64_t seed = 1;
     int threads = 2;
     bool demo = false;
-    double variety = 8, occupancy = 0.55, trees = 1.0;
+    // Defaults are the library's (WorldConfig), never restated here.
+    double variety = dsc::sim::WorldConfig{}.variety, occupancy = dsc::sim::WorldConfig{}.parked_occupancy,
+           trees = dsc::sim::WorldConfig{}.tree_density;
   };
   auto o = std::make_shared<Opts>();
   sub.add_option("--sequence", o->sequence, "KITTI sequence folder with poses.txt, times.txt, calib.txt");
