@@ -21,10 +21,11 @@ struct TrainArgs {
   std::string val = "09";
   std::string sim_root, sensor = "hdl64e", cache = "cache/features", out;
   std::uint64_t sim_seed = 1, val_seed = 2;
-  int val_stride = 4;
+  int val_stride = 2;
+  std::string val_pairs = "protocol";
   bool no_val = false;
   dsc::train::TrainConfig c;
-  std::string eigen = "log", positive = "closest", ablation = "none";
+  std::string eigen = "log", positive = "closest", ablation = "none", validate_only;
   int k = 0;
 };
 
@@ -57,7 +58,11 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_flag("--no-val", a->no_val, "no validation (the last epoch's model is the best)");
   sub.add_option("--val-seed", a->val_seed, "simulator seed of the validation world (!= --sim-seed: unseen world)")
       ->capture_default_str();
-  sub.add_option("--val-stride", a->val_stride, "validation database: every N-th frame (+ all positives)")
+  sub.add_option("--val-pairs", a->val_pairs,
+                 "protocol: SSC's pairs (100 negatives/positive) over every --val-stride-th frame, as dsc eval; "
+                 "revisits: the revisit frames against every --val-stride-th frame")
+      ->capture_default_str();
+  sub.add_option("--val-stride", a->val_stride, "validation frames: every N-th frame")
       ->capture_default_str();
   sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
   sub.add_option("--sim-seed", a->sim_seed, "simulator seed of the training worlds (eval uses 0)")->capture_default_str();
@@ -93,6 +98,7 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--eigen", a->eigen, "eigenvalue transform raw | log | ratios")->capture_default_str();
   sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
       ->capture_default_str();
+  sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");
   sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
   sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
   sub.add_option("--time-budget", c.time_budget_s, "stop before an epoch that would pass this many seconds")
@@ -121,18 +127,34 @@ std::function<int()> setup_train(CLI::App& sub) {
     if (!a->no_val && !a->val.empty()) {
       const auto src = open_source(a->val, *a, a->val_seed);
       dsc::eval::GroundTruthConfig gt;
-      const auto queries = dsc::train::revisit_queries(src.source->trajectory(), gt);
-      if (queries.empty()) throw dsc::Error("validation sequence " + a->val + " has no revisits (use --no-val)");
-      const auto frames = dsc::train::validation_frames(src.source->trajectory(), gt, queries, a->val_stride);
+      std::vector<std::uint32_t> frames;
+      std::vector<dsc::eval::Pair> pairs;
+      std::vector<std::uint32_t> queries;
+      if (a->val_pairs == "protocol") {
+        pairs = dsc::train::protocol_validation_pairs(src.source->trajectory(), gt, a->val_stride);
+        frames = dsc::eval::frames_of(pairs);
+      } else if (a->val_pairs == "revisits") {
+        queries = dsc::train::revisit_queries(src.source->trajectory(), gt);
+        if (queries.empty()) throw dsc::Error("validation sequence " + a->val + " has no revisits (use --no-val)");
+        frames = dsc::train::validation_frames(src.source->trajectory(), gt, queries, a->val_stride);
+      } else {
+        throw dsc::Error("--val-pairs: protocol | revisits, got '" + a->val_pairs + "'");
+      }
       dsc::cli::ProgressBar bar("features " + src.label + " (validation)");
       auto seq = dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn(), frames);
       dsc::train::apply_ablation(seq, ablation);
       bar.finish();
-      val = std::make_unique<dsc::train::ValidationSet>(
-          dsc::train::make_validation_set(std::move(seq), gt, queries, a->val_stride));
+      if (a->val_pairs == "protocol") {
+        val = std::make_unique<dsc::train::ValidationSet>();
+        val->seq = std::move(seq);
+        val->pairs = std::move(pairs);
+      } else {
+        val = std::make_unique<dsc::train::ValidationSet>(
+            dsc::train::make_validation_set(std::move(seq), gt, queries, a->val_stride));
+      }
       const auto counts = dsc::eval::count_pairs(val->pairs);
-      std::fprintf(stderr, "validation %s (seed %llu): %zu queries, %zu frames, %zu positive / %zu negative pairs\n",
-                   src.id.c_str(), static_cast<unsigned long long>(a->val_seed), queries.size(), frames.size(),
+      std::fprintf(stderr, "validation %s (seed %llu, %s pairs): %zu frames, %zu positive / %zu negative pairs\n",
+                   src.id.c_str(), static_cast<unsigned long long>(a->val_seed), a->val_pairs.c_str(), frames.size(),
                    counts.positives, counts.negatives);
     }
     const double feature_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -140,6 +162,12 @@ std::function<int()> setup_train(CLI::App& sub) {
     for (const auto& s : training) frames += s.size();
     std::fprintf(stderr, "features of %zu training frames ready in %.1f s\n", frames, feature_s);
 
+    if (!a->validate_only.empty()) {
+      if (!val) throw dsc::Error("--validate-only needs a validation set (--val)");
+      const auto m = dsc::train::validate(dsc::DscMethod::load(a->validate_only), *val, cfg.threads);
+      std::printf("validation of %s: F1max %.3f EP %.3f\n", a->validate_only.c_str(), m.f1_max, m.ep);
+      return 0;
+    }
     if (val && !cfg.resume) {
       const auto m0 = dsc::train::validate(dsc::DscMethod::random_init(cfg.seed, cfg.network), *val, cfg.threads);
       std::fprintf(stderr, "validation of the initial (random) network: F1max %.3f EP %.3f\n", m0.f1_max, m0.ep);

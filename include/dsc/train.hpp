@@ -201,6 +201,11 @@ std::vector<std::uint32_t> validation_frames(const Trajectory& trajectory, const
 // of `query_frames`. `seq` needs features of those frames only.
 ValidationSet make_validation_set(SequenceFeatures seq, const eval::GroundTruthConfig& gt,
                                   const std::vector<std::uint32_t>& query_frames, int db_stride);
+// The evaluation's own pairs (SSC's rule: every positive, gt.negatives_per_positive random
+// negatives, then the time rule) over every `stride`-th frame: validation that scores the global
+// threshold across all places, exactly as `dsc eval --pairs generated --stride N` does.
+std::vector<eval::Pair> protocol_validation_pairs(const Trajectory& trajectory, const eval::GroundTruthConfig& gt,
+                                                  int stride);
 // A Trajectory with the positions and times of `seq` (identity rotations) for the eval code.
 Trajectory to_trajectory(const SequenceFeatures& seq);
 

@@ -57,6 +57,14 @@ ValidationSet make_validation_set(SequenceFeatures seq, const eval::GroundTruthC
   return v;
 }
 
+std::vector<eval::Pair> protocol_validation_pairs(const Trajectory& trajectory, const eval::GroundTruthConfig& gt,
+                                                  int stride) {
+  if (stride < 1) throw Error("validation: stride must be at least 1");
+  std::vector<std::uint32_t> frames;
+  for (std::uint32_t i = 0; i < trajectory.size(); i += static_cast<std::uint32_t>(stride)) frames.push_back(i);
+  return eval::apply_time_rule(eval::generate_pairs(trajectory, gt, frames), trajectory, gt);
+}
+
 eval::PairMetrics validate(const DscMethod& method, const ValidationSet& validation, int threads) {
   if (validation.pairs.empty()) throw Error("validation: no pairs");
   const std::vector<std::uint32_t> frames = eval::frames_of(validation.pairs);
