@@ -29,6 +29,9 @@ struct SegmentFeatures {
 
   int num_segments() const { return num_sectors * num_rings; }
   int num_valid() const;
+
+  // The all-empty table of a num_sectors x num_rings grid (zeros, mask 0).
+  static SegmentFeatures empty(int num_sectors, int num_rings);
 };
 
 SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureConfig& config = {});

@@ -10,6 +10,18 @@
 
 namespace dsc {
 
+SegmentFeatures SegmentFeatures::empty(int num_sectors, int num_rings) {
+  SegmentFeatures f;
+  f.num_sectors = num_sectors;
+  f.num_rings = num_rings;
+  const auto S = static_cast<std::size_t>(f.num_segments());
+  f.centroids.assign(3 * S, 0.f);
+  f.eigenvalues.assign(3 * S, 0.f);
+  f.counts.assign(S, 0);
+  f.mask.assign(S, 0);
+  return f;
+}
+
 int SegmentFeatures::num_valid() const {
   int n = 0;
   for (auto m : mask) n += m ? 1 : 0;
@@ -57,13 +69,7 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
     ++a.n;
   });
 
-  SegmentFeatures f;
-  f.num_sectors = seg.num_sectors;
-  f.num_rings = seg.num_rings;
-  f.centroids.assign(static_cast<std::size_t>(S) * 3, 0.f);
-  f.eigenvalues.assign(static_cast<std::size_t>(S) * 3, 0.f);
-  f.counts.assign(static_cast<std::size_t>(S), 0);
-  f.mask.assign(static_cast<std::size_t>(S), 0);
+  SegmentFeatures f = SegmentFeatures::empty(seg.num_sectors, seg.num_rings);
 
   for (int s = 0; s < S; ++s) {
     const Accumulator& a = acc[static_cast<std::size_t>(s)];

@@ -164,12 +164,7 @@ SequenceFeatures load_features(const fs::path& path, const std::string& expected
     seq.positions[i] = {x, z};
     seq.times[i] = r.get<double>();
     SegmentFeatures& f = seq.frames[i];
-    f.num_sectors = ns;
-    f.num_rings = nr;
-    f.centroids.assign(3 * S, 0.f);
-    f.eigenvalues.assign(3 * S, 0.f);
-    f.counts.assign(S, 0);
-    f.mask.assign(S, 0);
+    f = SegmentFeatures::empty(ns, nr);
     const auto valid = r.get<std::uint32_t>();
     if (valid > S) throw file_error(path.string(), "frame " + std::to_string(i) + ": too many segments");
     r.need(static_cast<std::size_t>(valid) * 32);
@@ -229,14 +224,8 @@ SequenceFeatures cached_features(const FrameSource& source, const std::string& s
     seq.positions[i] = traj.ground_xz(i);
     seq.times[i] = traj.has_times() ? traj.times[i] : 0.1 * static_cast<double>(i);
     if (only.empty()) continue;
-    SegmentFeatures& f = seq.frames[i];  // stays empty (mask 0) unless in the subset
-    f.num_sectors = sc.num_sectors;
-    f.num_rings = sc.num_rings;
-    const auto S = static_cast<std::size_t>(sc.num_segments());
-    f.centroids.assign(3 * S, 0.f);
-    f.eigenvalues.assign(3 * S, 0.f);
-    f.counts.assign(S, 0);
-    f.mask.assign(S, 0);
+    // Stays empty (mask 0) unless in the subset.
+    seq.frames[i] = SegmentFeatures::empty(sc.num_sectors, sc.num_rings);
   }
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex mutex;

@@ -213,14 +213,8 @@ TEST(Graph, EigenTransforms) {
 
 TEST(Graph, NodesAreTheValidSegmentsWithNormalisedFeatures) {
   NetworkConfig c;
-  dsc::SegmentFeatures f;
-  f.num_sectors = c.features.segmentation.num_sectors;
-  f.num_rings = c.features.segmentation.num_rings;
-  const std::size_t S = static_cast<std::size_t>(f.num_segments());
-  f.centroids.assign(3 * S, 0.f);
-  f.eigenvalues.assign(3 * S, 0.f);
-  f.counts.assign(S, 0);
-  f.mask.assign(S, 0);
+  dsc::SegmentFeatures f =
+      dsc::SegmentFeatures::empty(c.features.segmentation.num_sectors, c.features.segmentation.num_rings);
   for (std::size_t s : {5u, 77u, 400u}) {
     f.mask[s] = 1;
     f.counts[s] = 10;

@@ -51,14 +51,7 @@ struct World {
     }
   }
   dsc::SegmentFeatures scan(const dsc::SegmentationConfig& sc, float x, float y) const {
-    dsc::SegmentFeatures f;
-    f.num_sectors = sc.num_sectors;
-    f.num_rings = sc.num_rings;
-    const auto S = static_cast<std::size_t>(sc.num_segments());
-    f.centroids.assign(3 * S, 0.f);
-    f.eigenvalues.assign(3 * S, 0.f);
-    f.counts.assign(S, 0);
-    f.mask.assign(S, 0);
+    dsc::SegmentFeatures f = dsc::SegmentFeatures::empty(sc.num_sectors, sc.num_rings);
     for (std::size_t i = 0; i < pos.size(); ++i) {
       const Eigen::Vector3f r = pos[i] - Eigen::Vector3f(x, y, 0.f);
       const auto s = dsc::segment_of(r.x(), r.y(), sc);
