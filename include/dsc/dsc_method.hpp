@@ -33,6 +33,21 @@ enum class EigenTransform {
 const char* to_string(EigenTransform t);
 EigenTransform eigen_transform_from_string(const std::string& s);  // "raw" | "log" | "ratios"
 
+// The frame in which the first EdgeConv layer of the Euclidean branch sees the centroids.
+enum class EdgeFrame {
+  // The paper: the edge feature (p_j - p_i, p_j) in the sensor frame. Turning the sensor about z
+  // turns every input, so the descriptor depends on the heading (a reverse revisit differs).
+  Sensor,
+  // The same edge feature rotated about z into node i's own radial frame (e_r = p_i's horizontal
+  // direction, e_t = z x e_r, z): R_i (p_j - p_i), R_i p_j with R_i p_i = (r_i, 0, z_i). The
+  // kNN graphs, the eigenvalues and everything after layer 1 are unchanged by a rotation about
+  // z, so the descriptor of rotated segment features is exactly the same (yaw-invariant), and no
+  // local geometry is lost: only the absolute azimuth of each node. docs/model.md.
+  Polar,
+};
+const char* to_string(EdgeFrame f);
+EdgeFrame edge_frame_from_string(const std::string& s);  // "sensor" | "polar"
+
 struct NetworkConfig {
   // Version of the model file layout written by DscMethod::save (see docs/model.md).
   static constexpr std::uint32_t kFormatVersion = 1;
@@ -62,6 +77,8 @@ struct NetworkConfig {
   int output_dim = 256;
 
   EigenTransform eigen_transform = EigenTransform::Log;
+  // Sensor is the paper's network; Polar is the exactly yaw-invariant variant (see EdgeFrame).
+  EdgeFrame euclidean_frame = EdgeFrame::Sensor;
   float eigen_log_epsilon = 1e-4f;  // m^2: (1 cm)^2, keeps ln() finite for flat segments
 
   // Throws dsc::Error naming the bad field.

@@ -71,6 +71,7 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
     return out;
   };
   euclidean_ = layers(config_.euclidean_widths, "euclidean");
+  euclidean_.front().polar = config_.euclidean_frame == EdgeFrame::Polar;
   eigen_ = layers(config_.eigen_widths, "eigen");
   dim_ = config_.node_feature_dim();
   clusters_ = config_.netvlad_clusters;
@@ -86,6 +87,63 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
   fc_b_ = weight(w, "fc.bias", out);
 }
 
+void FastNet::polar_layer(const Layer& L, const float* x, const std::int32_t* knn, int k, int n, float* dst,
+                          int stride) const {
+  Scratch& s = scratch();
+  const int C = L.out;
+  const std::size_t C2 = 2 * static_cast<std::size_t>(C), nC = static_cast<std::size_t>(n) * static_cast<std::size_t>(C);
+  s.y.resize(4 * nC + 2 * static_cast<std::size_t>(n));
+  float* P = s.y.data();
+  float* Q = P + nC;
+  float* Z = Q + nC;
+  float* q = Z + nC;
+  float* cs = q + nC;
+  const float* uw = L.uw.data();  // row i (input coordinate): U^T then W1^T
+  for (int i = 0; i < n; ++i) {
+    const float px = x[3 * i], py = x[3 * i + 1], pz = x[3 * i + 2];
+    const float r = std::sqrt(px * px + py * py);
+    float c = 1.f, sn = 0.f;
+    if (!(r < 1e-12f)) {
+      const float inv = 1.f / r;
+      c = px * inv;
+      sn = py * inv;
+    }
+    cs[2 * i] = c;
+    cs[2 * i + 1] = sn;
+    const float a = c * px + sn * py, b = c * py - sn * px;  // R_i x_i = (a, b, pz)
+    const std::size_t o = static_cast<std::size_t>(i) * static_cast<std::size_t>(C);
+    for (int ch = 0; ch < C; ++ch) {
+      const float ux = uw[ch], uy = uw[C2 + static_cast<std::size_t>(ch)], uz = uw[2 * C2 + static_cast<std::size_t>(ch)];
+      const float wx = uw[C + ch], wy = uw[C2 + static_cast<std::size_t>(C + ch)],
+                  wz = uw[2 * C2 + static_cast<std::size_t>(C + ch)];
+      P[o + static_cast<std::size_t>(ch)] = px * ux + py * uy;
+      Q[o + static_cast<std::size_t>(ch)] = py * ux - px * uy;
+      Z[o + static_cast<std::size_t>(ch)] = pz * uz;
+      q[o + static_cast<std::size_t>(ch)] = a * wx + b * wy + pz * wz;
+    }
+  }
+  const float slope = config_.leaky_relu_slope;
+  const float* bias = L.bias.data();
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t* nb = knn + static_cast<std::ptrdiff_t>(i) * k;
+    const float c = cs[2 * i], sn = cs[2 * i + 1];
+    float* m = dst + static_cast<std::ptrdiff_t>(i) * stride;
+    for (int j = 0; j < k; ++j) {
+      const std::size_t o = static_cast<std::size_t>(nb[j]) * static_cast<std::size_t>(C);
+      for (int ch = 0; ch < C; ++ch) {
+        const float v = c * P[o + static_cast<std::size_t>(ch)] + sn * Q[o + static_cast<std::size_t>(ch)] +
+                        Z[o + static_cast<std::size_t>(ch)];
+        m[ch] = (j == 0 || v > m[ch]) ? v : m[ch];
+      }
+    }
+    const float* qi = q + static_cast<std::size_t>(i) * static_cast<std::size_t>(C);
+    for (int ch = 0; ch < C; ++ch) {
+      const float z = m[ch] - qi[ch] + bias[ch];
+      m[ch] = z > 0.f ? z : slope * z;
+    }
+  }
+}
+
 void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, const std::int32_t* knn, int k, int n,
                           float* out, int out_stride) const {
   Scratch& s = scratch();
@@ -94,8 +152,6 @@ void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, con
   for (std::size_t l = 0; l < layers.size(); ++l) {
     const Layer& L = layers[l];
     const int C = L.out, C2 = 2 * L.out;
-    s.y.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(C2));
-    gemm(n, C2, L.in, x, L.uw.data(), s.y.data());  // [U x | W1 x] per node
     const bool last = l + 1 == layers.size();
     std::vector<float>& next = (l % 2 == 0) ? s.a : s.b;
     float* dst;
@@ -108,6 +164,13 @@ void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, con
       dst = next.data();
       stride = C;
     }
+    if (L.polar) {
+      polar_layer(L, x, knn, k, n, dst, stride);
+      x = dst;
+      continue;
+    }
+    s.y.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(C2));
+    gemm(n, C2, L.in, x, L.uw.data(), s.y.data());  // [U x | W1 x] per node
     const float* Y = s.y.data();
     const float* b = L.bias.data();
     for (int i = 0; i < n; ++i) {

@@ -11,6 +11,9 @@
 //  * LeakyReLU is monotone increasing, so max_j act(z_ij) = act(max_j z_ij) and
 //      y_i = act(max_j (U x)_j - (W1 x)_i + b):
 //    a layer is one N x C_in x 2C_out sgemm plus an N x k x C_out gather-max.
+//  * The polar first layer (EdgeFrame::Polar) is not separable that way: its edge (i, j) is
+//    c_i P_j + s_i Q_j + Z_j - q_i (model::PolarTerms), three per-node products and a
+//    per-edge weighted max, N x k x 3 C_out multiply-adds.
 #include <map>
 #include <string>
 #include <vector>
@@ -38,7 +41,10 @@ class FastNet {
     int in = 0, out = 0;
     std::vector<float> uw;  // [in, 2*out] row-major: columns 0..out-1 = U^T, out..2out-1 = W1^T
     std::vector<float> bias;
+    bool polar = false;  // first Euclidean layer of an EdgeFrame::Polar network
   };
+  void polar_layer(const Layer& L, const float* x, const std::int32_t* knn, int k, int n, float* dst,
+                   int stride) const;
   void edge_branch(const std::vector<Layer>& layers, const float* x0, const std::int32_t* knn, int k,
                    int n, float* out, int out_stride) const;
 

@@ -26,6 +26,20 @@ EigenTransform eigen_transform_from_string(const std::string& s) {
   throw Error("network config: unknown eigen_transform '" + s + "' (raw, log or ratios)");
 }
 
+const char* to_string(EdgeFrame f) {
+  switch (f) {
+    case EdgeFrame::Sensor: return "sensor";
+    case EdgeFrame::Polar: return "polar";
+  }
+  return "?";
+}
+
+EdgeFrame edge_frame_from_string(const std::string& s) {
+  if (s == "sensor") return EdgeFrame::Sensor;
+  if (s == "polar") return EdgeFrame::Polar;
+  throw Error("network config: unknown euclidean_frame '" + s + "' (sensor or polar)");
+}
+
 void NetworkConfig::validate() const {
   features.segmentation.validate();
   if (features.min_points < 3)

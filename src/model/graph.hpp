@@ -39,7 +39,8 @@ std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int
 GraphInput build_graph(const SegmentFeatures& features, const NetworkConfig& config);
 
 // NetworkConfig as JSON (the model file's "config" entry; every field, names as in the struct,
-// eigen_transform as "raw" | "log" | "ratios"). from_json fills absent fields with the defaults
+// eigen_transform as "raw" | "log" | "ratios", euclidean_frame as "sensor" | "polar"; a file without
+// euclidean_frame predates it and is "sensor"). from_json fills absent fields with the defaults
 // and throws dsc::Error on a malformed document or an invalid configuration.
 std::string config_to_json(const NetworkConfig& config);
 NetworkConfig config_from_json(const std::string& json);

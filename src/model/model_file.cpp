@@ -64,6 +64,7 @@ nlohmann::json to_json(const NetworkConfig& c) {
           {"netvlad_clusters", c.netvlad_clusters},
           {"output_dim", c.output_dim},
           {"eigen_transform", to_string(c.eigen_transform)},
+          {"euclidean_frame", to_string(c.euclidean_frame)},
           {"eigen_log_epsilon", c.eigen_log_epsilon}};
 }
 
@@ -84,6 +85,8 @@ NetworkConfig from_json(const nlohmann::json& j) {
   c.output_dim = j.value("output_dim", c.output_dim);
   c.eigen_transform = eigen_transform_from_string(j.value("eigen_transform", std::string(to_string(c.eigen_transform))));
   c.eigen_log_epsilon = j.value("eigen_log_epsilon", c.eigen_log_epsilon);
+  // Absent in files written before the option existed: those are the paper's sensor frame.
+  c.euclidean_frame = edge_frame_from_string(j.value("euclidean_frame", std::string("sensor")));
   c.validate();
   return c;
 }

@@ -5,6 +5,8 @@
 #include <map>
 #include <random>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "dsc/error.hpp"
 
@@ -55,8 +57,44 @@ GraphBatch collate(const std::vector<GraphInput>& graphs, int pad_to) {
 }
 
 // ---------------------------------------------------------------------------------------------
-EdgeConvImpl::EdgeConvImpl(int in_dim, int out_dim, float slope_) : slope(slope_) {
+EdgeConvImpl::EdgeConvImpl(int in_dim, int out_dim, float slope_, bool polar_) : slope(slope_), polar(polar_) {
+  if (polar && in_dim != 3) throw Error("EdgeConv: the polar frame needs 3-d input", Error::Kind::Internal);
   linear = register_module("linear", torch::nn::Linear(2 * in_dim, out_dim));
+}
+
+namespace {
+// (cos, sin) of each node's azimuth, [B, N, 1] each; (1, 0) on the z axis.
+std::pair<torch::Tensor, torch::Tensor> azimuth_cos_sin(const torch::Tensor& x) {
+  auto px = x.narrow(2, 0, 1), py = x.narrow(2, 1, 1);
+  auto r = torch::sqrt(px * px + py * py);
+  auto on_axis = r < 1e-12f;
+  auto inv = 1.f / r.clamp_min(1e-12f);
+  return {torch::where(on_axis, torch::ones_like(r), px * inv), torch::where(on_axis, torch::zeros_like(r), py * inv)};
+}
+// R_i v for v [B, N, k, 3] (or [B, N, 3] with c, s [B, N, 1]) : (c vx + s vy, -s vx + c vy, vz).
+torch::Tensor rotate_into_polar(const torch::Tensor& v, const torch::Tensor& c, const torch::Tensor& s) {
+  const auto d = v.dim() - 1;
+  auto vx = v.narrow(d, 0, 1), vy = v.narrow(d, 1, 1), vz = v.narrow(d, 2, 1);
+  return torch::cat({c * vx + s * vy, c * vy - s * vx, vz}, d);
+}
+}  // namespace
+
+PolarTerms polar_terms(const EdgeConvImpl& layer, const torch::Tensor& x) {
+  const auto& W = layer.linear->weight;  // [C, 6]
+  auto W1 = W.narrow(1, 0, 3);
+  auto U = W1 + W.narrow(1, 3, 3);
+  PolarTerms t;
+  {
+    torch::NoGradGuard no_grad;
+    std::tie(t.c, t.s) = azimuth_cos_sin(x);
+  }
+  auto px = x.narrow(2, 0, 1), py = x.narrow(2, 1, 1), pz = x.narrow(2, 2, 1);
+  auto Ux = U.select(1, 0), Uy = U.select(1, 1), Uz = U.select(1, 2);  // [C]
+  t.P = px * Ux + py * Uy;
+  t.Q = py * Ux - px * Uy;
+  t.Z = pz * Uz;
+  t.q = torch::matmul(rotate_into_polar(x, t.c, t.s), W1.t()) - layer.linear->bias;
+  return t;
 }
 
 namespace {
@@ -69,6 +107,13 @@ torch::Tensor gather_neighbours(const torch::Tensor& x, const torch::Tensor& knn
 }  // namespace
 
 torch::Tensor EdgeConvImpl::forward(const torch::Tensor& x, const torch::Tensor& knn) {
+  const auto act = F::LeakyReLUFuncOptions().negative_slope(slope);
+  if (polar) {
+    const PolarTerms t = polar_terms(*this, x);
+    auto z = t.c.unsqueeze(2) * gather_neighbours(t.P, knn) + t.s.unsqueeze(2) * gather_neighbours(t.Q, knn) +
+             gather_neighbours(t.Z, knn) - t.q.unsqueeze(2);
+    return F::leaky_relu(z, act).amax(2);
+  }
   const auto cin = x.size(2);
   const auto& W = linear->weight;  // [C_out, 2 C_in]
   auto W1 = W.narrow(1, 0, cin);
@@ -83,6 +128,12 @@ torch::Tensor EdgeConvImpl::forward_reference(const torch::Tensor& x, const torc
   auto xj = gather_neighbours(x, knn);
   auto xi = x.unsqueeze(2).expand_as(xj);
   auto edge = torch::cat({xj - xi, xj}, -1);
+  if (polar) {
+    auto [c, s] = azimuth_cos_sin(x);
+    c = c.unsqueeze(2);
+    s = s.unsqueeze(2);
+    edge = torch::cat({rotate_into_polar(xj - xi, c, s), rotate_into_polar(xj, c, s)}, -1);
+  }
   return F::leaky_relu(linear->forward(edge), F::LeakyReLUFuncOptions().negative_slope(slope)).amax(2);
 }
 
@@ -106,8 +157,9 @@ DscNetImpl::DscNetImpl(const NetworkConfig& config) : config_(config) {
   config_.validate();
   int in = 3;
   for (std::size_t l = 0; l < config_.euclidean_widths.size(); ++l) {
-    euclidean_layers.push_back(register_module("euclidean" + std::to_string(l),
-                                               EdgeConv(in, config_.euclidean_widths[l], config_.leaky_relu_slope)));
+    const bool polar = l == 0 && config_.euclidean_frame == EdgeFrame::Polar;
+    euclidean_layers.push_back(register_module(
+        "euclidean" + std::to_string(l), EdgeConv(in, config_.euclidean_widths[l], config_.leaky_relu_slope, polar)));
     in = config_.euclidean_widths[l];
   }
   in = 3;

@@ -42,9 +42,12 @@ GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to = 0)
 GraphBatch collate(const std::vector<GraphInput>& graphs, int pad_to = 0);
 
 // EdgeConv on a static graph: y_i = max_j act(W (x_j - x_i, x_j) + b), j in knn(i).
+// polar (3-d input only, EdgeFrame::Polar): the edge feature is first rotated about z into node
+// i's radial frame, y_i = max_j act(W (R_i (x_j - x_i), R_i x_j) + b), R_i = rotation by minus
+// the azimuth of x_i (identity for a node on the z axis).
 class EdgeConvImpl : public torch::nn::Module {
  public:
-  EdgeConvImpl(int in_dim, int out_dim, float slope);
+  EdgeConvImpl(int in_dim, int out_dim, float slope, bool polar = false);
   // x [B, N, C_in], knn [B, N, k] int64 -> [B, N, C_out]. Computed exactly as the Linear on the
   // edge feature, but with the Linear applied per node before the gather:
   // W (x_j - x_i, x_j) + b = (W1 + W2) x_j - W1 x_i + b, where W = [W1 | W2].
@@ -54,8 +57,20 @@ class EdgeConvImpl : public torch::nn::Module {
 
   torch::nn::Linear linear{nullptr};  // weight [C_out, 2 C_in] acting on (x_j - x_i, x_j)
   float slope;
+  bool polar;
 };
 TORCH_MODULE(EdgeConv);
+
+// The polar frame as per-node tensors (no gradient: it depends on the input only). For x
+// [B, N, 3] and a layer's weight [C, 6] = [W1 | W2], U = W1 + W2, the pre-activation of edge
+// (i, j) is  c_i P_j + s_i Q_j + Z_j - q_i  with (c_i, s_i) = the cosine / sine of x_i's azimuth,
+// P = x U_x + y U_y, Q = y U_x - x U_y, Z = z U_z, q_i = W1 R_i x_i - b.
+struct PolarTerms {
+  torch::Tensor c, s;     // [B, N, 1]
+  torch::Tensor P, Q, Z;  // [B, N, C]
+  torch::Tensor q;        // [B, N, C]
+};
+PolarTerms polar_terms(const EdgeConvImpl& layer, const torch::Tensor& x);
 
 // NetVLAD (Arandjelovic et al.) with a node mask: soft assignment softmax(W x + b) over K
 // clusters, residuals to the K centres summed over valid nodes, intra-normalised per cluster,

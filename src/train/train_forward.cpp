@@ -59,7 +59,68 @@ class GatherMax : public torch::autograd::Function<GatherMax> {
   }
 };
 
+// m[b, i, c] = max_j (c_i P[b, j, c] + s_i Q[b, j, c] + Z[b, j, c]) over j in knn[b, i]: the polar
+// frame's edge maximum (model::PolarTerms) without a [B, N, k, C] temporary. (c, s) are data.
+class PolarGatherMax : public torch::autograd::Function<PolarGatherMax> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& P_in,
+                               const torch::Tensor& Q_in, const torch::Tensor& Z_in, const torch::Tensor& c_in,
+                               const torch::Tensor& s_in, const torch::Tensor& knn_in) {
+    const auto P = P_in.contiguous(), Q = Q_in.contiguous(), Z = Z_in.contiguous();
+    const auto cs = c_in.contiguous(), sn = s_in.contiguous();
+    const auto knn = knn_in.contiguous();
+    const auto B = P.size(0), N = P.size(1), C = P.size(2), k = knn.size(2);
+    auto m = torch::empty({B, N, C}, P.options());
+    auto source = torch::empty({B, N, C}, knn.options());
+    const float *pp = P.data_ptr<float>(), *qp = Q.data_ptr<float>(), *zp = Z.data_ptr<float>();
+    const float *cp = cs.data_ptr<float>(), *snp = sn.data_ptr<float>();
+    const std::int64_t* kp = knn.data_ptr<std::int64_t>();
+    float* mp = m.data_ptr<float>();
+    std::int64_t* sp = source.data_ptr<std::int64_t>();
+    at::parallel_for(0, B * N, 64, [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t bi = begin; bi < end; ++bi) {
+        const std::int64_t off = (bi / N) * N * C;
+        const float ci = cp[bi], si = snp[bi];
+        const std::int64_t* nb = kp + bi * k;
+        float* mo = mp + bi * C;
+        std::int64_t* so = sp + bi * C;
+        for (std::int64_t j = 0; j < k; ++j) {
+          const std::int64_t row = off + nb[j] * C;
+          for (std::int64_t c = 0; c < C; ++c) {
+            const float v = ci * pp[row + c] + si * qp[row + c] + zp[row + c];
+            if (j == 0 || v > mo[c]) {
+              mo[c] = v;
+              so[c] = nb[j];
+            }
+          }
+        }
+      }
+    });
+    ctx->save_for_backward({source, cs, sn});
+    ctx->saved_data["rows"] = N;
+    return m;
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grad_outputs) {
+    const auto saved = ctx->get_saved_variables();
+    const auto& source = saved[0];
+    const auto& g = grad_outputs[0];
+    const auto rows = ctx->saved_data["rows"].toInt();
+    auto zeros = [&] { return torch::zeros({g.size(0), rows, g.size(2)}, g.options()); };
+    auto gP = zeros(), gQ = zeros(), gZ = zeros();
+    gP.scatter_add_(1, source, g * saved[1]);
+    gQ.scatter_add_(1, source, g * saved[2]);
+    gZ.scatter_add_(1, source, g);
+    return {gP, gQ, gZ, torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
 torch::Tensor edge_conv(model::EdgeConvImpl& layer, const torch::Tensor& x, const torch::Tensor& knn) {
+  if (layer.polar) {
+    const model::PolarTerms t = model::polar_terms(layer, x);
+    return F::leaky_relu(PolarGatherMax::apply(t.P, t.Q, t.Z, t.c, t.s, knn) - t.q,
+                         F::LeakyReLUFuncOptions().negative_slope(layer.slope));
+  }
   const auto cin = x.size(2);
   const auto& W = layer.linear->weight;  // [C_out, 2 C_in] on (x_j - x_i, x_j)
   const auto W1 = W.narrow(1, 0, cin);

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -114,10 +115,12 @@ model::GraphInput permute(const model::GraphInput& g, const std::vector<int>& pe
   return p;
 }
 
-class ModelTest : public ::testing::Test {
+// Every ModelTest runs for the paper's sensor frame and for the yaw-invariant polar frame.
+class ModelTest : public ::testing::TestWithParam<dsc::EdgeFrame> {
  protected:
   void SetUp() override {
     dsc::set_num_threads(1);
+    config.euclidean_frame = GetParam();
     net = model::DscNet(config);
     net->reset_parameters(42);
     fast = std::make_unique<model::FastNet>(config, weights_of(*net));
@@ -247,10 +250,16 @@ TEST(Config, JsonRoundTripAndValidation) {
   EXPECT_EQ(model::config_to_json(back), model::config_to_json(c));
   EXPECT_THROW(model::config_from_json("{\"k_euclidean\": 0}"), dsc::Error);
   EXPECT_THROW(model::config_from_json("{\"eigen_transform\": \"cubic\"}"), dsc::Error);
+  EXPECT_THROW(model::config_from_json("{\"euclidean_frame\": \"cylindrical\"}"), dsc::Error);
+  // A file written before the option existed is the paper's sensor frame.
+  EXPECT_EQ(model::config_from_json("{}").euclidean_frame, dsc::EdgeFrame::Sensor);
+  NetworkConfig p;
+  p.euclidean_frame = dsc::EdgeFrame::Polar;
+  EXPECT_EQ(model::config_from_json(model::config_to_json(p)).euclidean_frame, dsc::EdgeFrame::Polar);
   EXPECT_THROW(model::config_from_json("[1, 2"), dsc::Error);
 }
 
-TEST_F(ModelTest, DescriptorIsA256dUnitVector) {
+TEST_P(ModelTest, DescriptorIsA256dUnitVector) {
   ASSERT_GT(graph.num_nodes, 100);
   const auto d = fast->forward(graph);
   ASSERT_EQ(d.size(), 256u);
@@ -265,7 +274,7 @@ TEST_F(ModelTest, DescriptorIsA256dUnitVector) {
   EXPECT_TRUE(m.retrieval().key_is_final);
 }
 
-TEST_F(ModelTest, FastPathEqualsTorchPathAndReference) {
+TEST_P(ModelTest, FastPathEqualsTorchPathAndReference) {
   const auto batch = model::collate(std::vector<model::GraphInput>{graph});
   torch::NoGradGuard ng;
   const auto t = net->forward(batch);
@@ -274,7 +283,7 @@ TEST_F(ModelTest, FastPathEqualsTorchPathAndReference) {
   expect_near(row(r, 0), row(t, 0), 1e-5f);
 }
 
-TEST_F(ModelTest, BatchedForwardEqualsSingleForward) {
+TEST_P(ModelTest, BatchedForwardEqualsSingleForward) {
   std::vector<model::GraphInput> graphs;
   for (std::uint64_t seed : {7u, 8u, 9u})
     graphs.push_back(model::build_graph(dsc::compute_segment_features(synthetic_scene(seed), config.features), config));
@@ -288,7 +297,7 @@ TEST_F(ModelTest, BatchedForwardEqualsSingleForward) {
   }
 }
 
-TEST_F(ModelTest, GradientsReachEveryParameter) {
+TEST_P(ModelTest, GradientsReachEveryParameter) {
   const auto out = net->forward(model::collate(std::vector<model::GraphInput>{graph}));
   EXPECT_TRUE(out.requires_grad());
   (out * torch::arange(256, torch::kFloat32)).sum().backward();
@@ -298,7 +307,7 @@ TEST_F(ModelTest, GradientsReachEveryParameter) {
   }
 }
 
-TEST_F(ModelTest, InvariantToTheOrderOfNodes) {
+TEST_P(ModelTest, InvariantToTheOrderOfNodes) {
   const auto base = fast->forward(graph);
   std::vector<int> perm(static_cast<std::size_t>(graph.num_nodes));
   std::iota(perm.begin(), perm.end(), 0);
@@ -309,7 +318,7 @@ TEST_F(ModelTest, InvariantToTheOrderOfNodes) {
   expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{p})), 0), base, 1e-5f);
 }
 
-TEST_F(ModelTest, UnchangedByEmptySegmentsAndPadding) {
+TEST_P(ModelTest, UnchangedByEmptySegmentsAndPadding) {
   const auto base = fast->forward(graph);
   // Invalid segments with arbitrary contents are not nodes.
   dsc::SegmentFeatures f = features;
@@ -330,7 +339,7 @@ TEST_F(ModelTest, UnchangedByEmptySegmentsAndPadding) {
   expect_near(row(net->forward(padded), 0), base, 1e-5f);
 }
 
-TEST_F(ModelTest, FewAndNoNodes) {
+TEST_P(ModelTest, FewAndNoNodes) {
   dsc::SegmentFeatures f = features;
   int kept = 0;
   for (auto& m : f.mask)
@@ -348,6 +357,71 @@ TEST_F(ModelTest, FewAndNoNodes) {
   expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{model::GraphInput{0, config.k_euclidean, config.k_eigen, {}, {}, {}, {}, {}}})), 0),
               e.values, 1e-5f);
 }
+
+// Segment features turned about z by `yaw` (centroids only: eigenvalues do not change).
+dsc::SegmentFeatures rotated(const dsc::SegmentFeatures& f, double yaw) {
+  dsc::SegmentFeatures r = f;
+  const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
+  for (std::size_t i = 0; i < f.mask.size(); ++i) {
+    const float x = f.centroids[3 * i], y = f.centroids[3 * i + 1];
+    r.centroids[3 * i] = c * x - s * y;
+    r.centroids[3 * i + 1] = s * x + c * y;
+  }
+  return r;
+}
+
+TEST_P(ModelTest, PolarFrameIsExactlyYawInvariant) {
+  const auto base = fast->forward(graph);
+  float worst = 0;
+  for (double yaw : {0.3, 1.7, 3.14159, -2.2}) {
+    const auto g = model::build_graph(rotated(features, yaw), config);
+    const auto d = fast->forward(g);
+    torch::NoGradGuard ng;
+    expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{g})), 0), d, 1e-5f);
+    for (std::size_t i = 0; i < d.size(); ++i) worst = std::max(worst, std::abs(d[i] - base[i]));
+  }
+  // Scale: how far apart the descriptors of two different scenes are.
+  const auto other = fast->forward(model::build_graph(dsc::compute_segment_features(synthetic_scene(8), config.features), config));
+  float apart = 0;
+  for (std::size_t i = 0; i < other.size(); ++i) apart = std::max(apart, std::abs(other[i] - base[i]));
+  // Measured: polar 2e-8 (float rounding), sensor 1.5e-4, other scene 1.6e-3 (a random network
+  // maps every scene close to one direction).
+  if (GetParam() == dsc::EdgeFrame::Polar)
+    EXPECT_LE(worst, 1e-3f * apart);
+  else
+    EXPECT_GT(worst, 2e-2f * apart);  // the paper's network sees the heading
+}
+
+TEST_P(ModelTest, PolarFrameOnARotatedCloud) {
+  // Turning the cloud by whole sectors (6 deg) moves every point to the same-shaped segment, so
+  // the segments' point sets are the same up to float rounding of the rotation.
+  const PointCloud cloud = synthetic_scene(7);
+  auto m = model::make_method(*net);
+  const auto base = m.describe(cloud).values;
+  const auto other = m.describe(synthetic_scene(8)).values;
+  float apart = 0;
+  for (std::size_t i = 0; i < other.size(); ++i) apart = std::max(apart, std::abs(other[i] - base[i]));
+  for (int sectors : {7, 30}) {
+    const double yaw = sectors * 6.0 * M_PI / 180.0;
+    PointCloud r = cloud;
+    for (auto& p : r.points) {
+      const double x = p.x, y = p.y;
+      p.x = static_cast<float>(std::cos(yaw) * x - std::sin(yaw) * y);
+      p.y = static_cast<float>(std::sin(yaw) * x + std::cos(yaw) * y);
+    }
+    const auto d = m.describe(r).values;
+    float worst = 0;
+    for (std::size_t i = 0; i < d.size(); ++i) worst = std::max(worst, std::abs(d[i] - base[i]));
+    if (GetParam() == dsc::EdgeFrame::Polar)
+      EXPECT_LE(worst, 1e-2f * apart) << sectors << " sectors";
+    else
+      EXPECT_GT(worst, 2e-2f * apart) << sectors << " sectors";
+  }
+}
+
+std::string frame_name(const ::testing::TestParamInfo<dsc::EdgeFrame>& p) { return dsc::to_string(p.param); }
+INSTANTIATE_TEST_SUITE_P(Frames, ModelTest, ::testing::Values(dsc::EdgeFrame::Sensor, dsc::EdgeFrame::Polar),
+                         frame_name);
 
 TEST(Method, RandomInitIsDeterministicFromTheSeed) {
   const PointCloud cloud = synthetic_scene(11);

@@ -1,5 +1,6 @@
 // The training forward (custom GatherMax autograd) computes the model's function and gradients.
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -39,8 +40,11 @@ TEST(TrainForward, GatherMaxMatchesGatherAmax) {
   EXPECT_TRUE(torch::allclose(p.grad(), p2.grad(), 1e-6, 1e-6));
 }
 
-TEST(TrainForward, SameValuesAndGradientsAsTheModule) {
+class TrainForward : public ::testing::TestWithParam<dsc::EdgeFrame> {};
+
+TEST_P(TrainForward, SameValuesAndGradientsAsTheModule) {
   dsc::NetworkConfig c;
+  c.euclidean_frame = GetParam();
   c.k_euclidean = c.k_eigen = 5;
   c.euclidean_widths = {8, 12};
   c.eigen_widths = {6};
@@ -53,6 +57,10 @@ TEST(TrainForward, SameValuesAndGradientsAsTheModule) {
   const auto da = a->forward(batch);
   const auto db = dsc::train::train_forward(*b, batch);
   EXPECT_TRUE(torch::allclose(da, db, 1e-5, 1e-6));
+  {
+    torch::NoGradGuard ng;
+    EXPECT_TRUE(torch::allclose(a->forward_reference(batch), da, 1e-5, 1e-6));
+  }
   const auto w = torch::randn(da.sizes());
   (da * w).sum().backward();
   (db * w).sum().backward();
@@ -65,5 +73,9 @@ TEST(TrainForward, SameValuesAndGradientsAsTheModule) {
                                                      << (ga - gb).abs().max().item<float>();
   }
 }
+
+std::string frame_name(const ::testing::TestParamInfo<dsc::EdgeFrame>& p) { return dsc::to_string(p.param); }
+INSTANTIATE_TEST_SUITE_P(Frames, TrainForward, ::testing::Values(dsc::EdgeFrame::Sensor, dsc::EdgeFrame::Polar),
+                         frame_name);
 
 }  // namespace
