@@ -10,6 +10,8 @@
 #include "cli.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/sources.hpp"
+#include "dsc/sim/revisit_pass.hpp"
+#include "dsc/sim/simulated_sequence.hpp"
 #include "dsc/train.hpp"
 
 namespace {
@@ -25,8 +27,10 @@ struct TrainArgs {
   std::string val_pairs = "protocol";
   bool no_val = false;
   dsc::train::TrainConfig c;
-  std::string eigen = "log", positive = "closest", ablation = "none", validate_only;
+  std::string eigen = "log", edge_frame = "sensor", positive = "closest", ablation = "none", validate_only;
   int k = 0;
+  int revisit_passes = 0;
+  dsc::sim::RevisitPassConfig revisit;
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -46,6 +50,29 @@ dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a,
   so.seed = seed;
   so.sensor = a.sensor;
   return dsc::eval::open_simulated(spec, so);
+}
+
+// Revisit pass k (1-based) of the simulated source `plain`: rendered in plain's own world (the
+// very World object, so the static world is that of the original pass whatever its profile),
+// along sim::revisit_pass(trajectory, config with k times the time offset, seed mixed with k).
+dsc::eval::OpenedSource open_revisit_pass(const dsc::eval::OpenedSource& plain, int k, const TrainArgs& a) {
+  const auto* sim = dynamic_cast<const dsc::sim::SimulatedSequence*>(plain.source.get());
+  if (!sim) throw dsc::Error("--revisit-passes needs simulated training sequences; " + plain.label + " is not one");
+  dsc::sim::RevisitPassConfig rc = a.revisit;
+  rc.time_offset_s *= k;
+  const std::uint64_t seed = dsc::train::mix_seed(sim->seed(), 0x2E7151ull, static_cast<std::uint64_t>(k));
+  dsc::eval::OpenedSource o;
+  o.label = plain.label + "-rev" + std::to_string(k);
+  o.source = std::make_shared<dsc::sim::SimulatedSequence>(
+      sim->world_ptr(), dsc::sim::revisit_pass(sim->trajectory(), rc, seed), sim->raycaster().sensor(), sim->seed(),
+      sim->name() + "-rev" + std::to_string(k));
+  // The plain id names the simulator version (its first frame's hash); the pass adds its knobs.
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a of the knobs, mixed with the seed
+  for (unsigned char ch : rc.describe()) h = (h ^ ch) * 0x100000001b3ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(dsc::train::mix_seed(h, seed)));
+  o.id = plain.id + "-rev" + std::to_string(k) + "-" + hex;
+  return o;
 }
 
 std::function<int()> setup_train(CLI::App& sub) {
@@ -68,10 +95,12 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--sim-seed", a->sim_seed, "simulator seed of the training worlds (eval uses 0)")->capture_default_str();
   sub.add_option("--sensor", a->sensor, "simulated sensor preset")->capture_default_str();
   sub.add_option("--cache", a->cache, "segment feature cache folder")->capture_default_str();
-  sub.add_option("--out", a->out, "output folder (checkpoint/, best.pt, last.pt, train_log.csv, train_curve.png)")
-      ->required();
+  sub.add_option("--out", a->out,
+                 "output folder (checkpoint/, best.pt, last.pt, train_log.csv, train_curve.png); "
+                 "required unless --epochs 0 or --validate-only");
   sub.add_flag("--resume", c.resume, "continue from OUT/checkpoint");
-  sub.add_option("--epochs", c.epochs, "epochs")->capture_default_str();
+  sub.add_option("--epochs", c.epochs, "epochs (0: fill the feature cache, print the tuple counts and stop)")
+      ->capture_default_str();
   sub.add_option("--tuples-per-epoch", c.tuples_per_epoch, "tuples (queries) per epoch")->capture_default_str();
   sub.add_option("--batch", c.tuples_per_step, "tuples per optimiser step")->capture_default_str();
   sub.add_option("--lr", c.learning_rate, "Adam learning rate")->capture_default_str();
@@ -86,6 +115,21 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--negative-distance", c.tuples.negative_distance, "m")->capture_default_str();
   sub.add_option("--min-positive-gap", c.tuples.min_positive_gap, "frames between query and positive")
       ->capture_default_str();
+  sub.add_option("--positive-min-time", c.tuples.positive_min_time_s,
+                 "s between query and positive (30: only revisits / other passes, the evaluation's rule)")
+      ->capture_default_str();
+  sub.add_option("--revisit-passes", a->revisit_passes,
+                 "simulated revisit passes per training drive, joined to the drive as one sequence (0: none)")
+      ->capture_default_str();
+  sub.add_option("--revisit-lateral", a->revisit.lateral_amplitude_m, "revisit pass: max lateral offset (m)")
+      ->capture_default_str();
+  sub.add_option("--revisit-yaw", a->revisit.yaw_jitter_deg, "revisit pass: max yaw jitter (deg)")
+      ->capture_default_str();
+  sub.add_option("--revisit-reverse", a->revisit.reverse_fraction,
+                 "revisit pass: share of stretches driven in reverse (yaw + pi)")
+      ->capture_default_str();
+  sub.add_option("--revisit-time-offset", a->revisit.time_offset_s, "revisit pass k: times + k * this (s)")
+      ->capture_default_str();
   sub.add_option("--alpha", c.loss.alpha, "margin of the query-negative term")->capture_default_str();
   sub.add_option("--beta", c.loss.beta, "margin of the other-negative term")->capture_default_str();
   sub.add_option("--positive", a->positive, "closest | mean | first")->capture_default_str();
@@ -96,6 +140,9 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--k", a->k, "k of both kNN graphs (default: the model's)");
   sub.add_option("--clusters", c.network.netvlad_clusters, "NetVLAD clusters")->capture_default_str();
   sub.add_option("--eigen", a->eigen, "eigenvalue transform raw | log | ratios")->capture_default_str();
+  sub.add_option("--edge-frame", a->edge_frame,
+                 "first Euclidean EdgeConv: sensor (the paper) | polar (exactly yaw-invariant, docs/model.md)")
+      ->capture_default_str();
   sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
       ->capture_default_str();
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");
@@ -108,6 +155,7 @@ std::function<int()> setup_train(CLI::App& sub) {
     auto cfg = a->c;
     cfg.out_dir = a->out;
     cfg.network.eigen_transform = dsc::eigen_transform_from_string(a->eigen);
+    cfg.network.euclidean_frame = dsc::edge_frame_from_string(a->edge_frame);
     cfg.loss.positive = dsc::train::positive_choice_from_string(a->positive);
     if (a->k > 0) cfg.network.k_euclidean = cfg.network.k_eigen = a->k;
     cfg.network.validate();
@@ -116,12 +164,22 @@ std::function<int()> setup_train(CLI::App& sub) {
 
     std::vector<dsc::train::SequenceFeatures> training;
     const auto t0 = std::chrono::steady_clock::now();
+    if (a->revisit_passes < 0) throw dsc::Error("--revisit-passes must be >= 0");
+    a->revisit.validate();
     for (const auto& spec : split(a->train)) {
       const auto src = open_source(spec, *a, a->sim_seed);
-      dsc::cli::ProgressBar bar("features " + src.label);
-      training.push_back(dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn()));
+      std::vector<dsc::train::SequenceFeatures> passes;
+      for (int k = 0; k <= a->revisit_passes; ++k) {
+        const auto pass = k == 0 ? src : open_revisit_pass(src, k, *a);
+        dsc::cli::ProgressBar bar("features " + pass.label);
+        passes.push_back(dsc::train::cached_features(*pass.source, pass.id, fc, a->cache, cfg.threads, bar.fn()));
+        bar.finish();
+      }
+      training.push_back(passes.size() == 1 ? std::move(passes[0])
+                                            : dsc::train::join_passes(passes, passes[0].name + "+" +
+                                                                                  std::to_string(a->revisit_passes) +
+                                                                                  "rev"));
       dsc::train::apply_ablation(training.back(), ablation);
-      bar.finish();
     }
     std::unique_ptr<dsc::train::ValidationSet> val;
     if (!a->no_val && !a->val.empty()) {
@@ -161,6 +219,17 @@ std::function<int()> setup_train(CLI::App& sub) {
     std::size_t frames = 0;
     for (const auto& s : training) frames += s.size();
     std::fprintf(stderr, "features of %zu training frames ready in %.1f s\n", frames, feature_s);
+    if (cfg.epochs == 0 && a->validate_only.empty()) {
+      const dsc::train::TrainingSet set(&training, cfg.tuples);
+      std::size_t positives = 0;
+      for (std::size_t q : set.queries()) positives += set.positives(q).size();
+      std::printf("--epochs 0: features cached in %s; %zu training frames, %zu queries with a positive "
+                  "(%.1f positives each)\n",
+                  a->cache.c_str(), frames, set.queries().size(),
+                  set.queries().empty() ? 0.0 : static_cast<double>(positives) / static_cast<double>(set.queries().size()));
+      return 0;
+    }
+    if (a->validate_only.empty() && a->out.empty()) throw dsc::Error("--out is required to train");
 
     if (!a->validate_only.empty()) {
       if (!val) throw dsc::Error("--validate-only needs a validation set (--val)");

@@ -4,6 +4,7 @@
 #include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/raycaster.hpp"
 #include "dsc/sim/realism.hpp"
+#include "dsc/sim/revisit_pass.hpp"
 #include "dsc/sim/scan_stats.hpp"
 #include "dsc/sim/sensor.hpp"
 #include "dsc/sim/simulated_sequence.hpp"

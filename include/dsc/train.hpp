@@ -63,6 +63,12 @@ SequenceFeatures cached_features(const FrameSource& source, const std::string& s
                                  int threads = 2, const ProgressFn& progress = {},
                                  const std::vector<std::uint32_t>& only = {});
 
+// Several passes over the same place as ONE sequence (frames of pass 0, then pass 1, ...):
+// positions and times are kept as they are (not shifted apart, unlike eval::ConcatSource), so a
+// frame of one pass is a positive of the frames of another pass near it. Throws when two passes
+// have a different grid (Ns, Nr) or positions / times are missing.
+SequenceFeatures join_passes(const std::vector<SequenceFeatures>& passes, const std::string& name);
+
 // ---------------------------------------------------------------------------------------------
 // Tuples.
 
@@ -72,6 +78,10 @@ struct TupleConfig {
   // Positives must be at least this many frames away from the query (1: any other frame). With
   // ~1 m between frames a larger gap would leave most queries of 01/03/04/10 without positives.
   int min_positive_gap = 1;
+  // Positives must also be at least this many seconds from the query (0: off). 30 = the
+  // evaluation's time rule: only revisits count, e.g. the frames of another simulated pass
+  // (join_passes); frames left without a positive are no queries (they still serve as negatives).
+  double positive_min_time_s = 0.0;
   int num_positives = 2;            // P (PointNetVLAD: 2)
   int num_negatives = 6;            // N (PointNetVLAD: 18; fewer here for CPU)
   int hard_negatives = 3;           // of the N, mined from the descriptor table (rest random)

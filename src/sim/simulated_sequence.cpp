@@ -13,13 +13,34 @@ std::vector<Eigen::Vector3d> lidar_positions(const Trajectory& trajectory) {
   return out;
 }
 
+namespace {
+void check_render_trajectory(const Trajectory& t) {
+  if (t.size() == 0) throw Error("simulator: empty trajectory");
+  if (!t.has_times()) throw Error("simulator: the trajectory needs one time per pose");
+}
+}  // namespace
+
 SimulatedSequence::SimulatedSequence(Trajectory trajectory, WorldConfig world, SensorConfig sensor,
                                      std::uint64_t seed, std::string name)
-    : trajectory_(std::move(trajectory)), seed_(seed), name_(std::move(name)) {
-  if (trajectory_.size() == 0) throw Error("simulator: empty trajectory");
-  if (!trajectory_.has_times()) throw Error("simulator: the trajectory needs one time per pose");
+    : SimulatedSequence(trajectory, trajectory, std::move(world), std::move(sensor), seed, std::move(name)) {}
+
+SimulatedSequence::SimulatedSequence(const Trajectory& world_trajectory, Trajectory render_trajectory,
+                                     WorldConfig world, SensorConfig sensor, std::uint64_t seed, std::string name)
+    : trajectory_(std::move(render_trajectory)), seed_(seed), name_(std::move(name)) {
+  check_render_trajectory(trajectory_);
+  if (world_trajectory.size() == 0) throw Error("simulator: empty world trajectory");
   world.sensor_height = sensor.mount_height;
-  world_ = std::make_shared<const World>(lidar_positions(trajectory_), world, seed_);
+  world_ = std::make_shared<const World>(lidar_positions(world_trajectory), world, seed_);
+  raycaster_ = std::make_unique<Raycaster>(world_, std::move(sensor));
+}
+
+SimulatedSequence::SimulatedSequence(std::shared_ptr<const World> world, Trajectory render_trajectory,
+                                     SensorConfig sensor, std::uint64_t seed, std::string name)
+    : trajectory_(std::move(render_trajectory)), seed_(seed), name_(std::move(name)), world_(std::move(world)) {
+  check_render_trajectory(trajectory_);
+  if (!world_) throw Error("simulator: no world to render in");
+  if (world_->config().sensor_height != static_cast<double>(sensor.mount_height))
+    throw Error("simulator: the sensor's mount height differs from the world's sensor height");
   raycaster_ = std::make_unique<Raycaster>(world_, std::move(sensor));
 }
 

@@ -54,6 +54,8 @@ std::string run_fingerprint(const TrainConfig& c, const std::vector<SequenceFeat
      << "B" << c.tuples_per_step << "lr" << c.learning_rate << "," << c.final_lr_fraction << ","
      << c.weight_decay << "|m" << c.mining_pool << "," << c.hard_from_epoch << "|s" << c.seed << "|t"
      << c.threads;
+  // Appended only when set, so checkpoints made before the option existed still resume.
+  if (c.tuples.positive_min_time_s > 0) os << "|mt" << c.tuples.positive_min_time_s;
   for (const auto& s : training) os << "|" << s.name << ":" << s.size();
   return os.str();
 }

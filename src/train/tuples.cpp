@@ -8,6 +8,23 @@
 
 namespace dsc::train {
 
+SequenceFeatures join_passes(const std::vector<SequenceFeatures>& passes, const std::string& name) {
+  if (passes.empty()) throw Error("join_passes: no passes");
+  SequenceFeatures out;
+  out.name = name;
+  for (const SequenceFeatures& p : passes) {
+    if (p.positions.size() != p.size() || p.times.size() != p.size())
+      throw Error("join_passes: pass " + p.name + " lacks positions or times for every frame");
+    if (!p.frames.empty() && !out.frames.empty() &&
+        (p.frames[0].num_sectors != out.frames[0].num_sectors || p.frames[0].num_rings != out.frames[0].num_rings))
+      throw Error("join_passes: pass " + p.name + " has another segment grid than " + passes[0].name);
+    out.frames.insert(out.frames.end(), p.frames.begin(), p.frames.end());
+    out.positions.insert(out.positions.end(), p.positions.begin(), p.positions.end());
+    out.times.insert(out.times.end(), p.times.begin(), p.times.end());
+  }
+  return out;
+}
+
 TrainingSet::TrainingSet(const std::vector<SequenceFeatures>* sequences, const TupleConfig& config)
     : sequences_(sequences), config_(config) {
   if (!sequences_ || sequences_->empty()) throw Error("training: no training sequences");
@@ -17,11 +34,14 @@ TrainingSet::TrainingSet(const std::vector<SequenceFeatures>* sequences, const T
     throw Error("training: hard negatives must lie in [0, number of negatives]");
   if (!(config.positive_distance > 0) || !(config.negative_distance >= config.positive_distance))
     throw Error("training: need 0 < positive distance <= negative distance");
+  if (!(config.positive_min_time_s >= 0)) throw Error("training: the positive minimum time gap must be >= 0");
   const double p2 = config.positive_distance * config.positive_distance;
   for (std::size_t s = 0; s < sequences_->size(); ++s) {
     const SequenceFeatures& seq = (*sequences_)[s];
     if (seq.positions.size() != seq.size())
       throw Error("training: sequence " + seq.name + " has no positions for every frame");
+    if (config.positive_min_time_s > 0 && seq.times.size() != seq.size())
+      throw Error("training: sequence " + seq.name + " has no time for every frame (positive minimum time gap)");
     offsets_.push_back(frames_.size());
     const std::size_t n = seq.size();
     for (std::size_t i = 0; i < n; ++i) frames_.push_back({static_cast<int>(s), static_cast<int>(i)});
@@ -30,13 +50,19 @@ TrainingSet::TrainingSet(const std::vector<SequenceFeatures>* sequences, const T
       for (std::size_t j = 0; j < n; ++j) {
         const long gap = std::labs(static_cast<long>(i) - static_cast<long>(j));
         if (gap < std::max(1, config.min_positive_gap)) continue;
+        if (config.positive_min_time_s > 0 && std::abs(seq.times[i] - seq.times[j]) < config.positive_min_time_s)
+          continue;
         if ((seq.positions[i] - seq.positions[j]).squaredNorm() < p2) pos.push_back(offsets_.back() + j);
       }
       if (!pos.empty()) queries_.push_back(offsets_.back() + i);
       positives_.push_back(std::move(pos));
     }
   }
-  if (queries_.empty()) throw Error("training: no frame has a positive (are the poses right?)");
+  if (queries_.empty())
+    throw Error(config.positive_min_time_s > 0
+                    ? "training: no frame has a positive at least " + std::to_string(config.positive_min_time_s) +
+                          " s away (drives without revisits need a revisit pass)"
+                    : "training: no frame has a positive (are the poses right?)");
 }
 
 std::size_t TrainingSet::global_index(const FrameRef& r) const {
@@ -55,6 +81,12 @@ double TrainingSet::distance(const FrameRef& a, const FrameRef& b) const {
 
 bool TrainingSet::is_positive(const FrameRef& a, const FrameRef& b) const {
   if (a.seq != b.seq || std::abs(a.frame - b.frame) < std::max(1, config_.min_positive_gap)) return false;
+  if (config_.positive_min_time_s > 0) {
+    const auto& t = (*sequences_)[static_cast<std::size_t>(a.seq)].times;
+    if (std::abs(t.at(static_cast<std::size_t>(a.frame)) - t.at(static_cast<std::size_t>(b.frame))) <
+        config_.positive_min_time_s)
+      return false;
+  }
   return distance(a, b) < config_.positive_distance;
 }
 

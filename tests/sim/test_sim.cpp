@@ -210,6 +210,129 @@ TEST(Simulator, RevisitSharesStaticGeometryButNotDynamicObjects) {
   EXPECT_LT(fraction_within(da, db, 0.08f), 0.5);
 }
 
+// A revisit pass with no spatial perturbation: only the time offset.
+dsc::sim::RevisitPassConfig time_only_pass() {
+  dsc::sim::RevisitPassConfig c;
+  c.lateral_amplitude_m = 0.0;
+  c.yaw_jitter_deg = 0.0;
+  c.reverse_fraction = 0.0;
+  return c;
+}
+
+TEST(RevisitPass, TimeOnlyPassSeesTheSameStaticWorld) {
+  const dsc::Trajectory traj = straight();
+  // A sensor without random loss or noise: a ray that hits static geometry in both passes gives
+  // the same point, whatever the dynamic objects did to the noise stream.
+  SensorConfig exact = small_sensor();
+  exact.range_noise_sigma = 0.0f;
+  exact.dropout = 0.0f;
+  exact.grazing_dropout = 0.0f;
+  exact.range_50 = 1e6f;
+  const SimulatedSequence a(traj, small_world(), exact, 9);
+  const dsc::Trajectory pass = dsc::sim::revisit_pass(traj, time_only_pass(), 4);
+  ASSERT_EQ(pass.size(), traj.size());
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    EXPECT_TRUE(pass.camera_poses[i].isApprox(traj.camera_poses[i], 1e-12)) << i;
+    EXPECT_DOUBLE_EQ(pass.times[i], traj.times[i] + 10000.0);
+  }
+  // Built from the original trajectory (a new World) and in the very World of `a`: both render
+  // frame i at the perturbed pose and time, and the static points equal a's (same pose, 0.1 mm)
+  // except where the re-drawn cars now hide or reveal something.
+  const SimulatedSequence b(traj, pass, small_world(), exact, 9, "sim-rev");
+  const SimulatedSequence c(a.world_ptr(), pass, exact, 9, "sim-rev");
+  EXPECT_EQ(&c.world(), &a.world());
+  EXPECT_TRUE(b.trajectory().camera_poses[50].isApprox(pass.camera_poses[50], 0));
+  EXPECT_DOUBLE_EQ(b.trajectory().times[50], traj.times[50] + 10000.0);
+  std::size_t dynamic_changed = 0;
+  for (std::size_t i : {20u, 50u, 80u}) {
+    const auto ra = a.render(i), rb = b.render(i), rc = c.render(i);
+    EXPECT_TRUE(same_bytes(rb.cloud, rc.cloud)) << i;
+    std::vector<dsc::Point> sa, sb, da, db;
+    for (std::size_t k = 0; k < ra.cloud.size(); ++k) (ra.dynamic[k] ? da : sa).push_back(ra.cloud.points[k]);
+    for (std::size_t k = 0; k < rb.cloud.size(); ++k) (rb.dynamic[k] ? db : sb).push_back(rb.cloud.points[k]);
+    // A static point without its twin in the other pass is one that pass's dynamic objects
+    // hide: at most as many as that pass has dynamic points (+2 % slack). Frame 20 of this seed: 31994 / 38453 static, 9152 / 2735
+    // dynamic points, 98.3 % of a's static points in b, 81.8 % of b's in a.
+    const double unmatched_a = (1.0 - fraction_within(sa, sb, 1e-4f)) * static_cast<double>(sa.size());
+    const double unmatched_b = (1.0 - fraction_within(sb, sa, 1e-4f)) * static_cast<double>(sb.size());
+    EXPECT_LE(unmatched_a, static_cast<double>(db.size()) + 0.02 * static_cast<double>(sa.size())) << i;
+    EXPECT_LE(unmatched_b, static_cast<double>(da.size()) + 0.02 * static_cast<double>(sb.size())) << i;
+    EXPECT_GT(std::max(sa.size(), sb.size()), 30000u);
+    dynamic_changed += fraction_within(da, db, 0.08f) < 0.5 && !(da.empty() && db.empty());
+  }
+  EXPECT_GE(dynamic_changed, 2u);
+  // A sensor at another mount height than the shared world was built for is refused.
+  SensorConfig other = exact;
+  other.mount_height = 2.0f;
+  EXPECT_THROW(SimulatedSequence(a.world_ptr(), pass, other, 9), dsc::Error);
+}
+
+TEST(RevisitPass, LateralOffsetYawAndReversalWithinBounds) {
+  // 400 m along +x (heading +x: the lateral axis is y).
+  dsc::Trajectory traj = straight(500, 0.8);
+  for (auto& P : traj.camera_poses) P(1, 3) = 0.0;
+  dsc::sim::RevisitPassConfig c;  // defaults: 2.5 m, 3 deg, 25 % reversed stretches of ~200 m
+  c.reverse_fraction = 0.0;
+  const dsc::Trajectory pass = dsc::sim::revisit_pass(traj, c, 11);
+  const auto pert = dsc::sim::revisit_perturbation(traj, c, 11);
+  double max_lateral = 0, max_step = 0;
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    const Eigen::Matrix4d A = traj.lidar_pose(i), B = pass.lidar_pose(i);
+    EXPECT_NEAR(B(0, 3), A(0, 3), 1e-9);   // along the path: unchanged
+    EXPECT_NEAR(B(2, 3), A(2, 3), 1e-9);   // z kept
+    EXPECT_NEAR(B(1, 3) - A(1, 3), pert.lateral[i], 1e-9);
+    EXPECT_LE(std::abs(pert.lateral[i]), c.lateral_amplitude_m + 1e-12);
+    const double dyaw = std::atan2(B(1, 0), B(0, 0));
+    EXPECT_LE(std::abs(dyaw), 3.0 * M_PI / 180.0 + 1e-12);
+    EXPECT_NEAR(dyaw, pert.yaw[i], 1e-9);
+    EXPECT_NEAR(pert.arc[i], 0.8 * static_cast<double>(i), 1e-9);
+    max_lateral = std::max(max_lateral, std::abs(pert.lateral[i]));
+    if (i > 0) max_step = std::max(max_step, std::abs(pert.lateral[i] - pert.lateral[i - 1]));
+  }
+  EXPECT_GT(max_lateral, 0.5);  // it does move sideways over 400 m
+  // Smooth: the slope is at most 2 pi amplitude / shortest wavelength.
+  EXPECT_LE(max_step, 2 * M_PI * c.lateral_amplitude_m / c.lateral_wavelength_min_m * 0.8 + 1e-9);
+  // Seeded: same seed same poses, another seed other offsets.
+  const dsc::Trajectory again = dsc::sim::revisit_pass(traj, c, 11), other = dsc::sim::revisit_pass(traj, c, 12);
+  double diff = 0;
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    EXPECT_TRUE(again.camera_poses[i] == pass.camera_poses[i]);
+    diff = std::max(diff, (other.camera_poses[i] - pass.camera_poses[i]).norm());
+  }
+  EXPECT_GT(diff, 0.1);
+  // Reversal: fraction 1 turns every pose around, 0 none; the position is unaffected by it.
+  c.reverse_fraction = 1.0;
+  const dsc::Trajectory back = dsc::sim::revisit_pass(traj, c, 11);
+  for (std::size_t i = 0; i < traj.size(); i += 50) {
+    const Eigen::Matrix4d B = back.lidar_pose(i);
+    EXPECT_LT(B(0, 0), -0.99) << i;  // heading -x
+    EXPECT_NEAR(B(1, 3), pass.lidar_pose(i)(1, 3), 1e-9);
+  }
+  c.reverse_fraction = 0.5;
+  const auto half = dsc::sim::revisit_perturbation(straight(3000, 0.8), c, 5);
+  std::size_t reversed = 0;
+  for (auto r : half.reversed) reversed += r;
+  EXPECT_GT(reversed, 3000u / 5);  // 2400 m in ~12 stretches of 100..300 m, half reversed
+  EXPECT_LT(reversed, 3000u * 4 / 5);
+  c.lateral_amplitude_m = -1;
+  EXPECT_THROW(dsc::sim::revisit_pass(traj, c, 1), dsc::Error);
+}
+
+TEST(RevisitPass, CameraPosesFollowTheLidarWithKittiCalibration) {
+  // With KITTI's Tr the ground truth (camera x-z) of the pass is the perturbed LiDAR position
+  // seen through Tr: within the lateral bound of the original (plus the camera's lever arm
+  // under the few degrees of yaw jitter).
+  dsc::Trajectory traj = dsc::sim::make_demo_trajectory();
+  dsc::sim::RevisitPassConfig c;
+  c.reverse_fraction = 0.0;
+  const dsc::Trajectory pass = dsc::sim::revisit_pass(traj, c, 2);
+  ASSERT_TRUE(pass.Tr.isApprox(traj.Tr, 0));
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    EXPECT_TRUE(pass.lidar_pose(i).isApprox(pass.Tr.inverse() * pass.camera_poses[i] * pass.Tr, 1e-9));
+    EXPECT_LE((pass.ground_xz(i) - traj.ground_xz(i)).norm(), c.lateral_amplitude_m + 0.05) << i;
+  }
+}
+
 TEST(Simulator, WrittenSequenceReadsBackAsKitti) {
   const SimulatedSequence seq(straight(12), small_world(), small_sensor(), 11, "sim-test");
   const auto dir = dsc::test::temp_dir("sim_write");

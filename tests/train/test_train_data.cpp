@@ -198,6 +198,76 @@ TEST(Tuples, GapExcludesNearbyFrames) {
   EXPECT_EQ(std::set<std::size_t>(p.begin(), p.end()), (std::set<std::size_t>{5, 6, 7, 13, 14, 15}));
 }
 
+TEST(Tuples, JoinPassesKeepsPositionsAndTimes) {
+  SequenceFeatures a = line_sequence("a", 5, 1.0), b = line_sequence("a-rev1", 5, 1.0);
+  for (auto& t : b.times) t += 100.0;
+  b.positions[2] = {2.0, 1.5};
+  const SequenceFeatures j = join_passes({a, b}, "a+1rev");
+  EXPECT_EQ(j.name, "a+1rev");
+  ASSERT_EQ(j.size(), 10u);
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(j.positions[i], a.positions[i]);
+    EXPECT_EQ(j.positions[5 + i], b.positions[i]);  // not shifted apart: the same place
+    EXPECT_DOUBLE_EQ(j.times[i], a.times[i]);
+    EXPECT_DOUBLE_EQ(j.times[5 + i], a.times[i] + 100.0);
+    expect_same(j.frames[5 + i], b.frames[i]);
+  }
+  SequenceFeatures other = line_sequence("c", 2, 1.0);
+  other.frames[0].num_rings = 3;
+  EXPECT_THROW(join_passes({a, other}, "x"), dsc::Error);
+  other = line_sequence("c", 2, 1.0);
+  other.times.pop_back();
+  EXPECT_THROW(join_passes({a, other}, "x"), dsc::Error);
+  EXPECT_THROW(join_passes({}, "x"), dsc::Error);
+}
+
+TEST(Tuples, PositiveMinTimeLeavesOnlyOtherPasses) {
+  // Pass A: 30 frames 1 m apart at 10 Hz; pass B: the same places 0.5 m to the side, 100 s later.
+  // A third drive "far" without a revisit: no queries, but its frames are negatives.
+  SequenceFeatures b = line_sequence("a-rev1", 30, 1.0);
+  for (auto& t : b.times) t += 100.0;
+  for (auto& p : b.positions) p.y() = 0.5;
+  std::vector<SequenceFeatures> seqs{join_passes({line_sequence("a", 30, 1.0), b}, "a+1rev"),
+                                     line_sequence("far", 30, 1.0)};
+  TupleConfig c;
+  c.positive_min_time_s = 30.0;
+  c.num_negatives = 3;
+  c.hard_negatives = 0;
+  const TrainingSet set(&seqs, c);
+  // Frame 10 of A: positives are B's frames within 3 m (x = 8..12 at y = 0.5), never A's 9, 11.
+  const auto& p = set.positives(10);
+  EXPECT_EQ(std::set<std::size_t>(p.begin(), p.end()), (std::set<std::size_t>{38, 39, 40, 41, 42}));
+  const auto& pb = set.positives(40);  // and back
+  EXPECT_EQ(std::set<std::size_t>(pb.begin(), pb.end()), (std::set<std::size_t>{8, 9, 10, 11, 12}));
+  EXPECT_FALSE(set.is_positive({0, 10}, {0, 11}));  // 1 m but 0.1 s
+  EXPECT_TRUE(set.is_positive({0, 10}, {0, 41}));
+  // Every frame of both passes is a query, none of "far".
+  EXPECT_EQ(set.queries().size(), 60u);
+  for (std::size_t q : set.queries()) EXPECT_EQ(set.frame(q).seq, 0);
+  // Negatives of A's frame 0 come from both passes (> 20 m) and the other drive.
+  std::mt19937_64 rng(3);
+  std::set<int> from_pass;
+  for (int k = 0; k < 50; ++k) {
+    const Tuple t = set.make_tuple(0, {}, rng);
+    for (const auto& q : t.positives) EXPECT_GE(q.frame, 30);
+    for (const auto& n : t.negatives) {
+      EXPECT_TRUE(set.is_negative(t.query, n));
+      from_pass.insert(n.seq == 1 ? 2 : n.frame / 30);
+    }
+  }
+  EXPECT_EQ(from_pass, (std::set<int>{0, 1, 2}));
+  // Without the time rule A's neighbours are positives again; a drive with no revisit at all
+  // and the time rule has no query.
+  c.positive_min_time_s = 0.0;
+  const TrainingSet plain(&seqs, c);
+  EXPECT_EQ(plain.positives(10).size(), 4u + 5u);
+  c.positive_min_time_s = 30.0;
+  std::vector<SequenceFeatures> lonely{line_sequence("far", 30, 1.0)};
+  EXPECT_THROW(TrainingSet(&lonely, c), dsc::Error);
+  c.positive_min_time_s = -1.0;
+  EXPECT_THROW(TrainingSet(&seqs, c), dsc::Error);
+}
+
 TEST(Augment, RotationKeepsEigenvaluesAndRadii) {
   SegmentFeatures f = tiny_features(1.f);
   const SegmentFeatures orig = f;

@@ -2,6 +2,12 @@
 // A FrameSource that renders every frame on the fly: Trajectory + WorldConfig + SensorConfig +
 // seed. The world (roads) is built from all LiDAR poses of the trajectory; frame(i) renders the
 // scan at lidar_pose(i) at times[i]. Thread-safe; nothing is ever written to disk.
+//
+// The world may be built from one trajectory and rendered along another (a second pass of the
+// same drive, see revisit_pass.hpp): the static world is a function of (seed, location, road
+// network), so a render trajectory over the same roads sees exactly the world of the original
+// pass; dynamic objects are keyed on the render times. The sensor noise of frame i is keyed on
+// (seed, i) whatever the trajectory.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -17,6 +23,15 @@ class SimulatedSequence : public FrameSource {
  public:
   SimulatedSequence(Trajectory trajectory, WorldConfig world, SensorConfig sensor, std::uint64_t seed,
                     std::string name = "sim");
+  // World (road network) from `world_trajectory`, frames at the poses / times of
+  // `render_trajectory` (which trajectory() returns). Only x, y and yaw of a render pose are used:
+  // the sensor rides at the road height of the world.
+  SimulatedSequence(const Trajectory& world_trajectory, Trajectory render_trajectory, WorldConfig world,
+                    SensorConfig sensor, std::uint64_t seed, std::string name = "sim");
+  // Renders `render_trajectory` in an existing world (shared, not copied: e.g. another pass in
+  // the world of `other.world_ptr()`, whatever WorldConfig that world was built with).
+  SimulatedSequence(std::shared_ptr<const World> world, Trajectory render_trajectory, SensorConfig sensor,
+                    std::uint64_t seed, std::string name = "sim");
 
   std::string name() const override { return name_; }
   std::size_t size() const override { return trajectory_.size(); }
@@ -29,6 +44,7 @@ class SimulatedSequence : public FrameSource {
   std::uint64_t noise_seed(std::size_t i) const;
 
   const World& world() const noexcept { return *world_; }
+  const std::shared_ptr<const World>& world_ptr() const noexcept { return world_; }
   const Raycaster& raycaster() const noexcept { return *raycaster_; }
   std::uint64_t seed() const noexcept { return seed_; }
 
