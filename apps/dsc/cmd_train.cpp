@@ -10,6 +10,8 @@
 #include "cli.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/sources.hpp"
+#include "dsc/io.hpp"
+#include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/revisit_pass.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #include "dsc/train.hpp"
@@ -42,14 +44,45 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+std::uint64_t fnv1a(const char* p, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ull) {
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 0x100000001b3ull;
+  return h;
+}
+
+std::string hex16(std::uint64_t v) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(v));
+  return hex;
+}
+
 // "09" -> the simulator along KITTI 09's trajectory; anything with a '/' -> a KITTI-layout folder.
+// A trajectory folder without calib.txt (the shared data's 03) would be simulated with Tr =
+// identity, i.e. camera poses taken as LiDAR poses: the path then runs vertically through the
+// world and the heading is lost. Such a sequence is simulated with KITTI 00's Tr
+// (sim::kitti_tr(); the real 03 calibration differs by well under a degree) and its id says so.
 dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed) {
   if (spec.find('/') != std::string::npos) return dsc::eval::open_kitti(spec);
   dsc::eval::SimSourceOptions so;
   so.root = a.sim_root.empty() ? dsc::eval::default_shared_data() / "kitti" / "sequences" : fs::path(a.sim_root);
   so.seed = seed;
   so.sensor = a.sensor;
-  return dsc::eval::open_simulated(spec, so);
+  if (!fs::exists(so.root / spec / "poses.txt") || fs::exists(so.root / spec / "calib.txt"))
+    return dsc::eval::open_simulated(spec, so);
+  dsc::Trajectory traj = dsc::io::read_trajectory(so.root / spec);
+  traj.Tr = dsc::sim::kitti_tr();
+  auto sim = std::make_shared<dsc::sim::SimulatedSequence>(std::move(traj), dsc::sim::WorldConfig{},
+                                                           dsc::sim::SensorConfig::preset(a.sensor), seed,
+                                                           "sim-" + spec);
+  const dsc::PointCloud first = sim->frame(0);
+  dsc::eval::OpenedSource o;
+  o.label = spec;
+  o.id = "sim-" + spec + "-s" + std::to_string(seed) + "-" + a.sensor + "-kittiTr-" +
+         hex16(fnv1a(reinterpret_cast<const char*>(first.points.data()), first.size() * sizeof(dsc::Point)))
+             .substr(0, 12);
+  o.source = std::move(sim);
+  std::fprintf(stderr, "%s has no calib.txt: simulated with KITTI 00's velodyne->camera Tr\n",
+               (so.root / spec).string().c_str());
+  return o;
 }
 
 // Revisit pass k (1-based) of the simulated source `plain`: rendered in plain's own world (the
@@ -67,11 +100,8 @@ dsc::eval::OpenedSource open_revisit_pass(const dsc::eval::OpenedSource& plain, 
       sim->world_ptr(), dsc::sim::revisit_pass(sim->trajectory(), rc, seed), sim->raycaster().sensor(), sim->seed(),
       sim->name() + "-rev" + std::to_string(k));
   // The plain id names the simulator version (its first frame's hash); the pass adds its knobs.
-  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a of the knobs, mixed with the seed
-  for (unsigned char ch : rc.describe()) h = (h ^ ch) * 0x100000001b3ull;
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(dsc::train::mix_seed(h, seed)));
-  o.id = plain.id + "-rev" + std::to_string(k) + "-" + hex;
+  const std::string knobs = rc.describe();
+  o.id = plain.id + "-rev" + std::to_string(k) + "-" + hex16(dsc::train::mix_seed(fnv1a(knobs.data(), knobs.size()), seed));
   return o;
 }
 
