@@ -22,6 +22,7 @@ struct EvalArgs {
   std::string sim_root;
   std::uint64_t sim_seed = 0;
   std::string sim_sensor = "hdl64e";
+  std::string world_profile = "kitti";
   bool allow_sparse = false;
   bool concat = false;
   std::string methods = "sc";
@@ -87,6 +88,7 @@ int run_eval(const EvalArgs& a) {
     so.root = a.sim_root.empty() ? shared / "kitti" / "sequences" : std::filesystem::path(a.sim_root);
     so.seed = a.sim_seed;
     so.sensor = a.sim_sensor;
+    so.world_profile = a.world_profile;
     std::stringstream ss(a.sim);
     std::string nn;
     while (std::getline(ss, nn, ','))
@@ -278,6 +280,10 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
               sub.add_option("--sim-seed", a->sim_seed, "world + sensor seed of the simulator");
               sub.add_option("--sim-sensor", a->sim_sensor, "sensor preset: hdl64e, vlp16, os1-64");
+              sub.add_option("--world-profile", a->world_profile,
+                             "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world")
+                  ->check(CLI::IsMember({"kitti", "none"}))
+                  ->capture_default_str();
               sub.add_flag("--allow-sparse", a->allow_sparse, "accept folders holding only some of the scans");
               sub.add_flag("--concat", a->concat,
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");

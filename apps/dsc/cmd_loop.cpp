@@ -43,6 +43,7 @@ struct LoopArgs {
   std::string sim_root;
   std::uint64_t sim_seed = 0;
   std::string sim_sensor = "hdl64e";
+  std::string world_profile = "kitti";
   std::string method = "dsc";
   std::string model;
   std::optional<std::uint64_t> random_init;
@@ -68,6 +69,7 @@ int run_loop(const LoopArgs& a) {
     so.root = a.sim_root.empty() ? ev::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.sim_root);
     so.seed = a.sim_seed;
     so.sensor = a.sim_sensor;
+    so.world_profile = a.world_profile;
     std::fprintf(stderr, "building the simulated world along %s ...\n", a.sim.c_str());
     src = ev::open_simulated(a.sim, so);
   } else {
@@ -214,6 +216,10 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: CSV of query_frame,mat
               sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
               sub.add_option("--sim-seed", a->sim_seed, "world + sensor seed of the simulator")->capture_default_str();
               sub.add_option("--sim-sensor", a->sim_sensor, "sensor preset: hdl64e, vlp16, os1-64")->capture_default_str();
+              sub.add_option("--world-profile", a->world_profile,
+                             "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world")
+                  ->check(CLI::IsMember({"kitti", "none"}))
+                  ->capture_default_str();
               sub.add_option("--method", a->method, "dsc, sc, isc, m2dp, iris")->capture_default_str();
               sub.add_option("--model", a->model, "DSC model file (default models/dsc-default.pt)");
               sub.add_option("--random-init", a->random_init, "DSC with random weights from SEED (untrained: pipeline tests)");

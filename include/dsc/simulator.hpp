@@ -2,6 +2,7 @@
 // The LiDAR simulator (src/sim): world description, sensor model, Embree ray caster and the
 // SimulatedSequence frame source. See docs/simulator.md.
 #include "dsc/sim/demo_trajectory.hpp"
+#include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/raycaster.hpp"
 #include "dsc/sim/realism.hpp"
 #include "dsc/sim/revisit_pass.hpp"

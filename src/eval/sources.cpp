@@ -10,6 +10,7 @@
 #include "dsc/io.hpp"
 #endif
 #ifdef DSC_HAVE_SIM
+#include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #endif
 
@@ -60,15 +61,20 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   const auto dir = options.root / sequence;
   if (!std::filesystem::exists(dir / "poses.txt"))
     throw file_error((dir / "poses.txt").string(), "no trajectory to simulate along (see --sim-root)");
+  if (options.world_profile != "kitti" && options.world_profile != "none")
+    throw Error("world profile must be kitti or none, not '" + options.world_profile + "'");
+  const bool profiled = options.world_profile == "kitti";
   Trajectory traj = io::read_trajectory(dir);
-  auto sim = std::make_shared<sim::SimulatedSequence>(std::move(traj), sim::WorldConfig{},
-                                                      sim::SensorConfig::preset(options.sensor), options.seed,
-                                                      "sim-" + sequence);
+  auto sim = std::make_shared<sim::SimulatedSequence>(
+      std::move(traj), profiled ? sim::kitti_world_profile(sequence) : sim::WorldConfig{},
+      sim::SensorConfig::preset(options.sensor), options.seed, "sim-" + sequence);
   OpenedSource o;
   o.label = sequence;
-  // The first rendered frame identifies the simulator version and configuration.
+  // The first rendered frame identifies the simulator version and configuration; a profile
+  // (which may change nothing frame 0 sees) is named too. Sequences without one keep their id.
+  const std::string profile = profiled ? sim::kitti_world_profile_summary(sequence) : std::string();
   o.id = "sim-" + sequence + "-s" + std::to_string(options.seed) + "-" + options.sensor + "-" +
-         hash_cloud(sim->frame(0)).substr(0, 12);
+         hash_cloud(sim->frame(0)).substr(0, 12) + (profile.empty() ? "" : "-w" + fingerprint(profile).substr(0, 8));
   o.source = std::move(sim);
   return o;
 #else

@@ -1,1 +1,1 @@
-dsc_add_test(test_sim SOURCES test_sim.cpp LIBS dsc_sim dsc_io)
+dsc_add_test(test_sim SOURCES test_sim.cpp test_profiles.cpp LIBS dsc_sim dsc_io)

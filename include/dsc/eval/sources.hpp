@@ -36,6 +36,9 @@ struct SimSourceOptions {
   std::filesystem::path root;       // folder holding NN/poses.txt ... (the real KITTI ground truth)
   std::uint64_t seed = 0;           // world + sensor noise seed
   std::string sensor = "hdl64e";    // sim::SensorConfig::preset name
+  // "kitti": the world of sim::kitti_world_profile(NN) (difficulty calibrated per sequence; the
+  // defaults where NN has no profile); "none": sim::WorldConfig{} for every sequence.
+  std::string world_profile = "kitti";
 };
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options);
 

@@ -1,0 +1,66 @@
+// `open_simulated` and the per-sequence world profiles: with profiles off (or on a sequence
+// without one) the source renders exactly the default world and keeps its cache id; with the
+// KITTI profile a profiled sequence gets its own world and id. Needs the real trajectories.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "dsc/error.hpp"
+#include "dsc/eval/sources.hpp"
+#include "dsc/io.hpp"
+#include "dsc/sim/kitti_profiles.hpp"
+#include "dsc/sim/simulated_sequence.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+using namespace dsc::eval;
+
+bool same_points(const dsc::PointCloud& a, const dsc::PointCloud& b) {
+  return a.points.size() == b.points.size() &&
+         std::memcmp(a.points.data(), b.points.data(), a.points.size() * sizeof(dsc::Point)) == 0;
+}
+
+SimSourceOptions options(const std::string& profile) {
+  SimSourceOptions o;
+  o.root = dsc::test::shared_data() / "kitti" / "sequences";
+  o.world_profile = profile;
+  return o;
+}
+
+const dsc::sim::WorldConfig& world_of(const OpenedSource& s) {
+  const auto* sim = dynamic_cast<const dsc::sim::SimulatedSequence*>(s.source.get());
+  if (!sim) throw dsc::Error("not a simulated source");
+  return sim->world().config();
+}
+
+TEST(SimSource, ProfilesOffRenderTheDefaultWorld) {
+  DSC_REQUIRE_SHARED_DATA();
+  const auto off = open_simulated("05", options("none"));
+  const dsc::sim::SimulatedSequence direct(dsc::io::read_trajectory(options("none").root / "05"),
+                                           dsc::sim::WorldConfig{}, dsc::sim::SensorConfig::hdl64e(), 0, "ref");
+  EXPECT_TRUE(same_points(off.source->frame(0), direct.frame(0)));
+  EXPECT_EQ(world_of(off).setback_jitter, dsc::sim::WorldConfig{}.setback_jitter);
+  EXPECT_EQ(off.id.find("-w"), std::string::npos) << off.id;
+
+  const auto on = open_simulated("05", options("kitti"));
+  EXPECT_EQ(world_of(on).setback_jitter, 3.0);
+  EXPECT_EQ(world_of(on).variety, 32);
+  EXPECT_NE(on.id, off.id);
+  EXPECT_NE(on.id.find("-w"), std::string::npos) << on.id << ": the profile is named in the id";
+  EXPECT_FALSE(same_points(on.source->frame(0), off.source->frame(0)));
+}
+
+TEST(SimSource, UnprofiledSequenceIsTheSameEitherWay) {
+  DSC_REQUIRE_SHARED_DATA();
+  const auto on = open_simulated("00", options("kitti")), off = open_simulated("00", options("none"));
+  EXPECT_EQ(on.id, off.id);  // descriptor caches of 00 (and the training sequences) stay valid
+  EXPECT_TRUE(same_points(on.source->frame(3), off.source->frame(3)));
+}
+
+TEST(SimSource, UnknownProfileIsAnError) {
+  DSC_REQUIRE_SHARED_DATA();
+  EXPECT_THROW(open_simulated("00", options("kitty")), dsc::Error);
+}
+
+}  // namespace
