@@ -48,4 +48,35 @@ void ProgressBar::finish() {
   drawn_ = false;
 }
 
+void add_sim_options(CLI::App& sub, SimArgs& a) {
+  sub.add_option("--sim-root", a.root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+  sub.add_option("--sim-seed", a.seed, "world + sensor seed of the simulator")->capture_default_str();
+  sub.add_option("--sim-sensor", a.sensor, "sensor preset: hdl64e, vlp16, os1-64")->capture_default_str();
+  sub.add_option("--world-profile", a.world_profile,
+                 "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world")
+      ->check(CLI::IsMember({"kitti", "none"}))
+      ->capture_default_str();
+}
+
+eval::SimSourceOptions sim_source_options(const SimArgs& a) {
+  eval::SimSourceOptions so;
+  so.root = a.root.empty() ? eval::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.root);
+  so.seed = a.seed;
+  so.sensor = a.sensor;
+  so.world_profile = a.world_profile;
+  return so;
+}
+
+void add_model_options(CLI::App& sub, ModelArgs& a) {
+  sub.add_option("--model", a.model, "DSC model file (default models/dsc-default.pt)");
+  sub.add_option("--random-init", a.random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
+}
+
+eval::MethodOptions method_options(const ModelArgs& a) {
+  eval::MethodOptions mo;
+  mo.model = a.model;
+  mo.random_init_seed = a.random_init;
+  return mo;
+}
+
 }  // namespace dsc::cli

@@ -6,8 +6,13 @@
 #include <string>
 #include <vector>
 
+#include <cstdint>
+#include <optional>
+
 #include <CLI/CLI.hpp>
 
+#include "dsc/eval/methods.hpp"
+#include "dsc/eval/sources.hpp"
 #include "dsc/progress.hpp"
 
 namespace dsc::cli {
@@ -27,6 +32,25 @@ struct Registrar {
     registry().push_back({std::move(name), std::move(help), std::move(setup)});
   }
 };
+
+// The simulator options of the commands that stream simulated sequences (eval, loop):
+// --sim-root, --sim-seed, --sim-sensor, --world-profile.
+struct SimArgs {
+  std::string root;  // empty: <shared data>/kitti/sequences
+  std::uint64_t seed = 0;
+  std::string sensor = "hdl64e";
+  std::string world_profile = "kitti";
+};
+void add_sim_options(CLI::App& sub, SimArgs& a);
+eval::SimSourceOptions sim_source_options(const SimArgs& a);
+
+// The DSC network of the commands that run methods by name (eval, loop): --model, --random-init.
+struct ModelArgs {
+  std::string model;
+  std::optional<std::uint64_t> random_init;
+};
+void add_model_options(CLI::App& sub, ModelArgs& a);
+eval::MethodOptions method_options(const ModelArgs& a);
 
 // A progress bar on stderr (redrawn at most 10 times a second; plain lines when stderr is not
 // a terminal). Use as a dsc::ProgressFn.

@@ -19,15 +19,11 @@ namespace ev = dsc::eval;
 struct EvalArgs {
   std::vector<std::string> sequences;
   std::string sim;  // "00,02"
-  std::string sim_root;
-  std::uint64_t sim_seed = 0;
-  std::string sim_sensor = "hdl64e";
-  std::string world_profile = "kitti";
+  dsc::cli::SimArgs simulator;
   bool allow_sparse = false;
   bool concat = false;
   std::string methods = "sc";
-  std::string model;
-  std::optional<std::uint64_t> random_init;
+  dsc::cli::ModelArgs network;
   std::string pairs = "neg_100";
   std::string pairs_root;
   std::string time_rule = "all";
@@ -84,11 +80,7 @@ int run_eval(const EvalArgs& a) {
   std::vector<ev::OpenedSource> sources;
   for (const auto& dir : a.sequences) sources.push_back(ev::open_kitti(dir, a.allow_sparse));
   if (!a.sim.empty()) {
-    ev::SimSourceOptions so;
-    so.root = a.sim_root.empty() ? shared / "kitti" / "sequences" : std::filesystem::path(a.sim_root);
-    so.seed = a.sim_seed;
-    so.sensor = a.sim_sensor;
-    so.world_profile = a.world_profile;
+    const ev::SimSourceOptions so = dsc::cli::sim_source_options(a.simulator);
     std::stringstream ss(a.sim);
     std::string nn;
     while (std::getline(ss, nn, ','))
@@ -100,9 +92,7 @@ int run_eval(const EvalArgs& a) {
   if (sources.empty()) throw dsc::Error("nothing to evaluate: give --sequence DIR and/or --sim NN[,NN...]");
   if (a.concat && sources.size() > 1) sources = {ev::concat_sources(sources)};
 
-  ev::MethodOptions mo;
-  mo.model = a.model;
-  mo.random_init_seed = a.random_init;
+  const ev::MethodOptions mo = dsc::cli::method_options(a.network);
   std::vector<ev::MethodEntry> methods;
   for (const auto& name : ev::parse_method_list(a.methods)) {
     methods.push_back(ev::make_method_entry(name, mo));
@@ -277,19 +267,12 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               auto a = std::make_shared<EvalArgs>();
               sub.add_option("--sequence", a->sequences, "KITTI-layout folder (real or simulated scans); repeatable");
               sub.add_option("--sim", a->sim, "simulate along these real KITTI trajectories, e.g. 00,02,05,06,07,08");
-              sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
-              sub.add_option("--sim-seed", a->sim_seed, "world + sensor seed of the simulator");
-              sub.add_option("--sim-sensor", a->sim_sensor, "sensor preset: hdl64e, vlp16, os1-64");
-              sub.add_option("--world-profile", a->world_profile,
-                             "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world")
-                  ->check(CLI::IsMember({"kitti", "none"}))
-                  ->capture_default_str();
+              dsc::cli::add_sim_options(sub, a->simulator);
               sub.add_flag("--allow-sparse", a->allow_sparse, "accept folders holding only some of the scans");
               sub.add_flag("--concat", a->concat,
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
               sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all")->capture_default_str();
-              sub.add_option("--model", a->model, "DSC model file (default models/dsc-default.pt)");
-              sub.add_option("--random-init", a->random_init, "DSC with random weights from SEED (untrained)");
+              dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--pairs", a->pairs, "neg_K (SSC list, generated where missing) or generated")->capture_default_str();
               sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: shared data)");
               sub.add_option("--negatives-seed,--seed", a->seed, "seed of generated negatives, perturbations, timing queries");

@@ -40,13 +40,9 @@ constexpr double kDegPerRad = 57.29577951308232;
 struct LoopArgs {
   std::string sequence;
   std::string sim;
-  std::string sim_root;
-  std::uint64_t sim_seed = 0;
-  std::string sim_sensor = "hdl64e";
-  std::string world_profile = "kitti";
+  dsc::cli::SimArgs simulator;
   std::string method = "dsc";
-  std::string model;
-  std::optional<std::uint64_t> random_init;
+  dsc::cli::ModelArgs network;
   double threshold = std::numeric_limits<double>::infinity();
   double exclude_seconds = 30.0;
   double positive_distance = 3.0;
@@ -65,11 +61,7 @@ int run_loop(const LoopArgs& a) {
   if (!a.sequence.empty()) {
     src = ev::open_kitti(a.sequence);
   } else if (!a.sim.empty()) {
-    ev::SimSourceOptions so;
-    so.root = a.sim_root.empty() ? ev::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.sim_root);
-    so.seed = a.sim_seed;
-    so.sensor = a.sim_sensor;
-    so.world_profile = a.world_profile;
+    const ev::SimSourceOptions so = dsc::cli::sim_source_options(a.simulator);
     std::fprintf(stderr, "building the simulated world along %s ...\n", a.sim.c_str());
     src = ev::open_simulated(a.sim, so);
   } else {
@@ -84,9 +76,7 @@ int run_loop(const LoopArgs& a) {
     std::fprintf(stderr, "loop: no times.txt: frames are taken 0.1 s apart (10 Hz) for the exclusion window\n");
   }
 
-  ev::MethodOptions mo;
-  mo.model = a.model;
-  mo.random_init_seed = a.random_init;
+  const ev::MethodOptions mo = dsc::cli::method_options(a.network);
   const dsc::MethodPtr method = ev::make_method(a.method, mo);
   std::fprintf(stderr, "method %s (%s); exclusion %.1f s; threshold %s\n", a.method.c_str(),
                ev::method_origin(a.method, mo).c_str(), a.exclude_seconds,
@@ -213,16 +203,9 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: CSV of query_frame,mat
               auto a = std::make_shared<LoopArgs>();
               sub.add_option("--sequence", a->sequence, "KITTI-layout folder (DIR or DIR/velodyne)");
               sub.add_option("--sim", a->sim, "stream the simulator along this real KITTI trajectory, e.g. 00");
-              sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
-              sub.add_option("--sim-seed", a->sim_seed, "world + sensor seed of the simulator")->capture_default_str();
-              sub.add_option("--sim-sensor", a->sim_sensor, "sensor preset: hdl64e, vlp16, os1-64")->capture_default_str();
-              sub.add_option("--world-profile", a->world_profile,
-                             "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world")
-                  ->check(CLI::IsMember({"kitti", "none"}))
-                  ->capture_default_str();
+              dsc::cli::add_sim_options(sub, a->simulator);
               sub.add_option("--method", a->method, "dsc, sc, isc, m2dp, iris")->capture_default_str();
-              sub.add_option("--model", a->model, "DSC model file (default models/dsc-default.pt)");
-              sub.add_option("--random-init", a->random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
+              dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--threshold", a->threshold,
                              "report a match when its distance (L2 of keys for dsc; -similarity for re-ranking "
                              "methods) is <= this (default: report every frame's best match)");

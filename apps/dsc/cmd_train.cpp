@@ -56,33 +56,18 @@ std::string hex16(std::uint64_t v) {
 }
 
 // "09" -> the simulator along KITTI 09's trajectory; anything with a '/' -> a KITTI-layout folder.
-// A trajectory folder without calib.txt (the shared data's 03) would be simulated with Tr =
-// identity, i.e. camera poses taken as LiDAR poses: the path then runs vertically through the
-// world and the heading is lost. Such a sequence is simulated with KITTI 00's Tr
-// (sim::kitti_tr(); the real 03 calibration differs by well under a degree) and its id says so.
+// (A trajectory folder without calib.txt, the shared data's 03, is simulated with KITTI 00's Tr:
+// eval::open_simulated.)
 dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed) {
   if (spec.find('/') != std::string::npos) return dsc::eval::open_kitti(spec);
   dsc::eval::SimSourceOptions so;
   so.root = a.sim_root.empty() ? dsc::eval::default_shared_data() / "kitti" / "sequences" : fs::path(a.sim_root);
   so.seed = seed;
   so.sensor = a.sensor;
-  if (!fs::exists(so.root / spec / "poses.txt") || fs::exists(so.root / spec / "calib.txt"))
-    return dsc::eval::open_simulated(spec, so);
-  dsc::Trajectory traj = dsc::io::read_trajectory(so.root / spec);
-  traj.Tr = dsc::sim::kitti_tr();
-  auto sim = std::make_shared<dsc::sim::SimulatedSequence>(std::move(traj), dsc::sim::WorldConfig{},
-                                                           dsc::sim::SensorConfig::preset(a.sensor), seed,
-                                                           "sim-" + spec);
-  const dsc::PointCloud first = sim->frame(0);
-  dsc::eval::OpenedSource o;
-  o.label = spec;
-  o.id = "sim-" + spec + "-s" + std::to_string(seed) + "-" + a.sensor + "-kittiTr-" +
-         hex16(fnv1a(reinterpret_cast<const char*>(first.points.data()), first.size() * sizeof(dsc::Point)))
-             .substr(0, 12);
-  o.source = std::move(sim);
-  std::fprintf(stderr, "%s has no calib.txt: simulated with KITTI 00's velodyne->camera Tr\n",
-               (so.root / spec).string().c_str());
-  return o;
+  if (fs::exists(so.root / spec / "poses.txt") && !fs::exists(so.root / spec / "calib.txt"))
+    std::fprintf(stderr, "%s has no calib.txt: simulated with KITTI 00's velodyne->camera Tr\n",
+                 (so.root / spec).string().c_str());
+  return dsc::eval::open_simulated(spec, so);
 }
 
 // Revisit pass k (1-based) of the simulated source `plain`: rendered in plain's own world (the

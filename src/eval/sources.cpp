@@ -10,6 +10,7 @@
 #include "dsc/io.hpp"
 #endif
 #ifdef DSC_HAVE_SIM
+#include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #endif
@@ -65,6 +66,12 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
     throw Error("world profile must be kitti or none, not '" + options.world_profile + "'");
   const bool profiled = options.world_profile == "kitti";
   Trajectory traj = io::read_trajectory(dir);
+  // A folder without calib.txt (the shared data's 03) would give Tr = identity: camera poses
+  // taken as LiDAR poses, the path running vertically through the world, the heading lost. Such
+  // a trajectory is simulated with KITTI 00's Tr (the real calibrations differ by well under a
+  // degree), and its id says so.
+  const bool default_tr = !std::filesystem::exists(dir / "calib.txt");
+  if (default_tr) traj.Tr = sim::kitti_tr();
   auto sim = std::make_shared<sim::SimulatedSequence>(
       std::move(traj), profiled ? sim::kitti_world_profile(sequence) : sim::WorldConfig{},
       sim::SensorConfig::preset(options.sensor), options.seed, "sim-" + sequence);
@@ -74,7 +81,7 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   // (which may change nothing frame 0 sees) is named too. Sequences without one keep their id.
   const std::string profile = profiled ? sim::kitti_world_profile_summary(sequence) : std::string();
   o.id = "sim-" + sequence + "-s" + std::to_string(options.seed) + "-" + options.sensor + "-" +
-         hash_cloud(sim->frame(0)).substr(0, 12) + (profile.empty() ? "" : "-w" + fingerprint(profile).substr(0, 8));
+         (default_tr ? "kittiTr-" : "") + hash_cloud(sim->frame(0)).substr(0, 12) + (profile.empty() ? "" : "-w" + fingerprint(profile).substr(0, 8));
   o.source = std::move(sim);
   return o;
 #else

@@ -3,11 +3,14 @@
 // KITTI profile a profiled sequence gets its own world and id. Needs the real trajectories.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <filesystem>
 
 #include "dsc/error.hpp"
 #include "dsc/eval/sources.hpp"
 #include "dsc/io.hpp"
+#include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #include "test_data.hpp"
@@ -56,6 +59,26 @@ TEST(SimSource, UnprofiledSequenceIsTheSameEitherWay) {
   const auto on = open_simulated("00", options("kitti")), off = open_simulated("00", options("none"));
   EXPECT_EQ(on.id, off.id);  // descriptor caches of 00 (and the training sequences) stay valid
   EXPECT_TRUE(same_points(on.source->frame(3), off.source->frame(3)));
+}
+
+TEST(SimSource, FolderWithoutCalibUsesKittiTr) {
+  DSC_REQUIRE_SHARED_DATA();
+  // The shared 03 has no calib.txt: Tr = identity would stand the path on end.
+  const auto root = options("kitti").root;
+  ASSERT_FALSE(std::filesystem::exists(root / "03" / "calib.txt"));
+  const auto s03 = open_simulated("03", options("kitti"));
+  EXPECT_NE(s03.id.find("-kittiTr-"), std::string::npos) << s03.id;
+  EXPECT_TRUE(s03.source->trajectory().Tr.isApprox(dsc::sim::kitti_tr(), 0.0));
+  // The LiDAR moves in the horizontal plane: over 200 frames the height changes far less than
+  // the distance driven (with Tr = identity camera z, forward, becomes the height).
+  const auto& t = s03.source->trajectory();
+  const Eigen::Vector3d a = t.lidar_pose(0).block<3, 1>(0, 3), b = t.lidar_pose(200).block<3, 1>(0, 3);
+  EXPECT_GT((b - a).head<2>().norm(), 50.0);
+  EXPECT_LT(std::abs(b.z() - a.z()), 5.0);
+  // A folder with calib.txt keeps its own Tr and its id.
+  const auto s00 = open_simulated("00", options("kitti"));
+  EXPECT_EQ(s00.id.find("kittiTr"), std::string::npos) << s00.id;
+  EXPECT_TRUE(s00.source->trajectory().Tr.isApprox(dsc::io::read_trajectory(root / "00").Tr, 0.0));
 }
 
 TEST(SimSource, UnknownProfileIsAnError) {

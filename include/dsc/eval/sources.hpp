@@ -30,8 +30,10 @@ struct OpenedSource {
 // folder holding only some of the scans (see io::KittiSequenceOptions).
 OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse = false);
 
-// The simulator along the real trajectory SIM_ROOT/NN (poses.txt, times.txt, calib.txt).
-// Throws dsc::Error when the simulator is not built or the trajectory is missing.
+// The simulator along the real trajectory SIM_ROOT/NN (poses.txt, times.txt, calib.txt; a folder
+// without calib.txt, like the shared data's 03, is simulated with KITTI 00's Tr, sim::kitti_tr(),
+// and its id carries "kittiTr"). Throws dsc::Error when the simulator is not built or the
+// trajectory is missing.
 struct SimSourceOptions {
   std::filesystem::path root;       // folder holding NN/poses.txt ... (the real KITTI ground truth)
   std::uint64_t seed = 0;           // world + sensor noise seed
