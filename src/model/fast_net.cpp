@@ -46,6 +46,12 @@ Scratch& scratch() {
 
 FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(config) {
   config_.validate();
+  // describe() runs on the calling thread and callers describe several scans at once (dsc eval,
+  // dsc loop, dsc describe --threads): an OpenBLAS thread pool of its own would only fight them.
+  // Measured inside `dsc eval --sim 07 --stride 2 --threads 2`: 7.05 ms a scan with OpenBLAS's
+  // default 2 threads, 2.29 ms with 1 (one-thread benchmark: 2.45 ms). The same process-wide
+  // setting dsc::set_num_threads() makes.
+  openblas_set_num_threads(1);
   auto layers = [&](const std::vector<int>& widths, const std::string& prefix) {
     std::vector<Layer> out;
     int in = 3;
