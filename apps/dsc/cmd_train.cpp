@@ -10,8 +10,6 @@
 #include "cli.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/sources.hpp"
-#include "dsc/io.hpp"
-#include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/revisit_pass.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #include "dsc/train.hpp"
@@ -60,10 +58,11 @@ std::string hex16(std::uint64_t v) {
 // eval::open_simulated.)
 dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed) {
   if (spec.find('/') != std::string::npos) return dsc::eval::open_kitti(spec);
-  dsc::eval::SimSourceOptions so;
-  so.root = a.sim_root.empty() ? dsc::eval::default_shared_data() / "kitti" / "sequences" : fs::path(a.sim_root);
-  so.seed = seed;
-  so.sensor = a.sensor;
+  dsc::cli::SimArgs sim;
+  sim.root = a.sim_root;
+  sim.seed = seed;
+  sim.sensor = a.sensor;
+  const dsc::eval::SimSourceOptions so = dsc::cli::sim_source_options(sim);
   if (fs::exists(so.root / spec / "poses.txt") && !fs::exists(so.root / spec / "calib.txt"))
     std::fprintf(stderr, "%s has no calib.txt: simulated with KITTI 00's velodyne->camera Tr\n",
                  (so.root / spec).string().c_str());

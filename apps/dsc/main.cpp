@@ -1,6 +1,4 @@
 // dsc: Deep Scan Context command-line tool. Each sub-command lives in cmd_<name>.cpp.
-#include <malloc.h>
-
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -8,6 +6,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "dsc/dsc_method.hpp"
 #include "dsc/error.hpp"
 
 int main(int argc, char** argv) {
@@ -15,9 +14,9 @@ int main(int argc, char** argv) {
   // buffers of a few MB (the simulator's hits and clouds, torch tensors) are faulted in again on
   // every frame, worst in threads with a fresh arena. Measured on the idle machine, KITTI 00
   // frames 0-999 in new threads with tiles cached: 99.9 -> 167 frames/s on 2 threads, 54 -> 88 on 1
-  // (docs/simulator.md, Speed). The price: up to 256 MiB of freed memory an arena stays mapped.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  // (docs/simulator.md, Speed); training 7.7 -> 16.7 tuples/s (docs/training.md). The price: up
+  // to 256 MiB of freed memory an arena stays mapped.
+  dsc::tune_malloc_for_tensors();
   CLI::App app{"dsc: Deep Scan Context LiDAR place recognition"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "dsc 0.1.0");

@@ -74,11 +74,15 @@ float norm(const std::vector<float>& v) {
   return static_cast<float>(std::sqrt(s));
 }
 
+float max_abs_diff(const std::vector<float>& a, const std::vector<float>& b) {
+  float worst = 0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
+  return worst;
+}
+
 void expect_near(const std::vector<float>& a, const std::vector<float>& b, float tol) {
   ASSERT_EQ(a.size(), b.size());
-  float worst = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
-  EXPECT_LE(worst, tol);
+  EXPECT_LE(max_abs_diff(a, b), tol);
 }
 
 std::vector<float> row(const torch::Tensor& t, std::int64_t r) {
@@ -378,12 +382,11 @@ TEST_P(ModelTest, PolarFrameIsExactlyYawInvariant) {
     const auto d = fast->forward(g);
     torch::NoGradGuard ng;
     expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{g})), 0), d, 1e-5f);
-    for (std::size_t i = 0; i < d.size(); ++i) worst = std::max(worst, std::abs(d[i] - base[i]));
+    worst = std::max(worst, max_abs_diff(d, base));
   }
   // Scale: how far apart the descriptors of two different scenes are.
   const auto other = fast->forward(model::build_graph(dsc::compute_segment_features(synthetic_scene(8), config.features), config));
-  float apart = 0;
-  for (std::size_t i = 0; i < other.size(); ++i) apart = std::max(apart, std::abs(other[i] - base[i]));
+  const float apart = max_abs_diff(other, base);
   // Measured: polar 2e-8 (float rounding), sensor 1.5e-4, other scene 1.6e-3 (a random network
   // maps every scene close to one direction).
   if (GetParam() == dsc::EdgeFrame::Polar)
@@ -399,8 +402,7 @@ TEST_P(ModelTest, PolarFrameOnARotatedCloud) {
   auto m = model::make_method(*net);
   const auto base = m.describe(cloud).values;
   const auto other = m.describe(synthetic_scene(8)).values;
-  float apart = 0;
-  for (std::size_t i = 0; i < other.size(); ++i) apart = std::max(apart, std::abs(other[i] - base[i]));
+  const float apart = max_abs_diff(other, base);
   for (int sectors : {7, 30}) {
     const double yaw = sectors * 6.0 * M_PI / 180.0;
     PointCloud r = cloud;
@@ -410,8 +412,7 @@ TEST_P(ModelTest, PolarFrameOnARotatedCloud) {
       p.y = static_cast<float>(std::sin(yaw) * x + std::cos(yaw) * y);
     }
     const auto d = m.describe(r).values;
-    float worst = 0;
-    for (std::size_t i = 0; i < d.size(); ++i) worst = std::max(worst, std::abs(d[i] - base[i]));
+    const float worst = max_abs_diff(d, base);
     if (GetParam() == dsc::EdgeFrame::Polar)
       EXPECT_LE(worst, 1e-2f * apart) << sectors << " sectors";
     else
