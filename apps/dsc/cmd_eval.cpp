@@ -271,7 +271,7 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               sub.add_flag("--allow-sparse", a->allow_sparse, "accept folders holding only some of the scans");
               sub.add_flag("--concat", a->concat,
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
-              sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all")->capture_default_str();
+              sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all; dsc-yawN: DSC with N yaw hypotheses (docs/model.md)")->capture_default_str();
               dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--pairs", a->pairs, "neg_K (SSC list, generated where missing) or generated")->capture_default_str();
               sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: shared data)");

@@ -22,7 +22,8 @@ struct TrainArgs {
   std::string train = "01,03,04,09,10";
   std::string val = "09";
   std::string sim_root, sensor = "hdl64e", cache = "cache/features", out;
-  std::uint64_t sim_seed = 1, val_seed = 2;
+  std::string sim_seeds = "1";
+  std::uint64_t val_seed = 2;
   int val_stride = 2;
   std::string val_pairs = "protocol";
   bool no_val = false;
@@ -106,7 +107,10 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--val-stride", a->val_stride, "validation frames: every N-th frame")
       ->capture_default_str();
   sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
-  sub.add_option("--sim-seed", a->sim_seed, "simulator seed of the training worlds (eval uses 0)")->capture_default_str();
+  sub.add_option("--sim-seed", a->sim_seeds,
+                 "simulator seed(s) of the training worlds (eval uses 0); a list (1,3) trains on each drive in "
+                 "each of these worlds")
+      ->capture_default_str();
   sub.add_option("--sensor", a->sensor, "simulated sensor preset")->capture_default_str();
   sub.add_option("--cache", a->cache, "segment feature cache folder")->capture_default_str();
   sub.add_option("--out", a->out,
@@ -148,6 +152,8 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--beta", c.loss.beta, "margin of the other-negative term")->capture_default_str();
   sub.add_option("--positive", a->positive, "closest | mean | first")->capture_default_str();
   sub.add_option("--yaw-prob", c.augment.yaw_probability, "probability of a random yaw")->capture_default_str();
+  sub.add_option("--yaw-max", c.augment.yaw_max_deg, "random yaw drawn in [-this, this) degrees (180: any heading)")
+      ->capture_default_str();
   sub.add_option("--occlusion-prob", c.augment.occlusion_probability, "probability of a 30 deg occlusion")
       ->capture_default_str();
   sub.add_option("--jitter", c.augment.jitter_sigma, "centroid jitter sigma (m)")->capture_default_str();
@@ -180,8 +186,23 @@ std::function<int()> setup_train(CLI::App& sub) {
     const auto t0 = std::chrono::steady_clock::now();
     if (a->revisit_passes < 0) throw dsc::Error("--revisit-passes must be >= 0");
     a->revisit.validate();
-    for (const auto& spec : split(a->train)) {
-      const auto src = open_source(spec, *a, a->sim_seed);
+    std::vector<std::uint64_t> seeds;
+    for (const auto& t : split(a->sim_seeds)) {
+      try {
+        std::size_t used = 0;
+        seeds.push_back(std::stoull(t, &used));
+        if (used != t.size()) throw std::invalid_argument(t);
+      } catch (const std::exception&) {
+        throw dsc::Error("--sim-seed: '" + t + "' is not a seed (a list like 1,3)");
+      }
+    }
+    if (seeds.empty()) throw dsc::Error("--sim-seed: no seed given");
+    std::vector<std::pair<std::string, std::uint64_t>> drives;  // every drive in every world
+    for (const auto& spec : split(a->train))
+      for (std::size_t w = 0; w < (spec.find('/') == std::string::npos ? seeds.size() : 1); ++w)
+        drives.emplace_back(spec, seeds[w]);
+    for (const auto& [spec, seed] : drives) {
+      const auto src = open_source(spec, *a, seed);
       std::vector<dsc::train::SequenceFeatures> passes;
       for (int k = 0; k <= a->revisit_passes; ++k) {
         const auto pass = k == 0 ? src : open_revisit_pass(src, k, *a);
@@ -189,10 +210,16 @@ std::function<int()> setup_train(CLI::App& sub) {
         passes.push_back(dsc::train::cached_features(*pass.source, pass.id, fc, a->cache, cfg.threads, bar.fn()));
         bar.finish();
       }
-      training.push_back(passes.size() == 1 ? std::move(passes[0])
-                                            : dsc::train::join_passes(passes, passes[0].name + "+" +
-                                                                                  std::to_string(a->revisit_passes) +
-                                                                                  "rev"));
+      // One world keeps the names of earlier runs (their checkpoints resume); several worlds name
+      // each drive's world.
+      const std::string world = seeds.size() > 1 ? "-s" + std::to_string(seed) : std::string();
+      if (passes.size() == 1) {
+        training.push_back(std::move(passes[0]));
+        training.back().name += world;
+      } else {
+        training.push_back(dsc::train::join_passes(
+            passes, passes[0].name + world + "+" + std::to_string(a->revisit_passes) + "rev"));
+      }
       dsc::train::apply_ablation(training.back(), ablation);
     }
     std::unique_ptr<dsc::train::ValidationSet> val;

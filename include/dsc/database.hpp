@@ -160,6 +160,13 @@ std::vector<Ranked> retrieve(const Database& db, const std::vector<float>& key, 
                              const std::function<double(FrameId)>& similarity,
                              double t_query = std::numeric_limits<double>::infinity(),
                              double exclude_seconds = 0.0);
+// The same with several query keys (Method::query_keys): each key is searched, a stored entry's
+// key distance is its smallest over the keys, and the candidates are the entries nearest by it.
+std::vector<Ranked> retrieve(const Database& db, const std::vector<std::vector<float>>& keys, std::size_t k,
+                             const RetrievalTraits& traits,
+                             const std::function<double(FrameId)>& similarity,
+                             double t_query = std::numeric_limits<double>::infinity(),
+                             double exclude_seconds = 0.0);
 
 // ---- Approximate search for very large maps (FAISS IVF-Flat) ---------------------------------
 

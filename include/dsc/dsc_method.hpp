@@ -119,16 +119,33 @@ class DscMethod : public Method {
 
   explicit DscMethod(std::shared_ptr<const Impl> impl);
 
-  std::string name() const override { return "dsc"; }
-  // 1 x 256 unit vector; key == values. Thread-safe.
+  // The same network describing every scan at `n` headings (yaw hypotheses, n >= 1): the
+  // segment features are computed once and their centroids turned about z by 2 pi r / n,
+  // r = 0 .. n-1, before the network (cheap: the segmentation is not repeated). The paper's
+  // network depends on the heading (a reverse revisit, a rotated query); with n hypotheses two
+  // scans of one place whose headings differ by any angle are compared at a relative heading
+  // within pi / n of their own. n = 1 is the paper's method. docs/model.md, yaw hypotheses.
+  DscMethod with_yaw_hypotheses(int n) const;
+  int yaw_hypotheses() const noexcept { return yaw_hypotheses_; }
+
+  // "dsc", or "dsc-yawN" with N yaw hypotheses.
+  std::string name() const override;
+  // n x 256: row r is the unit descriptor at heading 2 pi r / n; key == row 0 (the scan as it
+  // is). Thread-safe.
   Descriptor describe(const PointCloud& cloud) const override;
   Descriptor describe_features(const SegmentFeatures& features) const;
-  // -L2 distance between the two unit vectors (in [-2, 0]).
+  // -L2 distance between the two unit vectors (in [-2, 0]). With yaw hypotheses: the best over
+  // r of -|a_r - b_0| and -|a_0 - b_r| (symmetric in a and b).
   double similarity(const Descriptor& a, const Descriptor& b) const override;
+  // Key search is exact and final with one hypothesis. With several, the key (row 0) finds
+  // candidates at about the query's heading, which similarity() re-ranks.
+  // Row r of the descriptor for each hypothesis r (row 0 is the key): a stored frame is found at
+  // whichever heading it was seen.
+  std::vector<std::vector<float>> query_keys(const Descriptor& d) const override;
   RetrievalTraits retrieval() const override {
     RetrievalTraits t;
-    t.key_is_final = true;
-    t.candidates = 1;
+    t.key_is_final = yaw_hypotheses_ == 1;
+    t.candidates = yaw_hypotheses_ == 1 ? 1 : 25;
     return t;
   }
 
@@ -137,6 +154,7 @@ class DscMethod : public Method {
 
  private:
   std::shared_ptr<const Impl> impl_;
+  int yaw_hypotheses_ = 1;
 };
 
 }  // namespace dsc

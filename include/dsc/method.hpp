@@ -48,6 +48,11 @@ class Method {
 
   virtual RetrievalTraits retrieval() const { return {}; }
 
+  // The keys a query searches a map with. The map stores each frame's `key`; a stored frame's key
+  // distance to the query is the smallest over these. Default: the key alone. DSC with yaw
+  // hypotheses searches with the descriptor of each heading (DscMethod::with_yaw_hypotheses).
+  virtual std::vector<std::vector<float>> query_keys(const Descriptor& d) const { return {d.key}; }
+
   // Yaw (radians) of b's sensor in a's frame where the method can estimate it (Scan Context's
   // column shift); nullopt where it cannot.
   virtual std::optional<double> relative_yaw(const Descriptor& /*a*/, const Descriptor& /*b*/) const {

@@ -142,7 +142,11 @@ class TrainingSet {
 // Augmentation on segment features (cheap; eigenvalues are invariant to all of it).
 
 struct AugmentConfig {
-  double yaw_probability = 1.0;        // rotate by a uniform yaw in [-pi, pi) with this probability
+  double yaw_probability = 1.0;        // rotate by a uniform yaw in [-yaw_max, yaw_max) with this probability
+  // Half-width of the yaw draw (degrees). 180: any heading (the protocol's random rotation).
+  // Smaller: heading jitter that keeps the layout (what a query rotated to the nearest of a few
+  // yaw hypotheses still differs by: docs/model.md, yaw hypotheses).
+  double yaw_max_deg = 180.0;
   double occlusion_probability = 0.5;  // drop the nodes in one random sector with this probability
   double occlusion_width_deg = 30.0;   // the protocol's occlusion: pi/6
   double jitter_sigma = 0.0;           // m, Gaussian noise added to valid centroids (0: off)

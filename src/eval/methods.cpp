@@ -68,18 +68,30 @@ std::vector<std::string> available_methods() {
   return names;
 }
 
+int dsc_yaw_hypotheses(const std::string& name) {
+  if (name == "dsc") return 1;
+  const std::string prefix = "dsc-yaw";
+  if (name.rfind(prefix, 0) != 0) return 0;
+  const std::string n = name.substr(prefix.size());
+  if (n.empty() || n.size() > 3 || n[0] == '0' || n.find_first_not_of("0123456789") != std::string::npos) return 0;
+  const int v = std::stoi(n);
+  return v >= 2 && v <= 360 ? v : 0;
+}
+
 MethodPtr make_method(const std::string& name, const MethodOptions& options) {
-  if (name == "dsc") {
+  if (const int hypotheses = dsc_yaw_hypotheses(name); hypotheses > 0) {
 #ifdef DSC_HAVE_MODEL
-    if (options.random_init_seed) return std::make_shared<DscMethod>(DscMethod::random_init(*options.random_init_seed));
+    if (options.random_init_seed)
+      return std::make_shared<DscMethod>(
+          DscMethod::random_init(*options.random_init_seed).with_yaw_hypotheses(hypotheses));
     const auto path = options.model.empty() ? default_model_path() : options.model;
     if (!std::filesystem::exists(path))
       throw file_error(path.string(), "DSC model not found (train one with `dsc train`, pass --model FILE, "
                                       "or --random-init SEED for an untrained network)");
-    return std::make_shared<DscMethod>(DscMethod::load(path));
+    return std::make_shared<DscMethod>(DscMethod::load(path).with_yaw_hypotheses(hypotheses));
 #else
     (void)options;
-    throw Error("method 'dsc' is not available in this build (src/model was not built)");
+    throw Error("method '" + name + "' is not available in this build (src/model was not built)");
 #endif
   }
   const auto avail = available_methods();
@@ -106,7 +118,7 @@ std::string method_fingerprint(const Method& method, const std::string& made_fro
 }
 
 std::string method_origin(const std::string& name, const MethodOptions& options) {
-  if (name != "dsc") return "default config";
+  if (dsc_yaw_hypotheses(name) == 0) return "default config";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)";
   return "model " + (options.model.empty() ? default_model_path() : options.model).string();
 }
@@ -116,7 +128,7 @@ MethodEntry make_method_entry(const std::string& name, const MethodOptions& opti
   e.name = name;
   e.method = make_method(name, options);
   std::string from = "default";
-  if (name == "dsc") {
+  if (dsc_yaw_hypotheses(name) > 0) {
     if (options.random_init_seed) from = "random-init " + std::to_string(*options.random_init_seed);
     else from = "model " + file_fingerprint(options.model.empty() ? default_model_path() : options.model);
   }

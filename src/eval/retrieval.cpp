@@ -99,16 +99,21 @@ RecallResult evaluate_recall(const Method& method, const std::vector<Descriptor>
     if (end > 0) {
       const auto xi = trajectory.ground_xz(i);
       std::vector<std::pair<double, std::size_t>> by_key;
+      const auto qkeys = method.query_keys(descriptors[i]);
       bool has_match = false;
       for (std::size_t j = 0; j < static_cast<std::size_t>(end); ++j) {
         if (config.exclude_seconds > 0 &&
             std::abs(trajectory.times[i] - trajectory.times[j]) <= config.exclude_seconds)
           continue;
         has_match = has_match || (trajectory.ground_xz(j) - xi).norm() <= config.match_radius_m;
-        if (descriptors[i].key.size() != descriptors[j].key.size() || descriptors[j].key.empty())
-          throw Error("evaluate_recall: frame " + std::to_string(j) + " has no key of the query's size",
-                      Error::Kind::Internal);
-        by_key.push_back({key_distance2(descriptors[i].key, descriptors[j].key), j});
+        double d2 = std::numeric_limits<double>::infinity();
+        for (const auto& qk : qkeys) {
+          if (qk.size() != descriptors[j].key.size() || descriptors[j].key.empty())
+            throw Error("evaluate_recall: frame " + std::to_string(j) + " has no key of the query's size",
+                        Error::Kind::Internal);
+          d2 = std::min(d2, key_distance2(qk, descriptors[j].key));
+        }
+        by_key.push_back({d2, j});
       }
       if (has_match) {
         const auto ranked = rank_candidates(method, descriptors[i], db, std::move(by_key), list_len,
@@ -174,6 +179,21 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
                                         static_cast<std::size_t>(std::max(1, traits.candidates)), traits.key_is_final);
     return ranked.empty() ? q : ranked[0];
   };
+  // Several query keys (Method::query_keys): each is searched; an entry keeps its smallest distance.
+  auto add_found = [](std::vector<std::pair<double, std::size_t>>& found, double d2, std::size_t i) {
+    for (auto& f : found)
+      if (f.second == i) {
+        f.first = std::min(f.first, d2);
+        return;
+      }
+    found.push_back({d2, i});
+  };
+  std::vector<std::vector<std::vector<float>>> qkeys(database.size());
+  for (std::size_t q : r.query_ids) {
+    qkeys[q] = method.query_keys(*database[q]);
+    for (const auto& qk : qkeys[q])
+      if (qk.size() != dim) throw Error("time_retrieval: a query key of another dimension", Error::Kind::Internal);
+  }
   double query_s = 0;
   if (static_cast<int>(dim) <= config.kdtree_max_dim) {
     using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, KeyMatrix>, KeyMatrix, -1,
@@ -186,9 +206,11 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
     std::vector<float> dist(k);
     for (std::size_t q : r.query_ids) {
       const auto t1 = std::chrono::steady_clock::now();
-      const std::size_t got = tree.knnSearch(&keys.data[q * dim], k, idx.data(), dist.data());
-      std::vector<std::pair<double, std::size_t>> found(got);
-      for (std::size_t i = 0; i < got; ++i) found[i] = {dist[i], idx[i]};
+      std::vector<std::pair<double, std::size_t>> found;
+      for (const auto& qk : qkeys[q]) {
+        const std::size_t got = tree.knnSearch(qk.data(), k, idx.data(), dist.data());
+        for (std::size_t i = 0; i < got; ++i) add_found(found, dist[i], idx[i]);
+      }
       r.answers.push_back(answer(q, std::move(found)));
       query_s += seconds_since(t1);
     }
@@ -202,10 +224,9 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
     r.build_s = seconds_since(t0);
     for (std::size_t q : r.query_ids) {
       const auto t1 = std::chrono::steady_clock::now();
-      const auto matches = index.query(&keys.data[q * dim], k);
       std::vector<std::pair<double, std::size_t>> found;
-      found.reserve(matches.size());
-      for (const auto& m : matches) found.push_back({m.distance * m.distance, m.index});
+      for (const auto& qk : qkeys[q])
+        for (const auto& m : index.query(qk, k)) add_found(found, m.distance * m.distance, m.index);
       r.answers.push_back(answer(q, std::move(found)));
       query_s += seconds_since(t1);
     }

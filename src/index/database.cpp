@@ -482,4 +482,35 @@ std::vector<Ranked> retrieve(const Database& db, const std::vector<float>& key, 
   return out;
 }
 
+std::vector<Ranked> retrieve(const Database& db, const std::vector<std::vector<float>>& keys, std::size_t k,
+                             const RetrievalTraits& traits,
+                             const std::function<double(FrameId)>& similarity, double t_query,
+                             double exclude_seconds) {
+  if (keys.empty()) throw Error("database: no query key", Error::Kind::BadInput);
+  if (keys.size() == 1) return retrieve(db, keys[0], k, traits, similarity, t_query, exclude_seconds);
+  const bool final_key = traits.key_is_final || !similarity;
+  const std::size_t c =
+      final_key ? k : std::max<std::size_t>(k, static_cast<std::size_t>(std::max(traits.candidates, 1)));
+  // The c nearest of every key hold the c nearest by the smallest distance over the keys.
+  std::vector<Match> merged;
+  for (const auto& key : keys)
+    for (const Match& m : db.query(key, c, t_query, exclude_seconds)) {
+      auto it = std::find_if(merged.begin(), merged.end(), [&](const Match& x) { return x.index == m.index; });
+      if (it == merged.end()) merged.push_back(m);
+      else it->distance = std::min(it->distance, m.distance);
+    }
+  std::sort(merged.begin(), merged.end(), [](const Match& a, const Match& b) {
+    return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+  });
+  if (merged.size() > c) merged.resize(c);
+  std::vector<Ranked> out;
+  if (final_key) {
+    for (const Match& m : merged) out.push_back({m.frame, m.index, m.distance, -m.distance});
+    return out;
+  }
+  out = rerank(merged, similarity);
+  if (out.size() > k) out.resize(k);
+  return out;
+}
+
 }  // namespace dsc

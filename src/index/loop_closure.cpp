@@ -101,7 +101,12 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
                 " gives " + std::to_string(d.key.size()) + "-d (a map of another method?)");
   }
   auto sim = [&](FrameId f) { return method_->similarity(d, stored_.at(index_of_.at(f))); };
-  const auto best = retrieve(*db_, d.key, 1, traits_, sim, time, config_.exclude_seconds);
+  const auto keys = method_->query_keys(d);
+  for (const auto& k : keys)
+    if (k.size() != db_->dim())
+      throw Error("loop closure: method " + method_->name() + " gives a query key of " + std::to_string(k.size()) +
+                  " values for a map of " + std::to_string(db_->dim()) + "-d keys");
+  const auto best = retrieve(*db_, keys, 1, traits_, sim, time, config_.exclude_seconds);
   std::optional<LoopMatch> out;
   if (!best.empty()) {
     LoopMatch m;

@@ -54,30 +54,83 @@ std::filesystem::path DscMethod::default_model_path() {
 
 const NetworkConfig& DscMethod::config() const { return impl_->blob.config; }
 
+DscMethod DscMethod::with_yaw_hypotheses(int n) const {
+  if (n < 1 || n > 360) throw Error("yaw hypotheses: need 1 to 360, got " + std::to_string(n));
+  DscMethod m(impl_);
+  m.yaw_hypotheses_ = n;
+  return m;
+}
+
+std::string DscMethod::name() const {
+  return yaw_hypotheses_ == 1 ? std::string("dsc") : "dsc-yaw" + std::to_string(yaw_hypotheses_);
+}
+
 Descriptor DscMethod::describe_features(const SegmentFeatures& features) const {
-  const model::GraphInput g = model::build_graph(features, config());
+  const auto dim = static_cast<std::size_t>(config().output_dim);
   Descriptor d;
-  d.rows = 1;
-  d.cols = static_cast<std::uint32_t>(config().output_dim);
-  d.values = impl_->fast->forward(g);
-  d.key = d.values;
+  d.rows = static_cast<std::uint32_t>(yaw_hypotheses_);
+  d.cols = static_cast<std::uint32_t>(dim);
+  d.values.reserve(dim * static_cast<std::size_t>(yaw_hypotheses_));
+  SegmentFeatures turned = features;
+  for (int r = 0; r < yaw_hypotheses_; ++r) {
+    if (r > 0) {
+      // Centroids turned counter-clockwise about z by 2 pi r / n (eigenvalues do not change).
+      const double a = 2.0 * 3.14159265358979323846 * r / yaw_hypotheses_;
+      const double c = std::cos(a), s = std::sin(a);
+      for (std::size_t i = 0; i < features.mask.size(); ++i) {
+        const double x = features.centroids[3 * i], y = features.centroids[3 * i + 1];
+        turned.centroids[3 * i] = static_cast<float>(c * x - s * y);
+        turned.centroids[3 * i + 1] = static_cast<float>(s * x + c * y);
+      }
+    }
+    const std::vector<float> row = impl_->fast->forward(model::build_graph(turned, config()));
+    d.values.insert(d.values.end(), row.begin(), row.end());
+  }
+  d.key.assign(d.values.begin(), d.values.begin() + static_cast<std::ptrdiff_t>(dim));
   return d;
+}
+
+std::vector<std::vector<float>> DscMethod::query_keys(const Descriptor& d) const {
+  if (d.rows <= 1 || d.cols == 0 || static_cast<std::size_t>(d.rows) * d.cols != d.values.size()) return {d.key};
+  std::vector<std::vector<float>> keys(d.rows);
+  for (std::uint32_t r = 0; r < d.rows; ++r)
+    keys[r].assign(d.values.begin() + static_cast<std::ptrdiff_t>(r * d.cols),
+                   d.values.begin() + static_cast<std::ptrdiff_t>((r + 1) * d.cols));
+  return keys;
 }
 
 Descriptor DscMethod::describe(const PointCloud& cloud) const {
   return describe_features(compute_segment_features(cloud, config().features));
 }
 
-double DscMethod::similarity(const Descriptor& a, const Descriptor& b) const {
-  if (a.values.size() != b.values.size())
-    throw Error("dsc similarity: descriptors of different sizes (" + std::to_string(a.values.size()) + " and " +
-                std::to_string(b.values.size()) + ")");
+namespace {
+
+double l2(const float* a, const float* b, std::size_t n) {
   double s = 0;
-  for (std::size_t i = 0; i < a.values.size(); ++i) {
-    const double d = static_cast<double>(a.values[i]) - b.values[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = static_cast<double>(a[i]) - b[i];
     s += d * d;
   }
-  return -std::sqrt(s);
+  return std::sqrt(s);
+}
+
+}  // namespace
+
+double DscMethod::similarity(const Descriptor& a, const Descriptor& b) const {
+  if (a.values.size() != b.values.size() || a.rows != b.rows)
+    throw Error("dsc similarity: descriptors of different sizes (" + std::to_string(a.rows) + " x " +
+                std::to_string(a.values.size()) + " and " + std::to_string(b.rows) + " x " +
+                std::to_string(b.values.size()) + " values)");
+  if (a.rows <= 1) return -l2(a.values.data(), b.values.data(), a.values.size());
+  if (a.cols != b.cols || static_cast<std::size_t>(a.rows) * a.cols != a.values.size())
+    throw Error("dsc similarity: " + std::to_string(a.values.size()) + " values are not " + std::to_string(a.rows) +
+                " yaw hypotheses of " + std::to_string(a.cols));
+  const std::size_t dim = a.cols;
+  double best = l2(a.values.data(), b.values.data(), dim);
+  for (std::uint32_t r = 1; r < a.rows; ++r)
+    best = std::min({best, l2(a.values.data() + r * dim, b.values.data(), dim),
+                     l2(a.values.data(), b.values.data() + r * dim, dim)});
+  return -best;
 }
 
 }  // namespace dsc

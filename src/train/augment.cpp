@@ -65,7 +65,7 @@ AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   AugmentParams p;
   // Draw every variable every time so that one switch does not shift the others' streams.
-  const double u_yaw = unit(rng), yaw = (unit(rng) - 0.5) * kTwoPi;
+  const double u_yaw = unit(rng), yaw = (unit(rng) - 0.5) * kTwoPi * (config.yaw_max_deg / 180.0);
   const double u_occ = unit(rng), occ = unit(rng) * kTwoPi;
   const std::uint64_t jitter_seed = rng();
   if (u_yaw < config.yaw_probability) {

@@ -56,6 +56,7 @@ std::string run_fingerprint(const TrainConfig& c, const std::vector<SequenceFeat
      << c.threads;
   // Appended only when set, so checkpoints made before the option existed still resume.
   if (c.tuples.positive_min_time_s > 0) os << "|mt" << c.tuples.positive_min_time_s;
+  if (c.augment.yaw_max_deg != 180.0) os << "|ym" << c.augment.yaw_max_deg;
   for (const auto& s : training) os << "|" << s.name << ":" << s.size();
   return os.str();
 }
@@ -192,6 +193,8 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
   if (config.epochs < 1 || config.tuples_per_epoch < 1 || config.tuples_per_step < 1)
     throw Error("training: epochs, tuples per epoch and tuples per step must be positive");
   if (config.out_dir.empty()) throw Error("training: no output folder");
+  if (!(config.augment.yaw_max_deg >= 0.0 && config.augment.yaw_max_deg <= 180.0))
+    throw Error("training: the yaw augmentation's half-width must be in [0, 180] degrees");
   for (const auto& s : training)
     for (const auto& f : s.frames)
       if (f.num_sectors != config.network.features.segmentation.num_sectors ||

@@ -25,6 +25,25 @@ TEST(EvalMethods, FactoryKnowsTheBaselines) {
   EXPECT_EQ(parse_method_list("sc, isc,sc"), (std::vector<std::string>{"sc", "isc"}));
 }
 
+TEST(EvalMethods, DscYawHypothesesNames) {
+  EXPECT_EQ(dsc_yaw_hypotheses("dsc"), 1);
+  EXPECT_EQ(dsc_yaw_hypotheses("dsc-yaw2"), 2);
+  EXPECT_EQ(dsc_yaw_hypotheses("dsc-yaw12"), 12);
+  EXPECT_EQ(dsc_yaw_hypotheses("dsc-yaw360"), 360);
+  // Not DSC names: no count, one hypothesis spelt out, leading zero, too many, trailing text.
+  for (const char* n : {"sc", "dsc-yaw", "dsc-yaw1", "dsc-yaw02", "dsc-yaw361", "dsc-yaw2x", "dsc-yaw-2", "dscyaw2"})
+    EXPECT_EQ(dsc_yaw_hypotheses(n), 0) << n;
+  EXPECT_THROW(make_method("dsc-yaw1"), dsc::Error);
+#ifdef DSC_EVAL_HAVE_MODEL
+  MethodOptions o;
+  o.random_init_seed = 3;
+  const auto m = make_method("dsc-yaw6", o);
+  EXPECT_EQ(m->name(), "dsc-yaw6");
+  EXPECT_EQ(make_method("dsc", o)->name(), "dsc");
+  EXPECT_NE(make_method_entry("dsc-yaw6", o).fingerprint, make_method_entry("dsc", o).fingerprint);
+#endif
+}
+
 TEST(EvalMethods, ScanContextOnTheRealReverseRevisit) {
   DSC_REQUIRE_SHARED_DATA();
   const auto seqs = dsc::test::shared_data() / "kitti" / "sequences";

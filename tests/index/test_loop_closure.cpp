@@ -34,6 +34,19 @@ class FakeMethod : public dsc::Method {
   bool final_;
 };
 
+// Two query keys (as DSC with two yaw hypotheses): the key and values, which stands for the key
+// at the other heading. The map stores keys only; key distances are final.
+class TwoKeyMethod : public dsc::Method {
+ public:
+  std::string name() const override { return "fake-two-keys"; }
+  dsc::Descriptor describe(const dsc::PointCloud&) const override { return {}; }
+  double similarity(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    return -std::sqrt(std::min(dsc::l2_squared(a.key.data(), b.key.data(), a.key.size()),
+                               dsc::l2_squared(a.values.data(), b.key.data(), a.key.size())));
+  }
+  std::vector<std::vector<float>> query_keys(const dsc::Descriptor& d) const override { return {d.key, d.values}; }
+};
+
 dsc::Descriptor desc(std::vector<float> key, std::vector<float> values = {}) {
   dsc::Descriptor d;
   d.rows = 1;
@@ -125,6 +138,23 @@ TEST(LoopClosure, RerankingMethodUsesSimilarityAndYaw) {
   EXPECT_DOUBLE_EQ(m->distance, 0.0);
   ASSERT_TRUE(m->yaw);
   EXPECT_DOUBLE_EQ(*m->yaw, -10.0);
+}
+
+TEST(LoopClosure, EveryQueryKeySearchesTheMap) {
+  dsc::LoopClosure lc(std::make_shared<TwoKeyMethod>(), {});
+  lc.process(desc({0.0f}, {100.0f}), 0, 0.0);
+  lc.process(desc({5.0f}, {100.0f}), 1, 1.0);
+  lc.process(desc({10.0f}, {100.0f}), 2, 2.0);
+  // The key alone would find frame 2 (distance 10); the second key finds frame 1 at 0.25.
+  const auto m = lc.process(desc({20.0f}, {5.25f}), 3, 100.0);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->match, 1);
+  EXPECT_DOUBLE_EQ(m->distance, 0.25);
+  // Here the key's nearest (frame 2 at 2) beats the second key's (frame 0 at 7).
+  const auto n = lc.process(desc({12.0f}, {-7.0f}), 4, 200.0);
+  ASSERT_TRUE(n);
+  EXPECT_EQ(n->match, 2);
+  EXPECT_DOUBLE_EQ(n->distance, 2.0);
 }
 
 TEST(LoopClosure, ContinuesASavedMap) {

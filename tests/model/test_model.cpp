@@ -447,6 +447,61 @@ TEST(Method, SimilarityIsMinusL2) {
   EXPECT_THROW(m.similarity(a, shorter), dsc::Error);
 }
 
+TEST(Method, YawHypothesesRowsAreTheTurnedDescriptors) {
+  const auto one = DscMethod::random_init(4);
+  const auto four = one.with_yaw_hypotheses(4);
+  EXPECT_EQ(one.name(), "dsc");
+  EXPECT_EQ(four.name(), "dsc-yaw4");
+  EXPECT_EQ(four.yaw_hypotheses(), 4);
+  EXPECT_THROW(one.with_yaw_hypotheses(0), dsc::Error);
+  const auto f = dsc::compute_segment_features(synthetic_scene(5), one.config().features);
+  const auto d = four.describe_features(f);
+  ASSERT_EQ(d.rows, 4u);
+  ASSERT_EQ(d.cols, 256u);
+  ASSERT_EQ(d.values.size(), 4u * 256u);
+  const auto plain = one.describe_features(f).values;
+  // Row 0 is the scan as it is, bit for bit, and it is the key.
+  EXPECT_EQ(std::vector<float>(d.values.begin(), d.values.begin() + 256), plain);
+  EXPECT_EQ(d.key, plain);
+  for (int r = 1; r < 4; ++r) {
+    const auto turned = one.describe_features(rotated(f, r * M_PI / 2)).values;
+    const std::vector<float> row(d.values.begin() + 256 * r, d.values.begin() + 256 * (r + 1));
+    EXPECT_LE(max_abs_diff(row, turned), 1e-5f) << "row " << r;
+    EXPECT_GT(max_abs_diff(row, plain), 1e-4f) << "row " << r << " is not turned";
+  }
+}
+
+TEST(Method, YawHypothesesMatchAReversedScan) {
+  // The cloud turned by 180 degrees (30 whole sectors: the same segments, float rounding aside).
+  // One hypothesis: far apart. Two: row 1 of one is the other turned back, so they meet.
+  const PointCloud cloud = synthetic_scene(7);
+  PointCloud reversed = cloud;
+  for (auto& p : reversed.points) {
+    p.x = -p.x;
+    p.y = -p.y;
+  }
+  const auto one = DscMethod::random_init(2);
+  const auto two = one.with_yaw_hypotheses(2);
+  const double apart = -one.similarity(one.describe(cloud), one.describe(reversed));
+  const auto a = two.describe(cloud), b = two.describe(reversed);
+  const double near = -two.similarity(a, b);
+  // Scale: a different scene.
+  const double other = -one.similarity(one.describe(cloud), one.describe(synthetic_scene(8)));
+  EXPECT_GT(apart, 0.1 * other);
+  EXPECT_LT(near, 0.01 * apart);
+  EXPECT_EQ(two.similarity(a, b), two.similarity(b, a));
+  EXPECT_EQ(two.similarity(a, a), 0.0);
+  // The best of the four comparisons, by hand.
+  auto dist = [](const dsc::Descriptor& x, int rx, const dsc::Descriptor& y, int ry) {
+    double s = 0;
+    for (int i = 0; i < 256; ++i) s += std::pow(static_cast<double>(x.values[256 * rx + i]) - y.values[256 * ry + i], 2);
+    return std::sqrt(s);
+  };
+  EXPECT_NEAR(near, std::min({dist(a, 0, b, 0), dist(a, 1, b, 0), dist(a, 0, b, 1)}), 1e-12);
+  // One descriptor of each kind cannot be compared.
+  EXPECT_THROW(two.similarity(a, one.describe(cloud)), dsc::Error);
+}
+
 TEST(Method, DescribeIsThreadSafe) {
   const auto m = DscMethod::random_init(3);
   const PointCloud c1 = synthetic_scene(1), c2 = synthetic_scene(2);

@@ -336,6 +336,23 @@ TEST(Augment, DeterministicFromTheSeed) {
   EXPECT_EQ(h.centroids, e.centroids);
 }
 
+TEST(Augment, YawMaxBoundsTheDrawAndKeepsTheStream) {
+  // The half-width scales the same uniform draw: the yaw at 15 degrees is the full-circle yaw
+  // times 15/180 for the same seed, always inside [-15, 15) degrees, and the occlusion drawn
+  // after it is unchanged.
+  AugmentConfig full, narrow;
+  full.occlusion_probability = narrow.occlusion_probability = 1.0;
+  narrow.yaw_max_deg = 15.0;
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    SegmentFeatures a = tiny_features(2.f), b = tiny_features(2.f);
+    const AugmentParams pf = augment(a, full, seed), pn = augment(b, narrow, seed);
+    EXPECT_NEAR(pn.yaw, pf.yaw * 15.0 / 180.0, 1e-12);
+    EXPECT_GE(pn.yaw, -kPi / 12);
+    EXPECT_LT(pn.yaw, kPi / 12);
+    EXPECT_EQ(pn.occlusion_start, pf.occlusion_start);
+  }
+}
+
 TEST(Ablation, YawInvariantFeaturesIgnoreRotation) {
   SegmentFeatures a = tiny_features(1.f), b = tiny_features(1.f);
   rotate_yaw(b, 1.234);

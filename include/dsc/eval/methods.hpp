@@ -31,7 +31,11 @@ std::filesystem::path default_model_path();
 // (when the baselines are built).
 std::vector<std::string> available_methods();
 
-// Throws dsc::Error (BadInput) for an unknown or unavailable name, or a DSC model that is missing.
+// "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)
+// -> N, any other name -> 0.
+int dsc_yaw_hypotheses(const std::string& name);
+
+// make_method also makes "dsc-yawN". Throws dsc::Error (BadInput) for an unknown or unavailable name, or a DSC model that is missing.
 MethodPtr make_method(const std::string& name, const MethodOptions& options = {});
 
 // make_method + fingerprint: the fingerprint hashes the method name, what it was made from
