@@ -126,6 +126,13 @@ void BM_DescribeK(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
 }
 
+// The whole descriptor with N yaw hypotheses (dsc-yawN: one segmentation and graph, N forwards).
+void BM_DescribeYawHypotheses(benchmark::State& state) {
+  if (skip(state)) return;
+  const auto m = fixture().method->with_yaw_hypotheses(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
+}
+
 }  // namespace
 
 // Args: intra-op threads, tune_malloc_for_tensors() called. Registered first: the untuned case
@@ -139,5 +146,6 @@ BENCHMARK(BM_Knn)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
 BENCHMARK(BM_ForwardFast)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
 BENCHMARK(BM_Describe)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
 BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
+BENCHMARK(BM_DescribeYawHypotheses)->Unit(benchmark::kMillisecond)->Arg(1)->Arg(2)->Arg(8)->Arg(12);
 
 BENCHMARK_MAIN();

@@ -204,7 +204,7 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: CSV of query_frame,mat
               sub.add_option("--sequence", a->sequence, "KITTI-layout folder (DIR or DIR/velodyne)");
               sub.add_option("--sim", a->sim, "stream the simulator along this real KITTI trajectory, e.g. 00");
               dsc::cli::add_sim_options(sub, a->simulator);
-              sub.add_option("--method", a->method, "dsc, sc, isc, m2dp, iris")->capture_default_str();
+              sub.add_option("--method", a->method, "dsc, dsc-yawN (N yaw hypotheses), sc, isc, m2dp, iris")->capture_default_str();
               dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--threshold", a->threshold,
                              "report a match when its distance (L2 of keys for dsc; -similarity for re-ranking "

@@ -71,19 +71,21 @@ Descriptor DscMethod::describe_features(const SegmentFeatures& features) const {
   d.rows = static_cast<std::uint32_t>(yaw_hypotheses_);
   d.cols = static_cast<std::uint32_t>(dim);
   d.values.reserve(dim * static_cast<std::size_t>(yaw_hypotheses_));
-  SegmentFeatures turned = features;
+  // A turn about z changes neither kNN graph (distances in the x-y plane and the eigenvalues are
+  // unchanged), so the graph is built once and only the Euclidean node features are turned.
+  model::GraphInput g = model::build_graph(features, config());
+  const std::vector<float> upright = g.euclidean;
   for (int r = 0; r < yaw_hypotheses_; ++r) {
     if (r > 0) {
-      // Centroids turned counter-clockwise about z by 2 pi r / n (eigenvalues do not change).
+      // Counter-clockwise by 2 pi r / n.
       const double a = 2.0 * 3.14159265358979323846 * r / yaw_hypotheses_;
       const double c = std::cos(a), s = std::sin(a);
-      for (std::size_t i = 0; i < features.mask.size(); ++i) {
-        const double x = features.centroids[3 * i], y = features.centroids[3 * i + 1];
-        turned.centroids[3 * i] = static_cast<float>(c * x - s * y);
-        turned.centroids[3 * i + 1] = static_cast<float>(s * x + c * y);
+      for (std::size_t i = 0; i + 2 < upright.size(); i += 3) {
+        g.euclidean[i] = static_cast<float>(c * upright[i] - s * upright[i + 1]);
+        g.euclidean[i + 1] = static_cast<float>(s * upright[i] + c * upright[i + 1]);
       }
     }
-    const std::vector<float> row = impl_->fast->forward(model::build_graph(turned, config()));
+    const std::vector<float> row = impl_->fast->forward(g);
     d.values.insert(d.values.end(), row.begin(), row.end());
   }
   d.key.assign(d.values.begin(), d.values.begin() + static_cast<std::ptrdiff_t>(dim));

@@ -44,6 +44,39 @@ class ConstMethod : public dsc::Method {
   double similarity(const dsc::Descriptor&, const dsc::Descriptor&) const override { return 0.0; }
 };
 
+// A method that sees the heading, as DSC does: frames on the way back (z > 0.5) are described
+// mirrored, row 0 = (-x, z), and row 1 is the description at the other heading, (x, z) (on the
+// way out row 0 = (x, z), row 1 = (-x, z)). With `multi` every row is a query key (DSC with two
+// yaw hypotheses); without, only row 0 is.
+class HeadingMethod : public dsc::Method {
+ public:
+  explicit HeadingMethod(bool multi) : multi_(multi) {}
+  std::string name() const override { return multi_ ? "heading-2" : "heading-1"; }
+  dsc::Descriptor describe(const dsc::PointCloud& c) const override {
+    const float x = c.points.at(0).x, z = c.points.at(0).y, s = z > 0.5f ? -1.f : 1.f;
+    dsc::Descriptor d;
+    d.rows = 2;
+    d.cols = 2;
+    d.values = {s * x, z, -s * x, z};
+    d.key = {s * x, z};
+    return d;
+  }
+  double similarity(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    auto dist = [&](int ra, int rb) {
+      return std::hypot(a.values[2 * ra] - b.values[2 * rb], a.values[2 * ra + 1] - b.values[2 * rb + 1]);
+    };
+    return multi_ ? -std::min({dist(0, 0), dist(1, 0), dist(0, 1)}) : -dist(0, 0);
+  }
+  dsc::RetrievalTraits retrieval() const override { return {false, 5}; }
+  std::vector<std::vector<float>> query_keys(const dsc::Descriptor& d) const override {
+    if (!multi_) return {d.key};
+    return {d.key, {d.values[2], d.values[3]}};
+  }
+
+ private:
+  bool multi_;
+};
+
 std::vector<dsc::Descriptor> describe_all(const dsc::FrameSource& s, const dsc::Method& m) {
   std::vector<dsc::Descriptor> d;
   for (std::size_t i = 0; i < s.size(); ++i) d.push_back(m.describe(s.frame(i)));
@@ -90,6 +123,38 @@ TEST(Recall, ExactOnAnOutAndBackDrive) {
   RecallConfig cfg;
   cfg.exclude_seconds = 140;
   EXPECT_LT(evaluate_recall(c, describe_all(*src, c), src->trajectory(), cfg).queries, 77u);
+}
+
+TEST(Recall, EveryQueryKeySearches) {
+  // The way back is described mirrored: with its key alone a query finds the frame at x = 0
+  // (the nearest mirrored key), a hit only for x <= 4; with both keys every query is a hit.
+  const auto src = out_and_back();
+  HeadingMethod one(false), two(true);
+  const auto r1 = evaluate_recall(one, describe_all(*src, one), src->trajectory());
+  const auto r2 = evaluate_recall(two, describe_all(*src, two), src->trajectory());
+  EXPECT_EQ(r1.queries, 77u);
+  EXPECT_EQ(r1.hits_at_1, 5u);
+  EXPECT_EQ(r2.queries, 77u);
+  EXPECT_EQ(r2.hits_at_1, 77u);
+  // Retrieval timing, both indexes: the nearest is the other leg's frame at the query's x, found
+  // by the second key (frames 2 m apart along a leg, the legs 1 m apart).
+  std::vector<std::pair<double, double>> xz;
+  for (int i = 0; i < 100; ++i) xz.push_back({2.0 * i, 0});
+  for (int i = 0; i < 100; ++i) xz.push_back({2.0 * (99 - i), 1});
+  const FakeSource wide(xz, std::vector<double>(200, 0.0));
+  const auto d = describe_all(wide, two);
+  std::vector<const dsc::Descriptor*> db;
+  for (const auto& x : d) db.push_back(&x);
+  TimingConfig cfg;
+  cfg.seed = 3;
+  const auto kd = time_retrieval(two, db, cfg);
+  cfg.kdtree_max_dim = 0;
+  const auto flat = time_retrieval(two, db, cfg);
+  EXPECT_EQ(kd.answers, flat.answers);
+  for (std::size_t k = 0; k < kd.query_ids.size(); ++k) {
+    const std::size_t q = kd.query_ids[k];
+    EXPECT_EQ(kd.answers[k], 199 - q) << "query " << q;
+  }
 }
 
 TEST(Timing, KdTreeAndExactDatabaseGiveTheSameAnswers) {
