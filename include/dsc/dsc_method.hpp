@@ -137,11 +137,12 @@ class DscMethod : public Method {
   // -L2 distance between the two unit vectors (in [-2, 0]). With yaw hypotheses: the best over
   // r of -|a_r - b_0| and -|a_0 - b_r| (symmetric in a and b).
   double similarity(const Descriptor& a, const Descriptor& b) const override;
-  // Key search is exact and final with one hypothesis. With several, the key (row 0) finds
-  // candidates at about the query's heading, which similarity() re-ranks.
   // Row r of the descriptor for each hypothesis r (row 0 is the key): a stored frame is found at
   // whichever heading it was seen.
   std::vector<std::vector<float>> query_keys(const Descriptor& d) const override;
+  // Key search is exact and final with one hypothesis. With several, the candidates found by the
+  // query keys are re-ranked by similarity() (which also compares the stored frame's turned rows
+  // with the query's row 0).
   RetrievalTraits retrieval() const override {
     RetrievalTraits t;
     t.key_is_final = yaw_hypotheses_ == 1;

@@ -35,7 +35,8 @@ std::vector<std::string> available_methods();
 // -> N, any other name -> 0.
 int dsc_yaw_hypotheses(const std::string& name);
 
-// make_method also makes "dsc-yawN". Throws dsc::Error (BadInput) for an unknown or unavailable name, or a DSC model that is missing.
+// make_method also makes "dsc-yawN". Throws dsc::Error (BadInput) for an unknown or unavailable
+// name, or a DSC model that is missing.
 MethodPtr make_method(const std::string& name, const MethodOptions& options = {});
 
 // make_method + fingerprint: the fingerprint hashes the method name, what it was made from
