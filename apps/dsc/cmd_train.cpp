@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 struct TrainArgs {
   std::string train = "01,03,04,09,10";
   std::string val = "09";
-  std::string sim_root, sensor = "hdl64e", cache = "cache/features", out;
+  std::string sim_root, val_sim_root, sensor = "hdl64e", cache = "cache/features", out;
   std::string sim_seeds = "1";
   std::uint64_t val_seed = 2;
   int val_stride = 2;
@@ -57,10 +57,11 @@ std::string hex16(std::uint64_t v) {
 // "09" -> the simulator along KITTI 09's trajectory; anything with a '/' -> a KITTI-layout folder.
 // (A trajectory folder without calib.txt, the shared data's 03, is simulated with KITTI 00's Tr:
 // eval::open_simulated.)
-dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed) {
+dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed,
+                                    const std::string& root) {
   if (spec.find('/') != std::string::npos) return dsc::eval::open_kitti(spec);
   dsc::cli::SimArgs sim;
-  sim.root = a.sim_root;
+  sim.root = root;
   sim.seed = seed;
   sim.sensor = a.sensor;
   const dsc::eval::SimSourceOptions so = dsc::cli::sim_source_options(sim);
@@ -107,6 +108,9 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--val-stride", a->val_stride, "validation frames: every N-th frame")
       ->capture_default_str();
   sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+  sub.add_option("--val-sim-root", a->val_sim_root,
+                 "--sim-root of the validation sequence (default: --sim-root); e.g. --val demo --val-sim-root data "
+                 "validates on the procedural demo drive, a trajectory no training drive shares");
   sub.add_option("--sim-seed", a->sim_seeds,
                  "simulator seed(s) of the training worlds (eval uses 0); a list (1,3) trains on each drive in "
                  "each of these worlds")
@@ -202,7 +206,7 @@ std::function<int()> setup_train(CLI::App& sub) {
       for (std::size_t w = 0; w < (spec.find('/') == std::string::npos ? seeds.size() : 1); ++w)
         drives.emplace_back(spec, seeds[w]);
     for (const auto& [spec, seed] : drives) {
-      const auto src = open_source(spec, *a, seed);
+      const auto src = open_source(spec, *a, seed, a->sim_root);
       std::vector<dsc::train::SequenceFeatures> passes;
       for (int k = 0; k <= a->revisit_passes; ++k) {
         const auto pass = k == 0 ? src : open_revisit_pass(src, k, *a);
@@ -224,7 +228,7 @@ std::function<int()> setup_train(CLI::App& sub) {
     }
     std::unique_ptr<dsc::train::ValidationSet> val;
     if (!a->no_val && !a->val.empty()) {
-      const auto src = open_source(a->val, *a, a->val_seed);
+      const auto src = open_source(a->val, *a, a->val_seed, a->val_sim_root.empty() ? a->sim_root : a->val_sim_root);
       dsc::eval::GroundTruthConfig gt;
       std::vector<std::uint32_t> frames;
       std::vector<dsc::eval::Pair> pairs;
