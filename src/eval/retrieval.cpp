@@ -188,12 +188,12 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
       }
     found.push_back({d2, i});
   };
-  std::vector<std::vector<std::vector<float>>> qkeys(database.size());
-  for (std::size_t q : r.query_ids) {
-    qkeys[q] = method.query_keys(*database[q]);
-    for (const auto& qk : qkeys[q])
+  auto query_keys = [&](std::size_t q) {
+    auto qkeys = method.query_keys(*database[q]);
+    for (const auto& qk : qkeys)
       if (qk.size() != dim) throw Error("time_retrieval: a query key of another dimension", Error::Kind::Internal);
-  }
+    return qkeys;
+  };
   double query_s = 0;
   if (static_cast<int>(dim) <= config.kdtree_max_dim) {
     using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, KeyMatrix>, KeyMatrix, -1,
@@ -207,7 +207,7 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
     for (std::size_t q : r.query_ids) {
       const auto t1 = std::chrono::steady_clock::now();
       std::vector<std::pair<double, std::size_t>> found;
-      for (const auto& qk : qkeys[q]) {
+      for (const auto& qk : query_keys(q)) {
         const std::size_t got = tree.knnSearch(qk.data(), k, idx.data(), dist.data());
         for (std::size_t i = 0; i < got; ++i) add_found(found, dist[i], idx[i]);
       }
@@ -225,7 +225,7 @@ TimingResult time_retrieval(const Method& method, const std::vector<const Descri
     for (std::size_t q : r.query_ids) {
       const auto t1 = std::chrono::steady_clock::now();
       std::vector<std::pair<double, std::size_t>> found;
-      for (const auto& qk : qkeys[q])
+      for (const auto& qk : query_keys(q))
         for (const auto& m : index.query(qk, k)) add_found(found, m.distance * m.distance, m.index);
       r.answers.push_back(answer(q, std::move(found)));
       query_s += seconds_since(t1);

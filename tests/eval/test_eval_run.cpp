@@ -5,6 +5,7 @@
 #include <cairo.h>
 
 #include <filesystem>
+#include <utility>
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
@@ -83,6 +84,19 @@ std::vector<dsc::Descriptor> describe_all(const dsc::FrameSource& s, const dsc::
   return d;
 }
 
+// time_retrieval over every frame of `src` with the KD-tree and with the exact database.
+std::pair<TimingResult, TimingResult> time_with_both_indexes(const dsc::Method& m, const dsc::FrameSource& src,
+                                                             std::uint64_t seed) {
+  const auto d = describe_all(src, m);
+  std::vector<const dsc::Descriptor*> db;
+  for (const auto& x : d) db.push_back(&x);
+  TimingConfig cfg;
+  cfg.seed = seed;
+  auto kd = time_retrieval(m, db, cfg);
+  cfg.kdtree_max_dim = 0;
+  return {std::move(kd), time_retrieval(m, db, cfg)};
+}
+
 bool is_png(const std::filesystem::path& p, int w, int h) {
   const std::string b = dsc::read_file(p);
   if (b.size() < 24 || b.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 || b.compare(12, 4, "IHDR") != 0) return false;
@@ -142,14 +156,7 @@ TEST(Recall, EveryQueryKeySearches) {
   for (int i = 0; i < 100; ++i) xz.push_back({2.0 * i, 0});
   for (int i = 0; i < 100; ++i) xz.push_back({2.0 * (99 - i), 1});
   const FakeSource wide(xz, std::vector<double>(200, 0.0));
-  const auto d = describe_all(wide, two);
-  std::vector<const dsc::Descriptor*> db;
-  for (const auto& x : d) db.push_back(&x);
-  TimingConfig cfg;
-  cfg.seed = 3;
-  const auto kd = time_retrieval(two, db, cfg);
-  cfg.kdtree_max_dim = 0;
-  const auto flat = time_retrieval(two, db, cfg);
+  const auto [kd, flat] = time_with_both_indexes(two, wide, 3);
   EXPECT_EQ(kd.answers, flat.answers);
   for (std::size_t k = 0; k < kd.query_ids.size(); ++k) {
     const std::size_t q = kd.query_ids[k];
@@ -167,14 +174,7 @@ TEST(Timing, KdTreeAndExactDatabaseGiveTheSameAnswers) {
   FakeSource src(xz, t);
   for (bool final_key : {true, false}) {
     FakeMethod m(final_key);
-    const auto d = describe_all(src, m);
-    std::vector<const dsc::Descriptor*> db;
-    for (const auto& x : d) db.push_back(&x);
-    TimingConfig cfg;
-    cfg.seed = 5;
-    const auto kd = time_retrieval(m, db, cfg);
-    cfg.kdtree_max_dim = 0;
-    const auto flat = time_retrieval(m, db, cfg);
+    const auto [kd, flat] = time_with_both_indexes(m, src, 5);
     EXPECT_EQ(kd.index, "nanoflann KD-tree");
     EXPECT_EQ(flat.index, "dsc::Database (exact)");
     ASSERT_EQ(kd.query_ids.size(), 10u);
