@@ -215,8 +215,9 @@ std::function<int()> setup_train(CLI::App& sub) {
         bar.finish();
       }
       // One world keeps the names of earlier runs (their checkpoints resume); several worlds name
-      // each drive's world.
-      const std::string world = seeds.size() > 1 ? "-s" + std::to_string(seed) : std::string();
+      // each simulated drive's world (a KITTI-layout folder is read once and has none).
+      const bool simulated = spec.find('/') == std::string::npos;
+      const std::string world = simulated && seeds.size() > 1 ? "-s" + std::to_string(seed) : std::string();
       if (passes.size() == 1) {
         training.push_back(std::move(passes[0]));
         training.back().name += world;
