@@ -53,8 +53,9 @@ void add_sim_options(CLI::App& sub, SimArgs& a) {
   sub.add_option("--sim-seed", a.seed, "world + sensor seed of the simulator")->capture_default_str();
   sub.add_option("--sim-sensor", a.sensor, "sensor preset: hdl64e, vlp16, os1-64")->capture_default_str();
   sub.add_option("--world-profile", a.world_profile,
-                 "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world")
-      ->check(CLI::IsMember({"kitti", "none"}))
+                 "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world; "
+                 "random: knobs drawn from the seed and sequence (training's domain randomisation)")
+      ->check(CLI::IsMember({"kitti", "none", "random"}))
       ->capture_default_str();
 }
 

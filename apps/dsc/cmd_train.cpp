@@ -10,6 +10,7 @@
 #include "cli.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/sources.hpp"
+#include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/revisit_pass.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #include "dsc/train.hpp"
@@ -23,6 +24,7 @@ struct TrainArgs {
   std::string val = "09";
   std::string sim_root, val_sim_root, sensor = "hdl64e", cache = "cache/features", out;
   std::string sim_seeds = "1";
+  std::string randomized_seeds;  // more worlds, each with sim::randomized_world_profile
   std::uint64_t val_seed = 2;
   int val_stride = 2;
   std::string val_pairs = "protocol";
@@ -58,16 +60,21 @@ std::string hex16(std::uint64_t v) {
 // (A trajectory folder without calib.txt, the shared data's 03, is simulated with KITTI 00's Tr:
 // eval::open_simulated.)
 dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a, std::uint64_t seed,
-                                    const std::string& root) {
+                                    const std::string& root, bool randomized = false) {
   if (spec.find('/') != std::string::npos) return dsc::eval::open_kitti(spec);
   dsc::cli::SimArgs sim;
   sim.root = root;
   sim.seed = seed;
   sim.sensor = a.sensor;
+  if (randomized) sim.world_profile = "random";
   const dsc::eval::SimSourceOptions so = dsc::cli::sim_source_options(sim);
   if (fs::exists(so.root / spec / "poses.txt") && !fs::exists(so.root / spec / "calib.txt"))
     std::fprintf(stderr, "%s has no calib.txt: simulated with KITTI 00's velodyne->camera Tr\n",
                  (so.root / spec).string().c_str());
+  if (randomized)
+    std::fprintf(stderr, "sim-%s in world %llu, randomized profile: %s\n", spec.c_str(),
+                 static_cast<unsigned long long>(seed),
+                 dsc::sim::world_profile_summary(dsc::sim::randomized_world_profile(seed, spec)).c_str());
   return dsc::eval::open_simulated(spec, so);
 }
 
@@ -115,6 +122,9 @@ std::function<int()> setup_train(CLI::App& sub) {
                  "simulator seed(s) of the training worlds (eval uses 0); a list (1,3) trains on each drive in "
                  "each of these worlds")
       ->capture_default_str();
+  sub.add_option("--randomized-seed", a->randomized_seeds,
+                 "more training worlds (a list: 5,6): each simulated drive also in each of these worlds with a "
+                 "randomized world profile (docs/training.md, domain randomisation)");
   sub.add_option("--sensor", a->sensor, "simulated sensor preset")->capture_default_str();
   sub.add_option("--cache", a->cache, "segment feature cache folder")->capture_default_str();
   sub.add_option("--out", a->out,
@@ -154,7 +164,7 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--alpha", c.loss.alpha, "margin of the query-negative term")->capture_default_str();
   sub.add_option("--beta", c.loss.beta, "margin of the other-negative term")->capture_default_str();
-  sub.add_option("--positive", a->positive, "closest | mean | first")->capture_default_str();
+  sub.add_option("--positive", a->positive, "closest | mean | first | farthest")->capture_default_str();
   sub.add_option("--yaw-prob", c.augment.yaw_probability, "probability of a random yaw")->capture_default_str();
   sub.add_option("--yaw-max", c.augment.yaw_max_deg, "random yaw drawn in [-this, this) degrees (180: any heading)")
       ->capture_default_str();
@@ -190,23 +200,39 @@ std::function<int()> setup_train(CLI::App& sub) {
     const auto t0 = std::chrono::steady_clock::now();
     if (a->revisit_passes < 0) throw dsc::Error("--revisit-passes must be >= 0");
     a->revisit.validate();
-    std::vector<std::uint64_t> seeds;
-    for (const auto& t : split(a->sim_seeds)) {
-      try {
-        std::size_t used = 0;
-        seeds.push_back(std::stoull(t, &used));
-        if (used != t.size()) throw std::invalid_argument(t);
-      } catch (const std::exception&) {
-        throw dsc::Error("--sim-seed: '" + t + "' is not a seed (a list like 1,3)");
+    auto parse_seeds = [](const std::string& list, const char* option) {
+      std::vector<std::uint64_t> out;
+      for (const auto& t : split(list)) {
+        try {
+          std::size_t used = 0;
+          out.push_back(std::stoull(t, &used));
+          if (used != t.size()) throw std::invalid_argument(t);
+        } catch (const std::exception&) {
+          throw dsc::Error(std::string(option) + ": '" + t + "' is not a seed (a list like 1,3)");
+        }
       }
-    }
+      return out;
+    };
+    const std::vector<std::uint64_t> seeds = parse_seeds(a->sim_seeds, "--sim-seed");
+    const std::vector<std::uint64_t> randomized = parse_seeds(a->randomized_seeds, "--randomized-seed");
     if (seeds.empty()) throw dsc::Error("--sim-seed: no seed given");
-    std::vector<std::pair<std::string, std::uint64_t>> drives;  // every drive in every world
-    for (const auto& spec : split(a->train))
-      for (std::size_t w = 0; w < (spec.find('/') == std::string::npos ? seeds.size() : 1); ++w)
-        drives.emplace_back(spec, seeds[w]);
-    for (const auto& [spec, seed] : drives) {
-      const auto src = open_source(spec, *a, seed, a->sim_root);
+    struct Drive {
+      std::string spec;
+      std::uint64_t seed;
+      bool randomized;
+    };
+    std::vector<Drive> drives;  // every drive in every world
+    for (const auto& spec : split(a->train)) {
+      if (spec.find('/') != std::string::npos) {  // a KITTI-layout folder: read once, no world
+        drives.push_back({spec, seeds[0], false});
+        continue;
+      }
+      for (const auto seed : seeds) drives.push_back({spec, seed, false});
+      for (const auto seed : randomized) drives.push_back({spec, seed, true});
+    }
+    const bool several_worlds = seeds.size() + randomized.size() > 1;
+    for (const auto& [spec, seed, random_world] : drives) {
+      const auto src = open_source(spec, *a, seed, a->sim_root, random_world);
       std::vector<dsc::train::SequenceFeatures> passes;
       for (int k = 0; k <= a->revisit_passes; ++k) {
         const auto pass = k == 0 ? src : open_revisit_pass(src, k, *a);
@@ -217,7 +243,9 @@ std::function<int()> setup_train(CLI::App& sub) {
       // One world keeps the names of earlier runs (their checkpoints resume); several worlds name
       // each simulated drive's world (a KITTI-layout folder is read once and has none).
       const bool simulated = spec.find('/') == std::string::npos;
-      const std::string world = simulated && seeds.size() > 1 ? "-s" + std::to_string(seed) : std::string();
+      const std::string world = simulated && several_worlds
+                                    ? "-s" + std::to_string(seed) + (random_world ? "r" : "")
+                                    : std::string();
       if (passes.size() == 1) {
         training.push_back(std::move(passes[0]));
         training.back().name += world;

@@ -190,9 +190,10 @@ enum class PositiveChoice {
   Closest,  // min_i |q - p_i| (PointNetVLAD's best positive; default)
   Mean,     // mean_i |q - p_i|
   First,    // |q - p_1| (the paper's single positive)
+  Farthest, // max_i |q - p_i| (the hardest positive: F1max scores every positive pair)
 };
 const char* to_string(PositiveChoice c);
-PositiveChoice positive_choice_from_string(const std::string& s);  // "closest" | "mean" | "first"
+PositiveChoice positive_choice_from_string(const std::string& s);  // "closest" | "mean" | "first" | "farthest"
 
 struct LossConfig {
   double alpha = 0.5;  // margin of the query-negative term (PointNetVLAD)

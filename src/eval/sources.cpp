@@ -62,9 +62,15 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   const auto dir = options.root / sequence;
   if (!std::filesystem::exists(dir / "poses.txt"))
     throw file_error((dir / "poses.txt").string(), "no trajectory to simulate along (see --sim-root)");
-  if (options.world_profile != "kitti" && options.world_profile != "none")
-    throw Error("world profile must be kitti or none, not '" + options.world_profile + "'");
-  const bool profiled = options.world_profile == "kitti";
+  if (options.world_profile != "kitti" && options.world_profile != "none" && options.world_profile != "random")
+    throw Error("world profile must be kitti, none or random, not '" + options.world_profile + "'");
+  sim::WorldProfile profile;  // none: no changes
+  if (options.world_profile == "random") {
+    profile = sim::randomized_world_profile(options.seed, sequence);
+  } else if (options.world_profile == "kitti") {
+    for (const auto& p : sim::kitti_world_profiles())
+      if (p.sequence == sequence) profile = p;
+  }
   Trajectory traj = io::read_trajectory(dir);
   // A folder without calib.txt (the shared data's 03) would give Tr = identity: camera poses
   // taken as LiDAR poses, the path running vertically through the world, the heading lost. Such
@@ -73,15 +79,16 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   const bool default_tr = !std::filesystem::exists(dir / "calib.txt");
   if (default_tr) traj.Tr = sim::kitti_tr();
   auto sim = std::make_shared<sim::SimulatedSequence>(
-      std::move(traj), profiled ? sim::kitti_world_profile(sequence) : sim::WorldConfig{},
+      std::move(traj), sim::apply_world_profile(profile),
       sim::SensorConfig::preset(options.sensor), options.seed, "sim-" + sequence);
   OpenedSource o;
   o.label = sequence;
   // The first rendered frame identifies the simulator version and configuration; a profile
   // (which may change nothing frame 0 sees) is named too. Sequences without one keep their id.
-  const std::string profile = profiled ? sim::kitti_world_profile_summary(sequence) : std::string();
+  const std::string summary = sim::world_profile_summary(profile);
   o.id = "sim-" + sequence + "-s" + std::to_string(options.seed) + "-" + options.sensor + "-" +
-         (default_tr ? "kittiTr-" : "") + hash_cloud(sim->frame(0)).substr(0, 12) + (profile.empty() ? "" : "-w" + fingerprint(profile).substr(0, 8));
+         (default_tr ? "kittiTr-" : "") + hash_cloud(sim->frame(0)).substr(0, 12) +
+         (summary.empty() ? "" : "-w" + fingerprint(summary).substr(0, 8));
   o.source = std::move(sim);
   return o;
 #else

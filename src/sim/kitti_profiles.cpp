@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "dsc/error.hpp"
+#include "hash.hpp"
 
 namespace dsc::sim {
 
@@ -105,24 +107,60 @@ const std::vector<WorldProfile>& kitti_world_profiles() {
   return profiles;
 }
 
-WorldConfig kitti_world_profile(const std::string& sequence) {
+WorldConfig apply_world_profile(const WorldProfile& profile) {
   WorldConfig c;
-  for (const auto& p : kitti_world_profiles())
-    if (p.sequence == sequence)
-      for (const auto& [name, value] : p.changes) set_world_knob(&c, name, value);
+  for (const auto& [name, value] : profile.changes) set_world_knob(&c, name, value);
   return c;
 }
 
-std::string kitti_world_profile_summary(const std::string& sequence) {
+std::string world_profile_summary(const WorldProfile& profile) {
   std::string s;
   char buf[64];
-  for (const auto& p : kitti_world_profiles())
-    if (p.sequence == sequence)
-      for (const auto& [name, value] : p.changes) {
-        std::snprintf(buf, sizeof buf, "%g", value);
-        s += (s.empty() ? "" : ",") + name + "=" + buf;
-      }
+  for (const auto& [name, value] : profile.changes) {
+    std::snprintf(buf, sizeof buf, "%g", value);
+    s += (s.empty() ? "" : ",") + name + "=" + buf;
+  }
   return s;
+}
+
+WorldConfig kitti_world_profile(const std::string& sequence) {
+  for (const auto& p : kitti_world_profiles())
+    if (p.sequence == sequence) return apply_world_profile(p);
+  return WorldConfig{};
+}
+
+std::string kitti_world_profile_summary(const std::string& sequence) {
+  for (const auto& p : kitti_world_profiles())
+    if (p.sequence == sequence) return world_profile_summary(p);
+  return std::string();
+}
+
+WorldProfile randomized_world_profile(std::uint64_t seed, const std::string& sequence) {
+  std::uint64_t name_hash = 0xcbf29ce484222325ull;  // FNV-1a of the sequence name
+  for (unsigned char ch : sequence) name_hash = (name_hash ^ ch) * 0x100000001b3ull;
+  constexpr std::uint64_t kSalt = 0x52414E44574C44ull;  // "RANDWLD"
+  std::uint64_t draw = 0;
+  // Each knob its own draw (index), so adding a knob at the end changes none of the others.
+  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * detail::u01(seed, kSalt, name_hash, draw++); };
+  // Rounded to 3 significant digits: the summary ("%g") then names exactly the world built.
+  auto round3 = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g", v);
+    return std::strtod(buf, nullptr);
+  };
+  WorldProfile p;
+  p.sequence = sequence;
+  const double variety_draw = uniform(0.0, 3.0);
+  p.changes.emplace_back("variety", variety_draw < 1.0 ? 8.0 : variety_draw < 2.0 ? 16.0 : 32.0);
+  p.changes.emplace_back("setback_jitter", round3(uniform(0.0, 3.0)));
+  p.changes.emplace_back("tree_density", round3(uniform(0.7, 1.5)));
+  p.changes.emplace_back("w_urban", round3(uniform(0.15, 0.5)));
+  p.changes.emplace_back("w_residential", round3(uniform(0.2, 0.4)));
+  p.changes.emplace_back("w_open", round3(uniform(0.08, 0.15)));
+  p.changes.emplace_back("parked_occupancy", round3(uniform(0.4, 0.8)));
+  p.changes.emplace_back("moving_vehicle_spacing", round3(uniform(40.0, 100.0)));
+  p.why = "domain randomisation of a training world (seed " + std::to_string(seed) + ")";
+  return p;
 }
 
 }  // namespace dsc::sim

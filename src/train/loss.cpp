@@ -21,6 +21,7 @@ torch::Tensor lazy_quadruplet_loss(const torch::Tensor& q, const torch::Tensor& 
     case PositiveChoice::Closest: d_pos = std::get<0>(d_pos_all.min(1)); break;
     case PositiveChoice::Mean: d_pos = d_pos_all.mean(1); break;
     case PositiveChoice::First: d_pos = d_pos_all.select(1, 0); break;
+    case PositiveChoice::Farthest: d_pos = std::get<0>(d_pos_all.max(1)); break;
   }
   const torch::Tensor d_neg = euclidean(q.unsqueeze(1), neg);        // [B, N]
   const torch::Tensor d_other = euclidean(other.unsqueeze(1), neg);  // [B, N]

@@ -149,6 +149,7 @@ const char* to_string(PositiveChoice c) {
     case PositiveChoice::Closest: return "closest";
     case PositiveChoice::Mean: return "mean";
     case PositiveChoice::First: return "first";
+    case PositiveChoice::Farthest: return "farthest";
   }
   return "closest";
 }
@@ -156,7 +157,8 @@ PositiveChoice positive_choice_from_string(const std::string& s) {
   if (s == "closest") return PositiveChoice::Closest;
   if (s == "mean") return PositiveChoice::Mean;
   if (s == "first") return PositiveChoice::First;
-  throw Error("unknown positive choice '" + s + "' (closest | mean | first)");
+  if (s == "farthest") return PositiveChoice::Farthest;
+  throw Error("unknown positive choice '" + s + "' (closest | mean | first | farthest)");
 }
 
 std::vector<std::vector<float>> describe_features(const DscMethod& method,

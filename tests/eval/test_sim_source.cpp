@@ -81,6 +81,23 @@ TEST(SimSource, FolderWithoutCalibUsesKittiTr) {
   EXPECT_TRUE(s00.source->trajectory().Tr.isApprox(dsc::io::read_trajectory(root / "00").Tr, 0.0));
 }
 
+TEST(SimSource, RandomProfileIsTheSeedsOwnWorld) {
+  DSC_REQUIRE_SHARED_DATA();
+  SimSourceOptions o = options("random");
+  o.seed = 5;
+  const auto r5 = open_simulated("04", o);
+  const auto drawn = dsc::sim::apply_world_profile(dsc::sim::randomized_world_profile(5, "04"));
+  for (const auto& k : dsc::sim::world_knob_names())
+    EXPECT_EQ(dsc::sim::world_knob(world_of(r5), k), dsc::sim::world_knob(drawn, k)) << k;
+  EXPECT_NE(r5.id.find("-w"), std::string::npos) << r5.id << ": the drawn profile is named in the id";
+  o.world_profile = "none";
+  EXPECT_NE(open_simulated("04", o).id, r5.id);
+  o.world_profile = "random";
+  o.seed = 6;
+  EXPECT_NE(open_simulated("04", o).id.substr(r5.id.size() - 8), r5.id.substr(r5.id.size() - 8))
+      << "another seed draws another profile";
+}
+
 TEST(SimSource, UnknownProfileIsAnError) {
   DSC_REQUIRE_SHARED_DATA();
   EXPECT_THROW(open_simulated("00", options("kitty")), dsc::Error);

@@ -85,6 +85,50 @@ TEST(WorldProfiles, CalibratedValues) {
             "setback_jitter=3,variety=32,tree_density=1.5,w_urban=0.15,w_residential=0.4,w_open=0.08");
 }
 
+// Domain randomisation: a pure function of (seed, sequence), every knob inside its documented
+// range, the summary names exactly the world applied, structure untouched.
+TEST(WorldProfiles, RandomizedProfilesStayInTheirRangesAndFollowTheSeed) {
+  const std::map<std::string, std::pair<double, double>> range = {
+      {"setback_jitter", {0.0, 3.0}},       {"tree_density", {0.7, 1.5}},   {"w_urban", {0.15, 0.5}},
+      {"w_residential", {0.2, 0.4}},        {"w_open", {0.08, 0.15}},       {"parked_occupancy", {0.4, 0.8}},
+      {"moving_vehicle_spacing", {40, 100}}};
+  std::map<double, int> varieties;
+  std::map<std::string, double> lowest, highest;
+  for (std::uint64_t seed = 0; seed < 40; ++seed)
+    for (const char* nn : {"01", "03", "09"}) {
+      const WorldProfile p = randomized_world_profile(seed, nn);
+      EXPECT_EQ(p.sequence, nn);
+      ASSERT_EQ(p.changes.size(), 8u);
+      const WorldConfig c = apply_world_profile(p);
+      expect_structure_unchanged(c);
+      for (const auto& [name, value] : p.changes) {
+        EXPECT_EQ(world_knob(c, name), value) << name;
+        if (name == "variety") {
+          EXPECT_TRUE(value == 8 || value == 16 || value == 32) << value;
+          ++varieties[value];
+          continue;
+        }
+        const auto r = range.at(name);
+        EXPECT_GE(value, r.first) << name;
+        EXPECT_LE(value, r.second) << name;
+        lowest[name] = lowest.count(name) ? std::min(lowest[name], value) : value;
+        highest[name] = highest.count(name) ? std::max(highest[name], value) : value;
+      }
+      // The same (seed, sequence) gives the same world; the summary is its exact list.
+      const WorldProfile again = randomized_world_profile(seed, nn);
+      EXPECT_EQ(world_profile_summary(again), world_profile_summary(p));
+      EXPECT_EQ(world_profile_summary(p).rfind("variety=", 0), 0u);
+    }
+  // 120 draws cover the ranges (not one value stuck) and all three catalogue sizes.
+  EXPECT_EQ(varieties.size(), 3u);
+  for (const auto& [name, r] : range) EXPECT_GT(highest[name] - lowest[name], 0.6 * (r.second - r.first)) << name;
+  // Another seed or another drive is another world.
+  EXPECT_NE(world_profile_summary(randomized_world_profile(5, "01")),
+            world_profile_summary(randomized_world_profile(6, "01")));
+  EXPECT_NE(world_profile_summary(randomized_world_profile(5, "01")),
+            world_profile_summary(randomized_world_profile(5, "03")));
+}
+
 TEST(WorldProfiles, KnobsByName) {
   WorldConfig c;
   double v = 1.0;

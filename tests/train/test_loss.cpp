@@ -18,6 +18,8 @@ using namespace dsc::train;
 //     second = max(0.2 + 0.5 - 0.4, 0.2 + 0.5 - 2.4739) = max(0.3, 0) = 0.3      L = 0.7
 //   Mean positive d+ = 0.75:  first = 1.25 - 0.6 = 0.65, second = 0.95 - 0.4 = 0.55, L = 1.2
 //   First positive d+ = 1:    first = 1.5 - 0.6 = 0.9,   second = 1.2 - 0.4 = 0.8,   L = 1.7
+//   Farthest positive d+ = 1 (p1), the same 1.7; with the positives swapped First gives the
+//   closest (0.7) and Farthest still 1.7.
 // Tuple 2: q = (0, 0), p = (0.1, 0) twice, n1 = (5, 0), n2 = (0, 5), n* = (-5, 0):
 //   first = max(0.6 - 5, 0.6 - 5) -> 0; second: |n*-n1| = 10, |n*-n2| = sqrt(50) = 7.07 -> 0.
 struct Case {
@@ -43,6 +45,12 @@ TEST(LazyQuadrupletLoss, HandComputedValues) {
   EXPECT_NEAR(lazy_quadruplet_loss(c.q, c.pos, c.neg, c.other, cfg)[0].item<float>(), 1.2f, 1e-5);
   cfg.positive = PositiveChoice::First;
   EXPECT_NEAR(lazy_quadruplet_loss(c.q, c.pos, c.neg, c.other, cfg)[0].item<float>(), 1.7f, 1e-5);
+  cfg.positive = PositiveChoice::Farthest;
+  EXPECT_NEAR(lazy_quadruplet_loss(c.q, c.pos, c.neg, c.other, cfg)[0].item<float>(), 1.7f, 1e-5);
+  const torch::Tensor swapped = c.pos.flip({1});  // p1 <-> p2 in both tuples
+  EXPECT_NEAR(lazy_quadruplet_loss(c.q, swapped, c.neg, c.other, cfg)[0].item<float>(), 1.7f, 1e-5);
+  cfg.positive = PositiveChoice::First;
+  EXPECT_NEAR(lazy_quadruplet_loss(c.q, swapped, c.neg, c.other, cfg)[0].item<float>(), 0.7f, 1e-5);
 }
 
 TEST(LazyQuadrupletLoss, MarginsEnterLinearly) {

@@ -39,7 +39,8 @@ struct SimSourceOptions {
   std::uint64_t seed = 0;           // world + sensor noise seed
   std::string sensor = "hdl64e";    // sim::SensorConfig::preset name
   // "kitti": the world of sim::kitti_world_profile(NN) (difficulty calibrated per sequence; the
-  // defaults where NN has no profile); "none": sim::WorldConfig{} for every sequence.
+  // defaults where NN has no profile); "none": sim::WorldConfig{} for every sequence; "random":
+  // sim::randomized_world_profile(seed, NN) (domain randomisation for training worlds).
   std::string world_profile = "kitti";
 };
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options);
