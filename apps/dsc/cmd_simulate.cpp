@@ -35,7 +35,7 @@ std::function<int()> setup_simulate(CLI::App& sub) {
     std::string sequence, poses, times, calib, frames, out, sensor = "hdl64e";
     std::uint64_t seed = 1;
     int threads = 2;
-    bool demo = false;
+    bool demo = false, city = false;
     // Defaults are the library's (WorldConfig), never restated here.
     double variety = dsc::sim::WorldConfig{}.variety, occupancy = dsc::sim::WorldConfig{}.parked_occupancy,
            trees = dsc::sim::WorldConfig{}.tree_density;
@@ -55,15 +55,21 @@ std::function<int()> setup_simulate(CLI::App& sub) {
   sub.add_option("--out", o->out, "output folder (KITTI layout)")->required();
   sub.add_flag("--make-demo-trajectory", o->demo,
                "write the procedural demo drive (poses.txt, times.txt, calib.txt) to --out and stop");
+  sub.add_flag("--make-city-trajectory", o->city,
+               "write a procedural city drive from --seed (random walk over a street grid; data/val-city) to --out "
+               "and stop");
   return [o] {
     namespace fs = std::filesystem;
-    if (o->demo) {
-      const dsc::Trajectory t = dsc::sim::make_demo_trajectory();
+    if (o->demo && o->city) throw dsc::Error("simulate: --make-demo-trajectory or --make-city-trajectory, not both");
+    if (o->demo || o->city) {
+      const dsc::Trajectory t =
+          o->demo ? dsc::sim::make_demo_trajectory() : dsc::sim::make_city_trajectory({}, o->seed);
       fs::create_directories(o->out);
       dsc::io::write_poses(fs::path(o->out) / "poses.txt", t.camera_poses);
       dsc::io::write_times(fs::path(o->out) / "times.txt", t.times);
       dsc::io::write_calib_tr(fs::path(o->out) / "calib.txt", t.Tr);
-      std::printf("demo trajectory: %zu frames, %.1f s -> %s\n", t.size(), t.times.back(), o->out.c_str());
+      std::printf("%s trajectory: %zu frames, %.1f s -> %s\n", o->demo ? "demo" : "city", t.size(), t.times.back(),
+                  o->out.c_str());
       return 0;
     }
     dsc::Trajectory traj;

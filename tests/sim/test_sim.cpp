@@ -359,6 +359,55 @@ TEST(DemoTrajectory, HasARevisitAfterMoreThan30Seconds) {
   EXPECT_GT(revisits, 50u);
 }
 
+// The validation drive: a seeded random walk over a street grid. Same seed same drive, smooth
+// (no jump in position or heading), and it revisits streets the same way, the reverse way and
+// across junctions, more than 30 s apart; data/val-city is exactly the seed-1 drive.
+TEST(CityTrajectory, SeededSmoothAndRevisitsEveryWay) {
+  const dsc::Trajectory t = dsc::sim::make_city_trajectory({}, 1);
+  ASSERT_GE(t.size(), 2000u);
+  EXPECT_TRUE(t.camera_poses[0].isApprox(Eigen::Matrix4d::Identity(), 1e-12));
+  auto yaw = [&](std::size_t i) {  // heading in the camera's x-z ground plane
+    const Eigen::Matrix4d& P = t.camera_poses[i];
+    return std::atan2(P(0, 2), P(2, 2));
+  };
+  auto turn = [&](std::size_t i, std::size_t j) {
+    return std::abs(std::remainder(yaw(i) - yaw(j), 2 * M_PI)) * 180 / M_PI;
+  };
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    const double step = (t.ground_xz(i) - t.ground_xz(i - 1)).norm();
+    ASSERT_GT(step, 0.5) << i;   // 6.5 .. 9 m/s at 10 Hz
+    ASSERT_LT(step, 0.95) << i;
+    ASSERT_LT(turn(i, i - 1), 5.0) << i;  // 8 m/s on a 12 m radius: ~3.8 deg a frame
+    ASSERT_NEAR(t.times[i] - t.times[i - 1], 0.1, 1e-9);
+    ASSERT_NEAR(t.lidar_pose(i)(2, 3), 0.0, 1e-6) << "flat streets";
+  }
+  std::size_t same = 0, reverse = 0, across = 0;
+  for (std::size_t i = 0; i < t.size(); i += 2)
+    for (std::size_t j = i + 2; j < t.size(); j += 2)
+      if (t.times[j] - t.times[i] > 30.0 && (t.ground_xz(i) - t.ground_xz(j)).norm() < 3.0) {
+        const double d = turn(i, j);
+        (d < 45 ? same : d > 135 ? reverse : across) += 1;
+      }
+  EXPECT_GT(same, 500u);
+  EXPECT_GT(reverse, 300u);
+  EXPECT_GT(across, 10u);
+
+  const dsc::Trajectory again = dsc::sim::make_city_trajectory({}, 1), other = dsc::sim::make_city_trajectory({}, 2);
+  ASSERT_EQ(again.size(), t.size());
+  for (std::size_t i = 0; i < t.size(); i += 97) EXPECT_TRUE(again.camera_poses[i].isApprox(t.camera_poses[i], 0.0));
+  EXPECT_FALSE(other.size() == t.size() && other.camera_poses.back().isApprox(t.camera_poses.back(), 1e-6));
+
+  const auto shipped = dsc::test::source_dir() / "data" / "val-city";
+  const dsc::Trajectory file = dsc::io::read_trajectory(shipped);
+  ASSERT_EQ(file.size(), t.size()) << shipped << " is `dsc simulate --make-city-trajectory --seed 1`";
+  for (std::size_t i = 0; i < t.size(); ++i)
+    ASSERT_TRUE(file.camera_poses[i].isApprox(t.camera_poses[i], 1e-6)) << i;
+
+  dsc::sim::CityTrajectoryConfig bad;
+  bad.block_min = 20.0;  // shorter than two corner radii
+  EXPECT_THROW(dsc::sim::make_city_trajectory(bad, 1), dsc::Error);
+}
+
 TEST(Realism, Kitti00HistogramIntersection) {
   DSC_REQUIRE_SHARED_DATA();
   const auto dir = dsc::test::shared_data() / "kitti/sequences/00";
