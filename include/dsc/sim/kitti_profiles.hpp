@@ -37,7 +37,7 @@ std::string kitti_world_profile_summary(const std::string& sequence);
 // and every profile's value, so a network trained in such worlds has seen look-alike urban
 // corridors (w_urban up to 0.5), jittered building lines (setback_jitter up to 3 m), many or
 // few catalogue variants (variety 8 / 16 / 32), sparse or dense trees and more or less traffic.
-// Nothing is drawn from a test trajectory; the ranges are docs/training.md's table.
+// Nothing is drawn from a test trajectory (docs/simulator.md, randomized profiles).
 //   variety {8, 16, 32}; setback_jitter [0, 3] m; tree_density [0.7, 1.5];
 //   w_urban [0.15, 0.5]; w_residential [0.2, 0.4]; w_open [0.08, 0.15];
 //   parked_occupancy [0.4, 0.8]; moving_vehicle_spacing [40, 100] m.
