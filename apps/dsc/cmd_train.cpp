@@ -220,18 +220,25 @@ std::function<int()> setup_train(CLI::App& sub) {
       std::string spec;
       std::uint64_t seed;
       bool randomized;
+      // Appended to the sequence name. One world keeps the names of earlier runs (their
+      // checkpoints resume); several worlds name each simulated drive's world. A KITTI-layout
+      // folder is read once and has none.
+      std::string world;
     };
     std::vector<Drive> drives;  // every drive in every world
+    const bool several_worlds = seeds.size() + randomized.size() > 1;
+    auto world_name = [&](std::uint64_t seed, bool random_world) {
+      return several_worlds ? "-s" + std::to_string(seed) + (random_world ? "r" : "") : std::string();
+    };
     for (const auto& spec : split(a->train)) {
-      if (spec.find('/') != std::string::npos) {  // a KITTI-layout folder: read once, no world
-        drives.push_back({spec, seeds[0], false});
+      if (spec.find('/') != std::string::npos) {
+        drives.push_back({spec, seeds[0], false, std::string()});
         continue;
       }
-      for (const auto seed : seeds) drives.push_back({spec, seed, false});
-      for (const auto seed : randomized) drives.push_back({spec, seed, true});
+      for (const auto seed : seeds) drives.push_back({spec, seed, false, world_name(seed, false)});
+      for (const auto seed : randomized) drives.push_back({spec, seed, true, world_name(seed, true)});
     }
-    const bool several_worlds = seeds.size() + randomized.size() > 1;
-    for (const auto& [spec, seed, random_world] : drives) {
+    for (const auto& [spec, seed, random_world, world] : drives) {
       const auto src = open_source(spec, *a, seed, a->sim_root, random_world);
       std::vector<dsc::train::SequenceFeatures> passes;
       for (int k = 0; k <= a->revisit_passes; ++k) {
@@ -240,12 +247,6 @@ std::function<int()> setup_train(CLI::App& sub) {
         passes.push_back(dsc::train::cached_features(*pass.source, pass.id, fc, a->cache, cfg.threads, bar.fn()));
         bar.finish();
       }
-      // One world keeps the names of earlier runs (their checkpoints resume); several worlds name
-      // each simulated drive's world (a KITTI-layout folder is read once and has none).
-      const bool simulated = spec.find('/') == std::string::npos;
-      const std::string world = simulated && several_worlds
-                                    ? "-s" + std::to_string(seed) + (random_world ? "r" : "")
-                                    : std::string();
       if (passes.size() == 1) {
         training.push_back(std::move(passes[0]));
         training.back().name += world;

@@ -65,12 +65,8 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   if (options.world_profile != "kitti" && options.world_profile != "none" && options.world_profile != "random")
     throw Error("world profile must be kitti, none or random, not '" + options.world_profile + "'");
   sim::WorldProfile profile;  // none: no changes
-  if (options.world_profile == "random") {
-    profile = sim::randomized_world_profile(options.seed, sequence);
-  } else if (options.world_profile == "kitti") {
-    for (const auto& p : sim::kitti_world_profiles())
-      if (p.sequence == sequence) profile = p;
-  }
+  if (options.world_profile == "random") profile = sim::randomized_world_profile(options.seed, sequence);
+  if (options.world_profile == "kitti") profile = sim::kitti_profile_of(sequence);
   Trajectory traj = io::read_trajectory(dir);
   // A folder without calib.txt (the shared data's 03) would give Tr = identity: camera poses
   // taken as LiDAR poses, the path running vertically through the world, the heading lost. Such

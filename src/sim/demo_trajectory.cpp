@@ -19,60 +19,6 @@ Eigen::Matrix4d kitti_tr() {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-// Point and heading at arc length s of the rounded rectangle (counter-clockwise, starting in the
-// middle of the bottom straight heading +x).
-void circuit(const DemoTrajectoryConfig& c, double s, Eigen::Vector2d* p, double* heading, bool* corner) {
-  const double a = c.length - 2 * c.corner_radius, b = c.width - 2 * c.corner_radius, r = c.corner_radius;
-  const double arc = 0.5 * kPi * r;
-  const double seg[8] = {a / 2, arc, b, arc, a, arc, b, arc};
-  double perim = a / 2;  // remaining half straight at the end
-  for (double v : seg) perim += v;
-  s = std::fmod(s, perim);
-  if (s < 0) s += perim;
-  // Start of each piece: position and heading.
-  Eigen::Vector2d q(0.0, -c.width / 2);
-  double h = 0.0;
-  for (int k = 0; k < 9; ++k) {
-    const bool is_arc = k < 8 && (k % 2 == 1);
-    const double len = k < 8 ? seg[k] : a / 2;
-    if (s <= len || k == 8) {
-      *corner = is_arc;
-      if (is_arc) {
-        const Eigen::Vector2d centre = q + r * Eigen::Vector2d(-std::sin(h), std::cos(h));
-        const double phi = s / r;
-        *heading = h + phi;
-        *p = centre + r * Eigen::Vector2d(std::sin(*heading), -std::cos(*heading));
-      } else {
-        *heading = h;
-        *p = q + s * Eigen::Vector2d(std::cos(h), std::sin(h));
-      }
-      return;
-    }
-    s -= len;
-    if (is_arc) {
-      const Eigen::Vector2d centre = q + r * Eigen::Vector2d(-std::sin(h), std::cos(h));
-      h += 0.5 * kPi;
-      q = centre + r * Eigen::Vector2d(std::sin(h), -std::cos(h));
-    } else {
-      q += len * Eigen::Vector2d(std::cos(h), std::sin(h));
-    }
-  }
-}
-
-// A LiDAR pose (x forward, y left, z up) as KITTI's camera-0 pose: Tr L Tr^-1.
-Eigen::Matrix4d camera_pose(const Eigen::Matrix4d& Tr, const Eigen::Matrix4d& Tr_inv, const Eigen::Matrix4d& lidar) {
-  return Tr * lidar * Tr_inv;
-}
-
-// The LiDAR pose at ground position p (z up) with a heading about z and a pitch.
-Eigen::Matrix4d lidar_pose(const Eigen::Vector2d& p, double z, double heading, double pitch) {
-  Eigen::Matrix4d L = Eigen::Matrix4d::Identity();
-  L.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY())).toRotationMatrix();
-  L.topRightCorner<3, 1>() = Eigen::Vector3d(p.x(), p.y(), z);
-  return L;
-}
-
 // A piece of a planar path: a straight line or a circular arc (turn = +1 left, -1 right).
 struct Piece {
   Eigen::Vector2d start;
@@ -93,6 +39,59 @@ void at(const Piece& q, double s, Eigen::Vector2d* p, double* heading) {
   *p = centre + q.turn * q.radius * Eigen::Vector2d(std::sin(*heading), -std::cos(*heading));
 }
 
+// The rounded rectangle as pieces (counter-clockwise, starting in the middle of the bottom
+// straight heading +x): half a straight, then corner, side, corner, ... and the other half.
+std::vector<Piece> circuit_pieces(const DemoTrajectoryConfig& c) {
+  const double a = c.length - 2 * c.corner_radius, b = c.width - 2 * c.corner_radius, r = c.corner_radius;
+  const double arc = 0.5 * kPi * r;
+  const double seg[9] = {a / 2, arc, b, arc, a, arc, b, arc, a / 2};
+  std::vector<Piece> pieces;
+  Eigen::Vector2d q(0.0, -c.width / 2);
+  double h = 0.0;
+  for (int k = 0; k < 9; ++k) {
+    const bool is_arc = k % 2 == 1;
+    pieces.push_back({q, h, seg[k], is_arc ? r : 0.0, is_arc ? 1.0 : 0.0});
+    if (is_arc) {
+      const Eigen::Vector2d centre = q + r * Eigen::Vector2d(-std::sin(h), std::cos(h));
+      h += 0.5 * kPi;
+      q = centre + r * Eigen::Vector2d(std::sin(h), -std::cos(h));
+    } else {
+      q += seg[k] * Eigen::Vector2d(std::cos(h), std::sin(h));
+    }
+  }
+  return pieces;
+}
+
+// Point and heading at arc length s of the closed circuit (any s: taken modulo its perimeter).
+void circuit(const std::vector<Piece>& pieces, double s, Eigen::Vector2d* p, double* heading, bool* corner) {
+  double perim = pieces.back().length;  // the closing half straight first, as the lap was measured
+  for (std::size_t k = 0; k + 1 < pieces.size(); ++k) perim += pieces[k].length;
+  s = std::fmod(s, perim);
+  if (s < 0) s += perim;
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    if (s <= pieces[k].length || k + 1 == pieces.size()) {
+      *corner = pieces[k].radius > 0;
+      at(pieces[k], s, p, heading);
+      return;
+    }
+    s -= pieces[k].length;
+  }
+}
+
+// A LiDAR pose (x forward, y left, z up) as KITTI's camera-0 pose: Tr L Tr^-1.
+Eigen::Matrix4d camera_pose(const Eigen::Matrix4d& Tr, const Eigen::Matrix4d& Tr_inv, const Eigen::Matrix4d& lidar) {
+  return Tr * lidar * Tr_inv;
+}
+
+// The LiDAR pose at ground position p (z up) with a heading about z and a pitch.
+Eigen::Matrix4d lidar_pose(const Eigen::Vector2d& p, double z, double heading, double pitch) {
+  Eigen::Matrix4d L = Eigen::Matrix4d::Identity();
+  L.topLeftCorner<3, 3>() = (Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY())).toRotationMatrix();
+  L.topRightCorner<3, 1>() = Eigen::Vector3d(p.x(), p.y(), z);
+  return L;
+}
+
 }  // namespace
 
 Trajectory make_demo_trajectory(const DemoTrajectoryConfig& c) {
@@ -101,6 +100,7 @@ Trajectory make_demo_trajectory(const DemoTrajectoryConfig& c) {
   const double a = c.length - 2 * c.corner_radius, b = c.width - 2 * c.corner_radius;
   const double perim = 2 * a + 2 * b + 2 * kPi * c.corner_radius;
   const double total = perim + c.revisit;
+  const std::vector<Piece> pieces = circuit_pieces(c);
   Trajectory t;
   t.Tr = kitti_tr();
   const Eigen::Matrix4d Tr_inv = t.Tr.inverse();
@@ -110,7 +110,7 @@ Trajectory make_demo_trajectory(const DemoTrajectoryConfig& c) {
     Eigen::Vector2d p;
     double heading = 0;
     bool corner = false;
-    circuit(c, s, &p, &heading, &corner);
+    circuit(pieces, s, &p, &heading, &corner);
     const double z = c.hill_height * 0.5 * (1.0 - std::cos(2 * kPi * std::fmod(s, perim) / perim));
     const double pitch = -std::atan(c.hill_height * kPi / perim * std::sin(2 * kPi * std::fmod(s, perim) / perim));
     const Eigen::Matrix4d L = lidar_pose(p, z, heading, pitch);

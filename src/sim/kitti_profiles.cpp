@@ -123,16 +123,20 @@ std::string world_profile_summary(const WorldProfile& profile) {
   return s;
 }
 
-WorldConfig kitti_world_profile(const std::string& sequence) {
+WorldProfile kitti_profile_of(const std::string& sequence) {
   for (const auto& p : kitti_world_profiles())
-    if (p.sequence == sequence) return apply_world_profile(p);
-  return WorldConfig{};
+    if (p.sequence == sequence) return p;
+  WorldProfile none;
+  none.sequence = sequence;
+  return none;
+}
+
+WorldConfig kitti_world_profile(const std::string& sequence) {
+  return apply_world_profile(kitti_profile_of(sequence));
 }
 
 std::string kitti_world_profile_summary(const std::string& sequence) {
-  for (const auto& p : kitti_world_profiles())
-    if (p.sequence == sequence) return world_profile_summary(p);
-  return std::string();
+  return world_profile_summary(kitti_profile_of(sequence));
 }
 
 WorldProfile randomized_world_profile(std::uint64_t seed, const std::string& sequence) {

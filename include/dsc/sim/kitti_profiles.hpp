@@ -25,6 +25,10 @@ struct WorldProfile {
 // All profiles, sorted by sequence.
 const std::vector<WorldProfile>& kitti_world_profiles();
 
+// The profile of KITTI sequence `sequence` ("05"), or a profile without changes where there is
+// none.
+WorldProfile kitti_profile_of(const std::string& sequence);
+
 // The world for KITTI sequence `sequence` ("05"): WorldConfig{} with the sequence's profile
 // applied, or WorldConfig{} itself where there is none.
 WorldConfig kitti_world_profile(const std::string& sequence);
