@@ -171,6 +171,11 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--occlusion-prob", c.augment.occlusion_probability, "probability of a 30 deg occlusion")
       ->capture_default_str();
   sub.add_option("--jitter", c.augment.jitter_sigma, "centroid jitter sigma (m)")->capture_default_str();
+  sub.add_option("--dropout-prob", c.augment.dropout_probability,
+                 "probability of segment dropout (each valid segment dropped at a rate in [0, --dropout-max))")
+      ->capture_default_str();
+  sub.add_option("--dropout-max", c.augment.dropout_max, "upper end of the segment dropout rate")
+      ->capture_default_str();
   sub.add_option("--k", a->k, "k of both kNN graphs (default: the model's)");
   sub.add_option("--clusters", c.network.netvlad_clusters, "NetVLAD clusters")->capture_default_str();
   sub.add_option("--eigen", a->eigen, "eigenvalue transform raw | log | ratios")->capture_default_str();

@@ -150,13 +150,20 @@ struct AugmentConfig {
   double occlusion_probability = 0.5;  // drop the nodes in one random sector with this probability
   double occlusion_width_deg = 30.0;   // the protocol's occlusion: pi/6
   double jitter_sigma = 0.0;           // m, Gaussian noise added to valid centroids (0: off)
+  // Segment dropout: with this probability, every valid node is dropped independently with a
+  // rate drawn uniform in [0, dropout_max). A revisit at the same pose shares only 75-90 % of its
+  // valid segments (parked and passing vehicles, sparse segments at the count threshold), not in
+  // one sector: docs/training.md, segment dropout. 0: off (the default; runs before it existed).
+  double dropout_probability = 0.0;
+  double dropout_max = 0.25;
 };
 
 struct AugmentParams {
   double yaw = 0.0;              // radians applied (0 when not rotated)
   bool occluded = false;
   double occlusion_start = 0.0;  // radians, sector [start, start + width) of centroid azimuth
-  int dropped = 0;               // nodes masked out
+  int dropped = 0;               // nodes masked out (occlusion and dropout)
+  double dropout_rate = 0.0;     // drawn rate when dropout applied, else 0
 };
 
 // Rotate the centroids about z by `yaw` (radians, counter-clockwise).
@@ -164,7 +171,11 @@ void rotate_yaw(SegmentFeatures& f, double yaw);
 // Mask out the valid nodes whose centroid azimuth (after any rotation) lies in
 // [start, start + width) (mod 2 pi); returns how many were dropped.
 int occlude_sector(SegmentFeatures& f, double start, double width);
-// Everything random is a function of `seed` alone.
+// Mask out each valid node independently with probability `rate`, from `seed`; returns how many
+// were dropped.
+int drop_segments(SegmentFeatures& f, double rate, std::uint64_t seed);
+// Order: yaw, jitter, occlusion, dropout. Everything random is a function of `seed` alone; the
+// dropout variables are drawn after the others, so enabling it keeps the other draws.
 AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint64_t seed);
 
 // Feature-level ablations (training and validation data alike; the shipped model uses none):

@@ -1,4 +1,5 @@
-// Augmentation on segment features: yaw rotation, a 30 degree occlusion, centroid jitter.
+// Augmentation on segment features: yaw rotation, a 30 degree occlusion, centroid jitter,
+// segment dropout.
 // Eigenvalues are invariant to rotation; occlusion only clears mask bits; the network consumes
 // node sets, so a rotated centroid need not fall in the segment it is stored in.
 #include <cmath>
@@ -60,6 +61,22 @@ int occlude_sector(SegmentFeatures& f, double start, double width) {
   return dropped;
 }
 
+int drop_segments(SegmentFeatures& f, double rate, std::uint64_t seed) {
+  if (!(rate >= 0.0 && rate <= 1.0)) throw Error("segment dropout rate must be in [0, 1]");
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int dropped = 0;
+  for (auto& m : f.mask) {
+    // One draw per node, valid or not, so the outcome of a node does not depend on the others.
+    const bool drop = unit(rng) < rate;
+    if (m && drop) {
+      m = 0;
+      ++dropped;
+    }
+  }
+  return dropped;
+}
+
 AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -68,6 +85,8 @@ AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint
   const double u_yaw = unit(rng), yaw = (unit(rng) - 0.5) * kTwoPi * (config.yaw_max_deg / 180.0);
   const double u_occ = unit(rng), occ = unit(rng) * kTwoPi;
   const std::uint64_t jitter_seed = rng();
+  const double u_drop = unit(rng), drop_rate = unit(rng) * config.dropout_max;
+  const std::uint64_t drop_seed = rng();
   if (u_yaw < config.yaw_probability) {
     p.yaw = yaw;
     rotate_yaw(f, yaw);
@@ -83,6 +102,10 @@ AugmentParams augment(SegmentFeatures& f, const AugmentConfig& config, std::uint
     p.occluded = true;
     p.occlusion_start = occ;
     p.dropped = occlude_sector(f, occ, config.occlusion_width_deg * kTwoPi / 360.0);
+  }
+  if (u_drop < config.dropout_probability) {
+    p.dropout_rate = drop_rate;
+    p.dropped += drop_segments(f, drop_rate, drop_seed);
   }
   return p;
 }

@@ -57,6 +57,8 @@ std::string run_fingerprint(const TrainConfig& c, const std::vector<SequenceFeat
   // Appended only when set, so checkpoints made before the option existed still resume.
   if (c.tuples.positive_min_time_s > 0) os << "|mt" << c.tuples.positive_min_time_s;
   if (c.augment.yaw_max_deg != 180.0) os << "|ym" << c.augment.yaw_max_deg;
+  if (c.augment.dropout_probability > 0)
+    os << "|do" << c.augment.dropout_probability << "," << c.augment.dropout_max;
   for (const auto& s : training) os << "|" << s.name << ":" << s.size();
   return os.str();
 }
@@ -197,6 +199,9 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
   if (config.out_dir.empty()) throw Error("training: no output folder");
   if (!(config.augment.yaw_max_deg >= 0.0 && config.augment.yaw_max_deg <= 180.0))
     throw Error("training: the yaw augmentation's half-width must be in [0, 180] degrees");
+  if (!(config.augment.dropout_probability >= 0.0 && config.augment.dropout_probability <= 1.0 &&
+        config.augment.dropout_max >= 0.0 && config.augment.dropout_max <= 1.0))
+    throw Error("training: segment dropout probability and maximum rate must be in [0, 1]");
   for (const auto& s : training)
     for (const auto& f : s.frames)
       if (f.num_sectors != config.network.features.segmentation.num_sectors ||

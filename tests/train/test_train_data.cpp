@@ -37,6 +37,27 @@ SegmentFeatures tiny_features(float shift) {
   return f;
 }
 
+// sectors x rings segments; every `every`-th is valid, segment i at azimuth first + i * step
+// degrees on a circle of radius 10 m (z 0, eigenvalues 1).
+SegmentFeatures circle_of_nodes(int sectors, int rings, std::size_t every, double first_deg, double step_deg) {
+  SegmentFeatures f;
+  f.num_sectors = sectors;
+  f.num_rings = rings;
+  const auto n = static_cast<std::size_t>(sectors * rings);
+  f.centroids.assign(3 * n, 0.f);
+  f.eigenvalues.assign(3 * n, 1.f);
+  f.counts.assign(n, 0);
+  f.mask.assign(n, 0);
+  for (std::size_t i = 0; i < n; i += every) {
+    const double az = (first_deg + step_deg * static_cast<double>(i)) * kPi / 180.0;
+    f.mask[i] = 1;
+    f.counts[i] = 20;
+    f.centroids[3 * i] = static_cast<float>(10 * std::cos(az));
+    f.centroids[3 * i + 1] = static_cast<float>(10 * std::sin(az));
+  }
+  return f;
+}
+
 SequenceFeatures line_sequence(const std::string& name, int n, double step) {
   SequenceFeatures seq;
   seq.name = name;
@@ -283,18 +304,7 @@ TEST(Augment, RotationKeepsEigenvaluesAndRadii) {
 
 TEST(Augment, OcclusionDropsExactlyTheSector) {
   // Twelve valid nodes at azimuths 15, 45, ..., 345 degrees (radius 10).
-  SegmentFeatures f;
-  f.num_sectors = 12;
-  f.num_rings = 1;
-  f.centroids.assign(36, 0.f);
-  f.eigenvalues.assign(36, 1.f);
-  f.counts.assign(12, 20);
-  f.mask.assign(12, 1);
-  for (std::size_t i = 0; i < 12; ++i) {
-    const double az = (15.0 + 30.0 * static_cast<double>(i)) * kPi / 180.0;
-    f.centroids[3 * i] = static_cast<float>(10 * std::cos(az));
-    f.centroids[3 * i + 1] = static_cast<float>(10 * std::sin(az));
-  }
+  const SegmentFeatures f = circle_of_nodes(12, 1, 1, 15.0, 30.0);
   SegmentFeatures g = f;
   // Sector [100, 130) degrees holds only the node at 105 (index 3).
   EXPECT_EQ(occlude_sector(g, 100 * kPi / 180, kPi / 6), 1);
@@ -350,6 +360,55 @@ TEST(Augment, YawMaxBoundsTheDrawAndKeepsTheStream) {
     EXPECT_GE(pn.yaw, -kPi / 12);
     EXPECT_LT(pn.yaw, kPi / 12);
     EXPECT_EQ(pn.occlusion_start, pf.occlusion_start);
+  }
+}
+
+TEST(Augment, SegmentDropoutClearsOnlyMaskBitsAndKeepsTheOtherDraws) {
+  // 1000 valid nodes on a circle (every other of 2000 segments valid).
+  const SegmentFeatures f = circle_of_nodes(100, 20, 2, 0.0, 0.17);
+  // Rate 0 and rate 1 are exact; 0.3 drops a binomial share (sd 14.5 of 1000) of valid nodes only.
+  SegmentFeatures g = f;
+  EXPECT_EQ(drop_segments(g, 0.0, 7), 0);
+  EXPECT_EQ(g.mask, f.mask);
+  EXPECT_EQ(drop_segments(g, 1.0, 7), 1000);
+  EXPECT_EQ(g.num_valid(), 0);
+  g = f;
+  const int dropped = drop_segments(g, 0.3, 7);
+  EXPECT_GT(dropped, 300 - 60);
+  EXPECT_LT(dropped, 300 + 60);
+  EXPECT_EQ(g.num_valid(), 1000 - dropped);
+  EXPECT_EQ(g.centroids, f.centroids);
+  for (std::size_t i = 0; i < 2000; ++i) {
+    if (g.mask[i]) {
+      EXPECT_EQ(f.mask[i], 1) << i;
+    }
+  }
+  SegmentFeatures h = f;
+  EXPECT_EQ(drop_segments(h, 0.3, 7), dropped);  // the seed decides
+  EXPECT_EQ(h.mask, g.mask);
+  EXPECT_THROW(drop_segments(h, 1.5, 7), dsc::Error);
+
+  // In augment(): the yaw and occlusion drawn with dropout on equal those with it off, and the
+  // drawn rate lies in [0, dropout_max).
+  AugmentConfig off, on;
+  off.occlusion_probability = on.occlusion_probability = 1.0;
+  on.dropout_probability = 1.0;
+  on.dropout_max = 0.2;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SegmentFeatures a = f, b = f;
+    const AugmentParams po = augment(a, off, seed), pn = augment(b, on, seed);
+    EXPECT_EQ(pn.yaw, po.yaw);
+    EXPECT_EQ(pn.occlusion_start, po.occlusion_start);
+    EXPECT_EQ(po.dropout_rate, 0.0);
+    EXPECT_GE(pn.dropout_rate, 0.0);
+    EXPECT_LT(pn.dropout_rate, 0.2);
+    EXPECT_GE(pn.dropped, po.dropped);
+    EXPECT_EQ(a.centroids, b.centroids);
+    for (std::size_t i = 0; i < 2000; ++i) {
+      if (b.mask[i]) {
+        EXPECT_EQ(a.mask[i], 1) << i;  // dropout only removes nodes from the occluded scan
+      }
+    }
   }
 }
 
