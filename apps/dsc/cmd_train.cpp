@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 
 struct TrainArgs {
   std::string train = "01,03,04,09,10";
-  std::string val = "09";
+  std::string val = "val-city";  // data/val-city (eval::builtin_data): ranks runs as the test sequences do
   std::string sim_root, val_sim_root, sensor = "hdl64e", cache = "cache/features", out;
   std::string sim_seeds = "1";
   std::string randomized_seeds;  // more worlds, each with sim::randomized_world_profile
@@ -104,7 +104,7 @@ std::function<int()> setup_train(CLI::App& sub) {
   c.epochs = 10;
   sub.add_option("--train", a->train, "training sequences: simulated KITTI NN, or KITTI-layout folders")
       ->capture_default_str();
-  sub.add_option("--val", a->val, "validation sequence (its revisits are the queries)")->capture_default_str();
+  sub.add_option("--val", a->val, "validation sequence: simulated NN or a built-in drive, or a KITTI-layout folder")->capture_default_str();
   sub.add_flag("--no-val", a->no_val, "no validation (the last epoch's model is the best)");
   sub.add_option("--val-seed", a->val_seed, "simulator seed of the validation world (!= --sim-seed: unseen world)")
       ->capture_default_str();
@@ -116,8 +116,8 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
   sub.add_option("--val-sim-root", a->val_sim_root,
-                 "--sim-root of the validation sequence (default: --sim-root); e.g. --val demo --val-sim-root data "
-                 "validates on the procedural demo drive, a trajectory no training drive shares");
+                 "--sim-root of the validation sequence (default: --sim-root, then the source tree's data/, which "
+                 "holds val-city and demo)");
   sub.add_option("--sim-seed", a->sim_seeds,
                  "simulator seed(s) of the training worlds (eval uses 0); a list (1,3) trains on each drive in "
                  "each of these worlds")

@@ -98,6 +98,21 @@ TEST(SimSource, RandomProfileIsTheSeedsOwnWorld) {
       << "another seed draws another profile";
 }
 
+TEST(SimSource, BuiltInTrajectoriesNeedNoRoot) {
+  // val-city ships in the source tree's data/: a root without it falls back there, with the
+  // same id and frames as naming data/ explicitly. A name in neither is an error.
+  SimSourceOptions o;
+  o.root = std::filesystem::temp_directory_path() / "dsc-no-such-root";
+  o.seed = 2;
+  const OpenedSource fallback = open_simulated("val-city", o);
+  o.root = builtin_data();
+  const OpenedSource named = open_simulated("val-city", o);
+  EXPECT_EQ(fallback.id, named.id);
+  EXPECT_EQ(fallback.source->size(), 3230u);
+  EXPECT_TRUE(same_points(fallback.source->frame(100), named.source->frame(100)));
+  EXPECT_THROW(open_simulated("no-such-drive", o), dsc::Error);
+}
+
 TEST(SimSource, UnknownProfileIsAnError) {
   DSC_REQUIRE_SHARED_DATA();
   EXPECT_THROW(open_simulated("00", options("kitty")), dsc::Error);

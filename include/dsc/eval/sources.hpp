@@ -16,6 +16,8 @@ namespace dsc::eval {
 // The real-data folder: $DSC_SHARED_DATA, else <source tree>/../shared/data.
 // Default --pairs-root is <it>/kitti/ssc_pairs, default --sim-root <it>/kitti/sequences.
 std::filesystem::path default_shared_data();
+// The source tree's data/: the built-in trajectories (demo, val-city) that ship with dsc.
+std::filesystem::path builtin_data();
 
 struct OpenedSource {
   std::shared_ptr<const FrameSource> source;
@@ -32,8 +34,9 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse = fa
 
 // The simulator along the real trajectory SIM_ROOT/NN (poses.txt, times.txt, calib.txt; a folder
 // without calib.txt, like the shared data's 03, is simulated with KITTI 00's Tr, sim::kitti_tr(),
-// and its id carries "kittiTr"). Throws dsc::Error when the simulator is not built or the
-// trajectory is missing.
+// and its id carries "kittiTr"). A sequence missing from SIM_ROOT is taken from builtin_data()
+// when it is there (`val-city`, `demo`: no --sim-root needed); the id does not name the folder.
+// Throws dsc::Error when the simulator is not built or the trajectory is in neither.
 struct SimSourceOptions {
   std::filesystem::path root;       // folder holding NN/poses.txt ... (the real KITTI ground truth)
   std::uint64_t seed = 0;           // world + sensor noise seed
