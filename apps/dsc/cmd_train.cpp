@@ -313,8 +313,22 @@ std::function<int()> setup_train(CLI::App& sub) {
 
     if (!a->validate_only.empty()) {
       if (!val) throw dsc::Error("--validate-only needs a validation set (--val)");
-      const auto m = dsc::train::validate(dsc::DscMethod::load(a->validate_only), *val, cfg.threads);
+      const dsc::DscMethod model = dsc::DscMethod::load(a->validate_only);
+      const auto m = dsc::train::validate(model, *val, cfg.threads);
       std::printf("validation of %s: F1max %.3f EP %.3f\n", a->validate_only.c_str(), m.f1_max, m.ep);
+      // Every 30th frame the validation pairs use: how far descriptors move when segments go missing.
+      std::vector<const dsc::SegmentFeatures*> sample;
+      const auto used = dsc::eval::frames_of(val->pairs);
+      for (std::size_t i = 0; i < used.size(); i += 30) sample.push_back(&val->seq.frames.at(used[i]));
+      const auto rs = dsc::train::removal_sensitivity(model, sample, {0.05, 0.1, 0.2, 0.3}, {30, 60, 90}, cfg.seed,
+                                                      cfg.threads);
+      std::printf("removal sensitivity (mean L2 to the intact frame, %zu frames): random", rs.frames);
+      for (std::size_t i = 0; i < rs.rates.size(); ++i)
+        std::printf(" %.0f%% %.3f", 100 * rs.rates[i], rs.random_distance[i]);
+      std::printf(", wedge");
+      for (std::size_t i = 0; i < rs.wedges_deg.size(); ++i)
+        std::printf(" %.0f deg %.3f", rs.wedges_deg[i], rs.wedge_distance[i]);
+      std::printf("\n");
       return 0;
     }
     if (val && !cfg.resume) {

@@ -302,4 +302,19 @@ std::vector<std::vector<float>> describe_features(const DscMethod& method,
 // Validation F1max / EP of `method` on `validation` (descriptors of the frames its pairs use).
 eval::PairMetrics validate(const DscMethod& method, const ValidationSet& validation, int threads = 2);
 
+// How far a descriptor moves when segments go missing: the mean L2 distance between the
+// descriptor of each frame and that of the same frame with segments removed, either scattered
+// (drop_segments at each rate) or in one wedge of each width (occlude_sector at a random
+// azimuth). What dropout and occlusion augmentation teach (docs/training.md, segment dropout).
+// Seeded per (seed, frame, variant).
+struct RemovalSensitivity {
+  std::vector<double> rates, wedges_deg;         // as asked
+  std::vector<double> random_distance;           // mean over frames, one per rate
+  std::vector<double> wedge_distance;            // one per wedge width
+  std::size_t frames = 0;
+};
+RemovalSensitivity removal_sensitivity(const DscMethod& method, const std::vector<const SegmentFeatures*>& frames,
+                                       const std::vector<double>& rates, const std::vector<double>& wedges_deg,
+                                       std::uint64_t seed, int threads = 2);
+
 }  // namespace dsc::train

@@ -9,6 +9,16 @@
 
 namespace dsc::train {
 
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+double l2(const std::vector<float>& x, const std::vector<float>& y) {
+  double d = 0;
+  for (std::size_t c = 0; c < x.size(); ++c) d += (double(x[c]) - y[c]) * (double(x[c]) - y[c]);
+  return std::sqrt(d);
+}
+}  // namespace
+
 Trajectory to_trajectory(const SequenceFeatures& seq) {
   Trajectory t;
   t.camera_poses.resize(seq.size(), Eigen::Matrix4d::Identity());
@@ -76,14 +86,48 @@ eval::PairMetrics validate(const DscMethod& method, const ValidationSet& validat
   for (const auto& p : validation.pairs) {
     const auto a = std::lower_bound(frames.begin(), frames.end(), p.query) - frames.begin();
     const auto b = std::lower_bound(frames.begin(), frames.end(), p.database) - frames.begin();
-    const auto& x = desc[static_cast<std::size_t>(a)];
-    const auto& y = desc[static_cast<std::size_t>(b)];
-    double d = 0;
-    for (std::size_t c = 0; c < x.size(); ++c) d += (double(x[c]) - y[c]) * (double(x[c]) - y[c]);
-    scores.push_back(-std::sqrt(d));
+    scores.push_back(-l2(desc[static_cast<std::size_t>(a)], desc[static_cast<std::size_t>(b)]));
     labels.push_back(p.label);
   }
   return eval::pair_metrics(scores, labels);
+}
+
+RemovalSensitivity removal_sensitivity(const DscMethod& method, const std::vector<const SegmentFeatures*>& frames,
+                                       const std::vector<double>& rates, const std::vector<double>& wedges_deg,
+                                       std::uint64_t seed, int threads) {
+  if (frames.empty()) throw Error("removal sensitivity: no frames");
+  const std::size_t variants = 1 + rates.size() + wedges_deg.size();
+  std::vector<SegmentFeatures> changed;
+  changed.reserve(frames.size() * variants);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    changed.push_back(*frames[i]);
+    for (std::size_t r = 0; r < rates.size(); ++r) {
+      changed.push_back(*frames[i]);
+      drop_segments(changed.back(), rates[r], mix_seed(seed, i, 1, r));
+    }
+    for (std::size_t w = 0; w < wedges_deg.size(); ++w) {
+      changed.push_back(*frames[i]);
+      const std::uint64_t h = mix_seed(seed, i, 2, w);
+      const double start = static_cast<double>(h >> 11) * 0x1.0p-53 * 2 * kPi;
+      occlude_sector(changed.back(), start, wedges_deg[w] * kPi / 180.0);
+    }
+  }
+  std::vector<const SegmentFeatures*> ptrs;
+  for (const auto& f : changed) ptrs.push_back(&f);
+  const auto desc = describe_features(method, ptrs, threads);
+  RemovalSensitivity out;
+  out.rates = rates;
+  out.wedges_deg = wedges_deg;
+  out.random_distance.assign(rates.size(), 0.0);
+  out.wedge_distance.assign(wedges_deg.size(), 0.0);
+  out.frames = frames.size();
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    for (std::size_t v = 1; v < variants; ++v) {
+      double& sum = v <= rates.size() ? out.random_distance[v - 1] : out.wedge_distance[v - 1 - rates.size()];
+      sum += l2(desc[i * variants + v], desc[i * variants]) / static_cast<double>(frames.size());
+    }
+  }
+  return out;
 }
 
 }  // namespace dsc::train

@@ -201,4 +201,39 @@ TEST(Trainer, ResumeIsBitIdentical) {
   EXPECT_THROW(train(other, data, &val), dsc::Error);
 }
 
+TEST(RemovalSensitivity, ZeroRemovalIsZeroAndTheValuesAreTheDescriptorDistances) {
+  const dsc::NetworkConfig nc = tiny_network();
+  const dsc::DscMethod m = dsc::DscMethod::random_init(3, nc);
+  const SequenceFeatures s = drive("d", 4, 6, nc);
+  std::vector<const dsc::SegmentFeatures*> frames;
+  for (const auto& f : s.frames) frames.push_back(&f);
+  const RemovalSensitivity r = removal_sensitivity(m, frames, {0.0, 0.5, 1.0}, {0.0, 360.0}, 11, 1);
+  ASSERT_EQ(r.random_distance.size(), 3u);
+  ASSERT_EQ(r.wedge_distance.size(), 2u);
+  EXPECT_EQ(r.frames, 6u);
+  // Nothing removed: the same descriptor.
+  EXPECT_EQ(r.random_distance[0], 0.0);
+  EXPECT_EQ(r.wedge_distance[0], 0.0);
+  // Everything removed (rate 1 or a full-circle wedge): the distance to the empty scan's
+  // descriptor, computed here by hand.
+  const auto empty = m.describe_features(dsc::SegmentFeatures::empty(nc.features.segmentation.num_sectors,
+                                                                     nc.features.segmentation.num_rings));
+  double expect = 0;
+  for (const auto* f : frames) {
+    const auto d = m.describe_features(*f);
+    double sq = 0;
+    for (std::size_t c = 0; c < d.values.size(); ++c)
+      sq += (double(d.values[c]) - empty.values[c]) * (double(d.values[c]) - empty.values[c]);
+    expect += std::sqrt(sq) / 6.0;
+  }
+  EXPECT_NEAR(r.random_distance[2], expect, 1e-6);
+  EXPECT_NEAR(r.wedge_distance[1], expect, 1e-6);
+  EXPECT_GT(r.random_distance[1], 0.0);
+  // Seeded: the same call gives the same numbers, another seed another half.
+  const RemovalSensitivity again = removal_sensitivity(m, frames, {0.0, 0.5, 1.0}, {0.0, 360.0}, 11, 1);
+  EXPECT_EQ(again.random_distance, r.random_distance);
+  const RemovalSensitivity other = removal_sensitivity(m, frames, {0.5}, {}, 12, 1);
+  EXPECT_NE(other.random_distance[0], r.random_distance[1]);
+}
+
 }  // namespace
