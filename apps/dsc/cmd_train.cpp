@@ -187,6 +187,9 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");
   sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
   sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
+  sub.add_option("--average-last", c.average_last,
+                 "also write average.pt: the mean of the weights at the end of the last N epochs (0: off)")
+      ->capture_default_str();
   sub.add_option("--time-budget", c.time_budget_s, "stop before an epoch that would pass this many seconds")
       ->capture_default_str();
   sub.add_option("--stop-after", c.stop_after_epochs, "stop after this many epochs (resume later)");
@@ -344,6 +347,9 @@ std::function<int()> setup_train(CLI::App& sub) {
                   e.val_f1, e.val_ep, e.seconds, e.tuples_per_s);
     std::printf("best epoch %d (validation F1max %.3f): %s\nlast: %s\n", r.best_epoch, r.best_val_f1,
                 r.best_model.string().c_str(), r.last_model.string().c_str());
+    if (!r.average_model.empty() && !r.epochs.empty() && r.epochs.back().averaged > 0)
+      std::printf("weight average of the last %d epochs (validation F1max %.3f): %s\n", r.epochs.back().averaged,
+                  r.epochs.back().average_val_f1, r.average_model.string().c_str());
     return 0;
   };
 }

@@ -259,7 +259,12 @@ struct TrainConfig {
   // Stop after this many epochs in this invocation (0 = run to `epochs`); resume continues.
   // Not part of the run's identity, so an interrupted run resumes to the same result.
   int stop_after_epochs = 0;
-  fs::path out_dir;             // checkpoint/, best.pt, last.pt, train_log.csv, train_curve.png
+  // Weight averaging (Polyak; SWA at epoch granularity): > 0 keeps the mean of the weights at the
+  // end of each of the last N epochs (epochs - N + 1 .. epochs) in out_dir/average.pt, validated
+  // every epoch it changes (EpochStats::average_val_f1). 0: off. A run stopped early by the time
+  // budget averages the epochs of the window it reached.
+  int average_last = 0;
+  fs::path out_dir;             // checkpoint/, best.pt, last.pt, [average.pt,] train_log.csv, train_curve.png
   bool resume = false;          // continue from out_dir/checkpoint when present
 };
 
@@ -279,6 +284,8 @@ struct EpochStats {
   double forward_seconds = 0;   // network forward + loss
   double backward_seconds = 0;  // backward + Adam step
   double mean_nodes = 0;        // valid nodes per scan fed to the network
+  double average_val_f1 = -1;   // validation F1max of the weight average (-1: not averaging yet)
+  int averaged = 0;             // epochs in the average after this one
 };
 
 struct TrainResult {
@@ -287,6 +294,7 @@ struct TrainResult {
   double best_val_f1 = -1;
   fs::path best_model;             // out_dir/best.pt
   fs::path last_model;             // out_dir/last.pt
+  fs::path average_model;          // out_dir/average.pt (empty when average_last == 0)
 };
 
 // Trains from scratch (or resumes), writing checkpoints every epoch. `validation` may be null.

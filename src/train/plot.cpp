@@ -115,8 +115,12 @@ void write_curve_png(const std::filesystem::path& path, const std::vector<EpochS
   polyline(cr, left, ex, ey, 0.85, 0.1, 0.1, 2);
 
   // Right: validation F1max and EP per epoch.
-  std::vector<double> fx, fy, px, py;
+  std::vector<double> fx, fy, px, py, vx, vy;
   for (const auto& e : epochs) {
+    if (e.average_val_f1 >= 0) {
+      vx.push_back(e.epoch);
+      vy.push_back(e.average_val_f1);
+    }
     if (e.val_f1 >= 0) {
       fx.push_back(e.epoch);
       fy.push_back(e.val_f1);
@@ -127,9 +131,10 @@ void write_curve_png(const std::filesystem::path& path, const std::vector<EpochS
     }
   }
   const Panel right{560, 40, 400, 320, 0, E, 0, 1};
-  axes(cr, right, "validation (green: F1max, orange: EP)", "epoch");
+  axes(cr, right, "validation (green: F1max, orange: EP, purple: F1max of the weight average)", "epoch");
   polyline(cr, right, fx, fy, 0.1, 0.6, 0.2, 2);
   polyline(cr, right, px, py, 0.95, 0.55, 0.1, 2);
+  polyline(cr, right, vx, vy, 0.55, 0.2, 0.75, 2);
 
   cairo_destroy(cr);
   std::string png;

@@ -59,6 +59,7 @@ std::string run_fingerprint(const TrainConfig& c, const std::vector<SequenceFeat
   if (c.augment.yaw_max_deg != 180.0) os << "|ym" << c.augment.yaw_max_deg;
   if (c.augment.dropout_probability > 0)
     os << "|do" << c.augment.dropout_probability << "," << c.augment.dropout_max;
+  if (c.average_last > 0) os << "|av" << c.average_last;
   for (const auto& s : training) os << "|" << s.name << ":" << s.size();
   return os.str();
 }
@@ -69,7 +70,8 @@ nlohmann::json stats_to_json(const EpochStats& e) {
           {"train_seconds", e.train_seconds}, {"mining_seconds", e.mining_seconds},
           {"val_seconds", e.val_seconds}, {"tuples_per_s", e.tuples_per_s},
           {"prep_seconds", e.prep_seconds}, {"forward_seconds", e.forward_seconds},
-          {"backward_seconds", e.backward_seconds}, {"nodes", e.mean_nodes}};
+          {"backward_seconds", e.backward_seconds}, {"nodes", e.mean_nodes},
+          {"average_val_f1", e.average_val_f1}, {"averaged", e.averaged}};
 }
 EpochStats stats_from_json(const nlohmann::json& j) {
   EpochStats e;
@@ -88,19 +90,21 @@ EpochStats stats_from_json(const nlohmann::json& j) {
   e.forward_seconds = j.at("forward_seconds").get<double>();
   e.backward_seconds = j.at("backward_seconds").get<double>();
   e.mean_nodes = j.at("nodes").get<double>();
+  e.average_val_f1 = j.value("average_val_f1", -1.0);  // absent in checkpoints before averaging
+  e.averaged = j.value("averaged", 0);
   return e;
 }
 
 void write_log_csv(const fs::path& path, const std::vector<EpochStats>& epochs) {
   std::ostringstream os;
   os << "epoch,lr,loss,active,val_f1,val_ep,seconds,train_seconds,mining_seconds,val_seconds,tuples_per_s,"
-        "prep_seconds,forward_seconds,backward_seconds,mean_nodes\n";
+        "prep_seconds,forward_seconds,backward_seconds,mean_nodes,average_val_f1,averaged\n";
   char line[512];
   for (const auto& e : epochs) {
-    std::snprintf(line, sizeof line, "%d,%.6g,%.6f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%.3f,%.1f,%.1f,%.1f,%.0f\n",
+    std::snprintf(line, sizeof line, "%d,%.6g,%.6f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%.3f,%.1f,%.1f,%.1f,%.0f,%.4f,%d\n",
                   e.epoch, e.learning_rate, e.loss, e.active, e.val_f1, e.val_ep, e.seconds, e.train_seconds,
                   e.mining_seconds, e.val_seconds, e.tuples_per_s, e.prep_seconds, e.forward_seconds,
-                  e.backward_seconds, e.mean_nodes);
+                  e.backward_seconds, e.mean_nodes, e.average_val_f1, e.averaged);
     os << line;
   }
   write_file_atomic(path, os.str());
@@ -142,6 +146,7 @@ struct Checkpoint {
   std::vector<float> step_losses;
   int best_epoch = 0;
   double best_f1 = -1;
+  int averaged = 0;  // epochs in the weight average
 };
 
 }  // namespace
@@ -199,6 +204,8 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
   if (config.out_dir.empty()) throw Error("training: no output folder");
   if (!(config.augment.yaw_max_deg >= 0.0 && config.augment.yaw_max_deg <= 180.0))
     throw Error("training: the yaw augmentation's half-width must be in [0, 180] degrees");
+  if (config.average_last < 0 || config.average_last > config.epochs)
+    throw Error("training: --average-last must be in [0, epochs]");
   if (!(config.augment.dropout_probability >= 0.0 && config.augment.dropout_probability <= 1.0 &&
         config.augment.dropout_max >= 0.0 && config.augment.dropout_max <= 1.0))
     throw Error("training: segment dropout probability and maximum rate must be in [0, 1]");
@@ -225,6 +232,7 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
 
   model::DscNet net(config.network);
   net->reset_parameters(config.seed);
+  model::DscNet average(config.network);  // the weight average (used when config.average_last > 0)
   torch::optim::Adam opt(net->parameters(),
                          torch::optim::AdamOptions(config.learning_rate).weight_decay(config.weight_decay));
 
@@ -243,11 +251,14 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     model::DscNet loaded = model::load_network(dir / j.at("model").get<std::string>());
     copy_parameters(*net, *loaded);
     load_optimizer(opt, dir / j.at("optimizer").get<std::string>());
+    ck.averaged = j.value("averaged", 0);
+    if (ck.averaged > 0) copy_parameters(*average, *model::load_network(dir / j.at("average").get<std::string>()));
   }
 
   TrainResult result;
   result.best_model = config.out_dir / "best.pt";
   result.last_model = config.out_dir / "last.pt";
+  if (config.average_last > 0) result.average_model = config.out_dir / "average.pt";
   const auto run_start = Clock::now();
   double last_epoch_seconds = 0;
 
@@ -373,6 +384,25 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
       st.val_f1 = m.f1_max;
       st.val_ep = m.ep;
     }
+    // Weight averaging over the last average_last epochs: avg_k = avg_{k-1} + (w - avg_{k-1}) / k.
+    if (config.average_last > 0 && epoch + 1 > config.epochs - config.average_last) {
+      ++ck.averaged;
+      {
+        torch::NoGradGuard guard;
+        auto now = net->named_parameters();
+        for (auto& p : average->named_parameters()) {
+          const torch::Tensor& w = *now.find(p.key());
+          if (ck.averaged == 1)
+            p.value().copy_(w);
+          else
+            p.value().add_((w - p.value()) / static_cast<double>(ck.averaged));
+        }
+      }
+      model::save_network(result.average_model, *average);
+      if (validation && !validation->pairs.empty())
+        st.average_val_f1 = validate(model::make_method(*average), *validation, config.threads).f1_max;
+    }
+    st.averaged = ck.averaged;
     st.val_seconds = seconds_since(val_start);
     const bool best = validation ? st.val_f1 > ck.best_f1 : true;
     if (best) {
@@ -391,8 +421,11 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     char model_name[64], opt_name[64];
     std::snprintf(model_name, sizeof model_name, "model-%03d.pt", ck.epochs_done);
     std::snprintf(opt_name, sizeof opt_name, "optimizer-%03d.pt", ck.epochs_done);
+    char average_name[64];
+    std::snprintf(average_name, sizeof average_name, "average-%03d.pt", ck.epochs_done);
     model::save_network(dir / model_name, *net);
     write_file_atomic(dir / opt_name, optimizer_bytes(opt));
+    if (ck.averaged > 0) model::save_network(dir / average_name, *average);
     nlohmann::json j;
     j["fingerprint"] = fingerprint;
     j["epochs_done"] = ck.epochs_done;
@@ -400,6 +433,8 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     j["best_f1"] = ck.best_f1;
     j["model"] = model_name;
     j["optimizer"] = opt_name;
+    j["averaged"] = ck.averaged;
+    if (ck.averaged > 0) j["average"] = average_name;
     j["epochs"] = nlohmann::json::array();
     for (const auto& e : ck.epochs) j["epochs"].push_back(stats_to_json(e));
     j["step_losses"] = ck.step_losses;
@@ -407,7 +442,8 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     // Older checkpoint files are no longer named by the state.
     for (const auto& entry : fs::directory_iterator(dir)) {
       const std::string n = entry.path().filename().string();
-      if ((n.rfind("model-", 0) == 0 || n.rfind("optimizer-", 0) == 0) && n != model_name && n != opt_name)
+      if ((n.rfind("model-", 0) == 0 || n.rfind("optimizer-", 0) == 0 || n.rfind("average-", 0) == 0) &&
+          n != model_name && n != opt_name && n != average_name)
         fs::remove(entry.path());
     }
     write_log_csv(config.out_dir / "train_log.csv", ck.epochs);

@@ -201,6 +201,49 @@ TEST(Trainer, ResumeIsBitIdentical) {
   EXPECT_THROW(train(other, data, &val), dsc::Error);
 }
 
+TEST(Trainer, WeightAverageIsTheMeanOfTheLastEpochsAndResumes) {
+  const auto nc = tiny_network();
+  std::vector<SequenceFeatures> data{drive("a", 7, 50, nc), drive("b", 8, 40, nc)};
+  const auto out_a = dsc::test::temp_dir("trainer_average_a");
+  const auto out_b = dsc::test::temp_dir("trainer_average_b");
+  TrainConfig a = tiny_config(nc, out_a);
+  a.average_last = 2;  // epochs 2 and 3 of 3
+  // Interrupted inside the window (after epoch 2) and resumed.
+  TrainConfig b = tiny_config(nc, out_b);
+  b.average_last = 2;
+  b.stop_after_epochs = 2;
+  const TrainResult rb1 = train(b, data, nullptr);
+  ASSERT_EQ(rb1.epochs.size(), 2u);
+  EXPECT_EQ(rb1.epochs[0].averaged, 0);
+  EXPECT_EQ(rb1.epochs[1].averaged, 1);
+  const dsc::model::DscNet w2 = dsc::model::load_network(out_b / "last.pt");
+  // One epoch averaged: the average is that epoch's weights.
+  EXPECT_EQ(dsc::read_file(out_b / "average.pt"), dsc::read_file(out_b / "last.pt"));
+  b.stop_after_epochs = 0;
+  b.resume = true;
+  const TrainResult rb = train(b, data, nullptr);
+  const TrainResult ra = train(a, data, nullptr);
+  ASSERT_EQ(ra.epochs.size(), 3u);
+  EXPECT_EQ(ra.epochs.back().averaged, 2);
+  EXPECT_EQ(ra.average_model, out_a / "average.pt");
+  EXPECT_EQ(dsc::read_file(out_a / "average.pt"), dsc::read_file(out_b / "average.pt"));
+  // The average is (w2 + w3) / 2, parameter by parameter.
+  const dsc::model::DscNet w3 = dsc::model::load_network(out_a / "last.pt");
+  const dsc::model::DscNet avg = dsc::model::load_network(out_a / "average.pt");
+  auto p2 = w2->named_parameters(), p3 = w3->named_parameters();
+  double max_diff = 0, max_step = 0;
+  for (const auto& p : avg->named_parameters()) {
+    const torch::Tensor mean = (*p2.find(p.key()) + *p3.find(p.key())) / 2;
+    max_diff = std::max(max_diff, (p.value() - mean).abs().max().item<double>());
+    max_step = std::max(max_step, (*p3.find(p.key()) - *p2.find(p.key())).abs().max().item<double>());
+  }
+  EXPECT_LT(max_diff, 1e-6);
+  EXPECT_GT(max_step, 1e-4);  // the two epochs differ, so the mean is not either of them
+  // A window longer than the run is refused.
+  a.average_last = 4;
+  EXPECT_THROW(train(a, data, nullptr), dsc::Error);
+}
+
 TEST(RemovalSensitivity, ZeroRemovalIsZeroAndTheValuesAreTheDescriptorDistances) {
   const dsc::NetworkConfig nc = tiny_network();
   const dsc::DscMethod m = dsc::DscMethod::random_init(3, nc);
