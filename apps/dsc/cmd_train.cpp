@@ -187,6 +187,11 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");
   sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
   sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
+  sub.add_option("--near-negatives", c.tuples.near_negatives,
+                 "of the negatives, this many from the query's own drive 20 m to --near-negative-max away")
+      ->capture_default_str();
+  sub.add_option("--near-negative-max", c.tuples.near_negative_max, "outer radius of the near negatives (m)")
+      ->capture_default_str();
   sub.add_option("--average-last", c.average_last,
                  "also write average.pt: the mean of the weights at the end of the last N epochs (0: off)")
       ->capture_default_str();

@@ -85,6 +85,13 @@ struct TupleConfig {
   int num_positives = 2;            // P (PointNetVLAD: 2)
   int num_negatives = 6;            // N (PointNetVLAD: 18; fewer here for CPU)
   int hard_negatives = 3;           // of the N, mined from the descriptor table (rest random)
+  // Near negatives: after the hard ones, up to this many of the N are drawn from the query's own
+  // sequence at a ground distance in (negative_distance, near_negative_max] (20-50 m: the same
+  // street a few seconds ahead or behind, or a revisit pass there); the rest stay random. Random
+  // negatives are almost always far away, yet 84 of the 88 false positives of the shipped model
+  // on 06 lie 20-50 m from their query (docs/training.md, near negatives). 0: off.
+  int near_negatives = 0;
+  double near_negative_max = 50.0;  // m
   // Frames of different sequences are negatives of each other (the training drives are disjoint).
   bool cross_sequence_negatives = true;
 };

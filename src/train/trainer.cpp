@@ -60,6 +60,7 @@ std::string run_fingerprint(const TrainConfig& c, const std::vector<SequenceFeat
   if (c.augment.dropout_probability > 0)
     os << "|do" << c.augment.dropout_probability << "," << c.augment.dropout_max;
   if (c.average_last > 0) os << "|av" << c.average_last;
+  if (c.tuples.near_negatives > 0) os << "|nn" << c.tuples.near_negatives << "," << c.tuples.near_negative_max;
   for (const auto& s : training) os << "|" << s.name << ":" << s.size();
   return os.str();
 }

@@ -35,6 +35,10 @@ TrainingSet::TrainingSet(const std::vector<SequenceFeatures>* sequences, const T
   if (!(config.positive_distance > 0) || !(config.negative_distance >= config.positive_distance))
     throw Error("training: need 0 < positive distance <= negative distance");
   if (!(config.positive_min_time_s >= 0)) throw Error("training: the positive minimum time gap must be >= 0");
+  if (config.near_negatives < 0 || config.hard_negatives + config.near_negatives > config.num_negatives)
+    throw Error("training: hard plus near negatives must not exceed the number of negatives");
+  if (config.near_negatives > 0 && !(config.near_negative_max > config.negative_distance))
+    throw Error("training: the near-negative range must end beyond the negative distance");
   const double p2 = config.positive_distance * config.positive_distance;
   for (std::size_t s = 0; s < sequences_->size(); ++s) {
     const SequenceFeatures& seq = (*sequences_)[s];
@@ -131,6 +135,26 @@ Tuple TrainingSet::make_tuple(std::size_t q, const std::vector<std::size_t>& har
     if (static_cast<int>(t.negatives.size()) >= config_.hard_negatives) break;
     const FrameRef& c = frames_.at(h);
     if (is_negative(t.query, c) && !taken(c)) t.negatives.push_back(c);
+  }
+  if (config_.near_negatives > 0) {
+    // The query's own sequence within (negative_distance, near_negative_max]: a uniform draw
+    // without replacement (the same stream whatever the hard negatives were).
+    const auto& seq = (*sequences_)[static_cast<std::size_t>(t.query.seq)];
+    const Eigen::Vector2d& pq = seq.positions.at(static_cast<std::size_t>(t.query.frame));
+    const double lo2 = config_.negative_distance * config_.negative_distance;
+    const double hi2 = config_.near_negative_max * config_.near_negative_max;
+    std::vector<int> near;
+    for (std::size_t j = 0; j < seq.size(); ++j) {
+      const double d2 = (seq.positions[j] - pq).squaredNorm();
+      if (d2 > lo2 && d2 <= hi2) near.push_back(static_cast<int>(j));
+    }
+    std::shuffle(near.begin(), near.end(), rng);
+    const int limit = static_cast<int>(t.negatives.size()) + config_.near_negatives;
+    for (int j : near) {
+      if (static_cast<int>(t.negatives.size()) >= limit) break;
+      const FrameRef c{t.query.seq, j};
+      if (!taken(c)) t.negatives.push_back(c);
+    }
   }
   for (int attempt = 0; static_cast<int>(t.negatives.size()) < config_.num_negatives; ++attempt) {
     if (attempt > 100000) throw Error("training: fewer distinct negatives than the tuple needs");

@@ -209,6 +209,46 @@ TEST(Tuples, PositivesNegativesAndOther) {
   EXPECT_EQ(u.other, t.other);
 }
 
+TEST(Tuples, NearNegativesComeFromTheQuerysDriveTwentyToFiftyMetresAway) {
+  // "a": 120 frames 1 m apart; "b" another drive. Query frame 60 of "a" (index 60).
+  std::vector<SequenceFeatures> seqs{line_sequence("a", 120, 1.0), line_sequence("b", 80, 1.0)};
+  TupleConfig c;
+  c.num_positives = 1;
+  c.num_negatives = 5;
+  c.hard_negatives = 1;
+  c.near_negatives = 3;
+  const TrainingSet set(&seqs, c);
+  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Tuple t = set.make_tuple(60, {0}, rng);  // hard: frame 0 (60 m away)
+    ASSERT_EQ(t.negatives.size(), 5u);
+    EXPECT_EQ(t.negatives[0], (FrameRef{0, 0}));
+    for (std::size_t k = 1; k <= 3; ++k) {  // the near ones: frames 10..39 or 81..110
+      EXPECT_EQ(t.negatives[k].seq, 0);
+      const int gap = std::abs(t.negatives[k].frame - 60);
+      EXPECT_GT(gap, 20) << seed;
+      EXPECT_LE(gap, 50) << seed;
+    }
+    for (std::size_t i = 0; i < 5; ++i)
+      for (std::size_t j = 0; j < i; ++j) EXPECT_FALSE(t.negatives[i] == t.negatives[j]);
+  }
+  // Too many special slots, or a range that ends inside the negative distance, is refused.
+  TupleConfig bad = c;
+  bad.near_negatives = 5;
+  EXPECT_THROW(TrainingSet(&seqs, bad), dsc::Error);
+  bad = c;
+  bad.near_negative_max = 15.0;
+  EXPECT_THROW(TrainingSet(&seqs, bad), dsc::Error);
+  // Off (the default): the same tuples as before the option existed, i.e. the draw is unchanged.
+  TupleConfig off = c;
+  off.near_negatives = 0;
+  TupleConfig off2 = off;
+  off2.near_negative_max = 80.0;
+  const TrainingSet s0(&seqs, off), s1(&seqs, off2);
+  std::mt19937_64 r0(3), r1(3);
+  EXPECT_EQ(s0.make_tuple(60, {0}, r0).negatives, s1.make_tuple(60, {0}, r1).negatives);
+}
+
 TEST(Tuples, GapExcludesNearbyFrames) {
   std::vector<SequenceFeatures> seqs{line_sequence("a", 40, 0.5)};
   TupleConfig c;
