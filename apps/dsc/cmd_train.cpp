@@ -104,7 +104,8 @@ std::function<int()> setup_train(CLI::App& sub) {
   c.epochs = 10;
   sub.add_option("--train", a->train, "training sequences: simulated KITTI NN, or KITTI-layout folders")
       ->capture_default_str();
-  sub.add_option("--val", a->val, "validation sequence: simulated NN or a built-in drive, or a KITTI-layout folder")->capture_default_str();
+  sub.add_option("--val", a->val, "validation sequence: simulated NN or a built-in drive, or a KITTI-layout folder")
+      ->capture_default_str();
   sub.add_flag("--no-val", a->no_val, "no validation (the last epoch's model is the best)");
   sub.add_option("--val-seed", a->val_seed, "simulator seed of the validation world (!= --sim-seed: unseen world)")
       ->capture_default_str();
@@ -188,7 +189,8 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
   sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
   sub.add_option("--near-negatives", c.tuples.near_negatives,
-                 "of the negatives, this many from the query's own drive 20 m to --near-negative-max away")
+                 "of the negatives, this many from the query's own drive --negative-distance to "
+                 "--near-negative-max away")
       ->capture_default_str();
   sub.add_option("--near-negative-max", c.tuples.near_negative_max, "outer radius of the near negatives (m)")
       ->capture_default_str();
@@ -330,7 +332,7 @@ std::function<int()> setup_train(CLI::App& sub) {
       for (std::size_t i = 0; i < used.size(); i += 30) sample.push_back(&val->seq.frames.at(used[i]));
       const auto rs = dsc::train::removal_sensitivity(model, sample, {0.05, 0.1, 0.2, 0.3}, {30, 60, 90}, cfg.seed,
                                                       cfg.threads);
-      std::printf("removal sensitivity (mean L2 to the intact frame, %zu frames): random", rs.frames);
+      std::printf("removal sensitivity (mean L2 to the intact frame, %zu frames): scattered", rs.frames);
       for (std::size_t i = 0; i < rs.rates.size(); ++i)
         std::printf(" %.0f%% %.3f", 100 * rs.rates[i], rs.random_distance[i]);
       std::printf(", wedge");

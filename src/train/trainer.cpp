@@ -102,7 +102,8 @@ void write_log_csv(const fs::path& path, const std::vector<EpochStats>& epochs) 
         "prep_seconds,forward_seconds,backward_seconds,mean_nodes,average_val_f1,averaged\n";
   char line[512];
   for (const auto& e : epochs) {
-    std::snprintf(line, sizeof line, "%d,%.6g,%.6f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%.3f,%.1f,%.1f,%.1f,%.0f,%.4f,%d\n",
+    std::snprintf(line, sizeof line,
+                  "%d,%.6g,%.6f,%.4f,%.4f,%.4f,%.1f,%.1f,%.1f,%.1f,%.3f,%.1f,%.1f,%.1f,%.0f,%.4f,%d\n",
                   e.epoch, e.learning_rate, e.loss, e.active, e.val_f1, e.val_ep, e.seconds, e.train_seconds,
                   e.mining_seconds, e.val_seconds, e.tuples_per_s, e.prep_seconds, e.forward_seconds,
                   e.backward_seconds, e.mean_nodes, e.average_val_f1, e.averaged);
