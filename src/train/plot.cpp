@@ -131,7 +131,7 @@ void write_curve_png(const std::filesystem::path& path, const std::vector<EpochS
     }
   }
   const Panel right{560, 40, 400, 320, 0, E, 0, 1};
-  axes(cr, right, "validation (green: F1max, orange: EP, purple: average F1max)", "epoch");
+  axes(cr, right, "validation (green: F1max, orange: EP, purple: average)", "epoch");
   polyline(cr, right, fx, fy, 0.1, 0.6, 0.2, 2);
   polyline(cr, right, px, py, 0.95, 0.55, 0.1, 2);
   polyline(cr, right, vx, vy, 0.55, 0.2, 0.75, 2);
