@@ -62,12 +62,14 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options) {
 #if defined(DSC_HAVE_SIM) && defined(DSC_HAVE_IO)
   auto dir = options.root / sequence;
-  if (!std::filesystem::exists(dir / "poses.txt") && std::filesystem::exists(builtin_data() / sequence / "poses.txt"))
-    dir = builtin_data() / sequence;
-  if (!std::filesystem::exists(dir / "poses.txt"))
-    throw file_error((dir / "poses.txt").string(),
-                     "no trajectory to simulate along (see --sim-root; the built-in ones are in " +
-                         builtin_data().string() + ")");
+  if (!std::filesystem::exists(dir / "poses.txt")) {
+    const auto builtin = builtin_data() / sequence;
+    if (!std::filesystem::exists(builtin / "poses.txt"))
+      throw file_error((dir / "poses.txt").string(),
+                       "no trajectory to simulate along (see --sim-root; the built-in ones are in " +
+                           builtin_data().string() + ")");
+    dir = builtin;
+  }
   if (options.world_profile != "kitti" && options.world_profile != "none" && options.world_profile != "random")
     throw Error("world profile must be kitti, none or random, not '" + options.world_profile + "'");
   sim::WorldProfile profile;  // none: no changes

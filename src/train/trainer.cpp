@@ -234,7 +234,8 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
 
   model::DscNet net(config.network);
   net->reset_parameters(config.seed);
-  model::DscNet average(config.network);  // the weight average (used when config.average_last > 0)
+  model::DscNet average{nullptr};  // the weight average, only when config.average_last > 0
+  if (config.average_last > 0) average = model::DscNet(config.network);
   torch::optim::Adam opt(net->parameters(),
                          torch::optim::AdamOptions(config.learning_rate).weight_decay(config.weight_decay));
 
