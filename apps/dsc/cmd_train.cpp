@@ -30,6 +30,7 @@ struct TrainArgs {
   std::string val_pairs = "protocol";
   bool no_val = false;
   dsc::train::TrainConfig c;
+  std::string layout = "0x0";
   std::string eigen = "log", edge_frame = "sensor", positive = "closest", ablation = "none", validate_only;
   int k = 0;
   int revisit_passes = 0;
@@ -183,6 +184,11 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--edge-frame", a->edge_frame,
                  "first Euclidean EdgeConv: sensor (the paper) | polar (exactly yaw-invariant, docs/model.md)")
       ->capture_default_str();
+  sub.add_option("--layout", a->layout,
+                 "layout pooling SECTORSxRINGS, e.g. 8x6 (not in the paper; 0x0: off; docs/model.md)")
+      ->capture_default_str();
+  sub.add_option("--layout-width", c.network.layout_width, "width of the layout pooling's per-node feature")
+      ->capture_default_str();
   sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
       ->capture_default_str();
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");
@@ -207,6 +213,14 @@ std::function<int()> setup_train(CLI::App& sub) {
     cfg.network.euclidean_frame = dsc::edge_frame_from_string(a->edge_frame);
     cfg.loss.positive = dsc::train::positive_choice_from_string(a->positive);
     if (a->k > 0) cfg.network.k_euclidean = cfg.network.k_eigen = a->k;
+    {
+      int sectors = -1, rings = -1;
+      char x = 0, rest = 0;
+      if (std::sscanf(a->layout.c_str(), "%d%c%d%c", &sectors, &x, &rings, &rest) != 3 || x != 'x')
+        throw dsc::Error("--layout: expected SECTORSxRINGS such as 8x6, got '" + a->layout + "'");
+      cfg.network.layout_sectors = sectors;
+      cfg.network.layout_rings = rings;
+    }
     cfg.network.validate();
     const auto& fc = cfg.network.features;
     const auto ablation = dsc::train::feature_ablation_from_string(a->ablation);

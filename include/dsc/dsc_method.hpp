@@ -81,10 +81,27 @@ struct NetworkConfig {
   EdgeFrame euclidean_frame = EdgeFrame::Sensor;
   float eigen_log_epsilon = 1e-4f;  // m^2: (1 cm)^2, keeps ln() finite for flat segments
 
+  // Sensor-anchored layout pooling (not in the paper; 0 x 0 = off, the paper's network). NetVLAD
+  // sums over the nodes wherever they are, so two places whose segments look alike but lie
+  // elsewhere around the sensor get close descriptors. With layout_sectors x layout_rings > 0,
+  // each node also falls in one cell of a coarse polar grid over its centroid (layout_sectors
+  // equal azimuth sectors from the sensor's x axis, layout_rings equal range bands to Lmax; a
+  // centroid beyond Lmax counts in the last band). A Linear (node_feature_dim -> layout_width) +
+  // LeakyReLU per node is max-pooled per cell (an empty cell is 0); the cells * layout_width
+  // vector, L2-normalised, is concatenated after the normalised NetVLAD vector before the FC.
+  // docs/model.md, layout pooling.
+  int layout_sectors = 0;
+  int layout_rings = 0;
+  int layout_width = 16;
+
   // Throws dsc::Error naming the bad field.
   void validate() const;
   // Width of the per-node feature that enters NetVLAD (sum of the two branches' last widths).
   int node_feature_dim() const;
+  bool has_layout() const { return layout_sectors > 0 && layout_rings > 0; }
+  int layout_cells() const { return has_layout() ? layout_sectors * layout_rings : 0; }
+  // Width of the vector entering the FC: clusters * node_feature_dim (+ cells * layout_width).
+  int fc_input_dim() const;
 };
 
 // Torch intra-op threads for this process and OpenBLAS forced to 1 thread (OpenBLAS threads

@@ -88,8 +88,16 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
     for (std::size_t d = 0; d < D; ++d) assign_wt_[d * K + k] = aw[k * D + d];
   assign_b_ = weight(w, "netvlad.assign.bias", K);
   centroids_ = weight(w, "netvlad.centroids", K * D);
+  if (config_.has_layout()) {
+    const std::size_t C = static_cast<std::size_t>(config_.layout_width);
+    const auto& lw = weight(w, "layout.weight", C * D);  // [C, D]
+    layout_wt_.resize(D * C);
+    for (std::size_t c = 0; c < C; ++c)
+      for (std::size_t d = 0; d < D; ++d) layout_wt_[d * C + c] = lw[c * D + d];
+    layout_b_ = weight(w, "layout.bias", C);
+  }
   const std::size_t out = static_cast<std::size_t>(config_.output_dim);
-  fc_w_ = weight(w, "fc.weight", out * K * D);
+  fc_w_ = weight(w, "fc.weight", out * static_cast<std::size_t>(config_.fc_input_dim()));
   fc_b_ = weight(w, "fc.bias", out);
 }
 
@@ -206,7 +214,9 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
   const std::size_t nD = static_cast<std::size_t>(n) * static_cast<std::size_t>(D);
   s.nodes.resize(std::max<std::size_t>(nD, 1));
   float* X = s.nodes.data();
-  s.vlad.assign(static_cast<std::size_t>(K) * static_cast<std::size_t>(D), 0.f);
+  const std::size_t KD = static_cast<std::size_t>(K) * static_cast<std::size_t>(D);
+  const int fc_in = config_.fc_input_dim();
+  s.vlad.assign(static_cast<std::size_t>(fc_in), 0.f);  // [NetVLAD K*D | layout cells*width]
   float* V = s.vlad.data();
   if (n > 0) {
     edge_branch(euclidean_, g.euclidean.data(), g.knn_euclidean.data(), g.k_euclidean, n, X, D);
@@ -240,9 +250,35 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
         V[k * D + d] -= mass[static_cast<std::size_t>(k)] * centroids_[static_cast<std::size_t>(k * D + d)];
   }
   for (int k = 0; k < K; ++k) normalize(V + static_cast<std::ptrdiff_t>(k) * D, static_cast<std::size_t>(D));
-  normalize(V, static_cast<std::size_t>(K) * static_cast<std::size_t>(D));
+  normalize(V, KD);
+  if (config_.has_layout()) {
+    // Per node h = LeakyReLU(W x + b) [n, C], max per cell (an empty cell stays 0), L2-normalised.
+    const int C = config_.layout_width;
+    float* Lv = V + KD;
+    if (n > 0) {
+      s.y.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(C));
+      float* H = s.y.data();
+      for (int i = 0; i < n; ++i) std::copy(layout_b_.begin(), layout_b_.end(), H + static_cast<std::ptrdiff_t>(i) * C);
+      gemm(n, C, D, X, layout_wt_.data(), H, 1.f);
+      const float slope = config_.leaky_relu_slope;
+      std::vector<char> seen(static_cast<std::size_t>(config_.layout_cells()), 0);
+      for (int i = 0; i < n; ++i) {
+        const int cell = layout_cell(g.euclidean[3 * static_cast<std::size_t>(i)],
+                                     g.euclidean[3 * static_cast<std::size_t>(i) + 1], config_);
+        const float* h = H + static_cast<std::ptrdiff_t>(i) * C;
+        float* o = Lv + static_cast<std::ptrdiff_t>(cell) * C;
+        const bool first = !seen[static_cast<std::size_t>(cell)];
+        seen[static_cast<std::size_t>(cell)] = 1;
+        for (int c = 0; c < C; ++c) {
+          const float a = h[c] >= 0.f ? h[c] : slope * h[c];
+          if (first || a > o[c]) o[c] = a;
+        }
+      }
+    }
+    normalize(Lv, static_cast<std::size_t>(config_.layout_cells()) * static_cast<std::size_t>(C));
+  }
   std::vector<float> out(fc_b_);
-  cblas_sgemv(CblasRowMajor, CblasNoTrans, config_.output_dim, K * D, 1.f, fc_w_.data(), K * D, V, 1, 1.f, out.data(), 1);
+  cblas_sgemv(CblasRowMajor, CblasNoTrans, config_.output_dim, fc_in, 1.f, fc_w_.data(), fc_in, V, 1, 1.f, out.data(), 1);
   normalize(out.data(), out.size());
   return out;
 }

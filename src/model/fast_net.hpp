@@ -54,7 +54,9 @@ class FastNet {
   std::vector<float> assign_wt_;  // [D, K] (transposed assign weight)
   std::vector<float> assign_b_;   // [K]
   std::vector<float> centroids_;  // [K, D]
-  std::vector<float> fc_w_;       // [out, K*D]
+  std::vector<float> layout_wt_;  // [D, layout_width] (transposed layout weight), has_layout() only
+  std::vector<float> layout_b_;   // [layout_width]
+  std::vector<float> fc_w_;       // [out, fc_input_dim]
   std::vector<float> fc_b_;       // [out]
 };
 

@@ -58,9 +58,16 @@ void NetworkConfig::validate() const {
   if (!(leaky_relu_slope >= 0.f && leaky_relu_slope < 1.f))
     throw Error("network config: leaky_relu_slope must be in [0, 1) (monotone activation)");
   if (!(eigen_log_epsilon > 0.f)) throw Error("network config: eigen_log_epsilon must be positive");
+  if (layout_sectors < 0 || layout_rings < 0 || (layout_sectors > 0) != (layout_rings > 0))
+    throw Error("network config: layout_sectors and layout_rings must both be 0 (off) or both positive");
+  if (has_layout() && layout_width < 1) throw Error("network config: layout_width must be positive");
 }
 
 int NetworkConfig::node_feature_dim() const { return euclidean_widths.back() + eigen_widths.back(); }
+
+int NetworkConfig::fc_input_dim() const {
+  return netvlad_clusters * node_feature_dim() + layout_cells() * layout_width;
+}
 
 }  // namespace dsc
 
@@ -151,6 +158,17 @@ std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int
     write_row(i, idx.data(), found, k, &out[static_cast<std::size_t>(i) * static_cast<std::size_t>(k)]);
   }
   return out;
+}
+
+int layout_cell(float x, float y, const NetworkConfig& config) {
+  constexpr double kTwoPi = 6.283185307179586476925;
+  const int S = config.layout_sectors, R = config.layout_rings;
+  double a = std::atan2(static_cast<double>(y), static_cast<double>(x));
+  if (a < 0) a += kTwoPi;
+  const int sector = std::min(static_cast<int>(a / kTwoPi * S), S - 1);
+  const double r = std::hypot(static_cast<double>(x), static_cast<double>(y));
+  const int ring = std::min(static_cast<int>(r * R), R - 1);
+  return sector * R + ring;
 }
 
 GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config) {

@@ -34,6 +34,13 @@ void transform_eigenvalues(const float* lambda, EigenTransform t, float log_epsi
 // (A uniform-grid search was tried: no faster on a scan's ~600 nodes, slower in eigen space.)
 std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int k);
 
+// The layout cell (NetworkConfig::layout_*) of a node whose Euclidean feature is (x, y, .), i.e.
+// centroid / Lmax: sector * layout_rings + ring, sector = floor(azimuth / (2 pi / layout_sectors))
+// with the azimuth in [0, 2 pi) from the x axis, ring = floor(r * layout_rings) clamped to the
+// last band. Computed in double from the floats, so the torch and fast paths agree bit for bit.
+// Requires config.has_layout().
+int layout_cell(float x, float y, const NetworkConfig& config);
+
 // Valid nodes, their features and both kNN graphs. The features must come from the same
 // segmentation as config.features (Ns x Nr), else dsc::Error.
 GraphInput build_graph(const SegmentFeatures& features, const NetworkConfig& config);

@@ -52,7 +52,7 @@ T get(const std::string& in, std::size_t& pos, const std::string& source) {
 
 nlohmann::json to_json(const NetworkConfig& c) {
   const auto& s = c.features.segmentation;
-  return {{"num_sectors", s.num_sectors},
+  nlohmann::json j = {{"num_sectors", s.num_sectors},
           {"num_rings", s.num_rings},
           {"max_range", s.max_range},
           {"min_points", c.features.min_points},
@@ -66,6 +66,13 @@ nlohmann::json to_json(const NetworkConfig& c) {
           {"eigen_transform", to_string(c.eigen_transform)},
           {"euclidean_frame", to_string(c.euclidean_frame)},
           {"eigen_log_epsilon", c.eigen_log_epsilon}};
+  // Only when on, so that a file of the paper's network keeps its bytes.
+  if (c.has_layout()) {
+    j["layout_sectors"] = c.layout_sectors;
+    j["layout_rings"] = c.layout_rings;
+    j["layout_width"] = c.layout_width;
+  }
+  return j;
 }
 
 NetworkConfig from_json(const nlohmann::json& j) {
@@ -87,6 +94,10 @@ NetworkConfig from_json(const nlohmann::json& j) {
   c.eigen_log_epsilon = j.value("eigen_log_epsilon", c.eigen_log_epsilon);
   // Absent in files written before the option existed: those are the paper's sensor frame.
   c.euclidean_frame = edge_frame_from_string(j.value("euclidean_frame", std::string("sensor")));
+  // Absent: no layout pooling (the paper's network).
+  c.layout_sectors = j.value("layout_sectors", 0);
+  c.layout_rings = j.value("layout_rings", 0);
+  c.layout_width = j.value("layout_width", c.layout_width);
   c.validate();
   return c;
 }

@@ -153,6 +153,77 @@ torch::Tensor NetVladImpl::forward(const torch::Tensor& x, const torch::Tensor& 
 }
 
 // ---------------------------------------------------------------------------------------------
+torch::Tensor layout_cells(const GraphBatch& b, const NetworkConfig& config) {
+  const auto e = b.euclidean.contiguous();
+  const auto m = b.mask.contiguous();
+  const auto B = m.size(0), N = m.size(1);
+  auto cells = torch::full({B, N}, -1, torch::kInt64);
+  const float* pe = e.data_ptr<float>();
+  const bool* pm = m.data_ptr<bool>();
+  std::int64_t* pc = cells.data_ptr<std::int64_t>();
+  for (std::int64_t i = 0; i < B * N; ++i)
+    if (pm[i]) pc[i] = layout_cell(pe[3 * i], pe[3 * i + 1], config);
+  return cells;
+}
+
+namespace {
+class LayoutMax : public torch::autograd::Function<LayoutMax> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& h_in,
+                               const torch::Tensor& cells_in, std::int64_t num_cells) {
+    const auto h = h_in.contiguous();
+    const auto cells = cells_in.contiguous();
+    const auto B = h.size(0), N = h.size(1), C = h.size(2), M = num_cells;
+    auto out = torch::zeros({B, M, C}, h.options());
+    auto source = torch::full({B, M, C}, -1, cells.options());
+    const float* ph = h.data_ptr<float>();
+    const std::int64_t* pc = cells.data_ptr<std::int64_t>();
+    float* po = out.data_ptr<float>();
+    std::int64_t* ps = source.data_ptr<std::int64_t>();
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t i = 0; i < N; ++i) {
+        const std::int64_t cell = pc[b * N + i];
+        if (cell < 0) continue;
+        if (cell >= M) throw Error("layout_pool: cell index out of range", Error::Kind::Internal);
+        const float* row = ph + (b * N + i) * C;
+        float* o = po + (b * M + cell) * C;
+        std::int64_t* so = ps + (b * M + cell) * C;
+        for (std::int64_t c = 0; c < C; ++c)
+          if (so[c] < 0 || row[c] > o[c]) {
+            o[c] = row[c];
+            so[c] = i;
+          }
+      }
+    ctx->save_for_backward({source});
+    ctx->saved_data["rows"] = N;
+    return out.reshape({B, M * C});
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grad_outputs) {
+    const auto source = ctx->get_saved_variables()[0];  // [B, M, C]
+    const auto B = source.size(0), M = source.size(1), C = source.size(2);
+    const auto N = ctx->saved_data["rows"].toInt();
+    const auto g = grad_outputs[0].reshape({B, M, C}).contiguous();
+    auto grad_h = torch::zeros({B, N, C}, g.options());
+    const float* pg = g.data_ptr<float>();
+    const std::int64_t* ps = source.data_ptr<std::int64_t>();
+    float* ph = grad_h.data_ptr<float>();
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t m = 0; m < M; ++m)
+        for (std::int64_t c = 0; c < C; ++c) {
+          const std::int64_t at = (b * M + m) * C + c;
+          if (ps[at] >= 0) ph[(b * N + ps[at]) * C + c] += pg[at];
+        }
+    return {grad_h, torch::Tensor(), torch::Tensor()};
+  }
+};
+}  // namespace
+
+torch::Tensor layout_pool(const torch::Tensor& h, const torch::Tensor& cells, int num_cells) {
+  return LayoutMax::apply(h, cells, static_cast<std::int64_t>(num_cells));
+}
+
+// ---------------------------------------------------------------------------------------------
 DscNetImpl::DscNetImpl(const NetworkConfig& config) : config_(config) {
   config_.validate();
   int in = 3;
@@ -170,7 +241,8 @@ DscNetImpl::DscNetImpl(const NetworkConfig& config) : config_(config) {
   }
   const int D = config_.node_feature_dim();
   netvlad = register_module("netvlad", NetVlad(D, config_.netvlad_clusters));
-  fc = register_module("fc", torch::nn::Linear(D * config_.netvlad_clusters, config_.output_dim));
+  if (config_.has_layout()) layout = register_module("layout", torch::nn::Linear(D, config_.layout_width));
+  fc = register_module("fc", torch::nn::Linear(config_.fc_input_dim(), config_.output_dim));
   reset_parameters(0);
 }
 
@@ -181,8 +253,18 @@ torch::Tensor DscNetImpl::forward_impl(const GraphBatch& b, bool reference) {
   auto xg = b.eigen;
   for (auto& layer : eigen_layers)
     xg = reference ? layer->forward_reference(xg, b.knn_eigen) : layer->forward(xg, b.knn_eigen);
-  auto v = netvlad->forward(torch::cat({xe, xg}, -1), b.mask);
-  return F::normalize(fc->forward(v), F::NormalizeFuncOptions().p(2).dim(1).eps(1e-12));
+  return head(torch::cat({xe, xg}, -1), b);
+}
+
+torch::Tensor DscNetImpl::head(const torch::Tensor& nodes, const GraphBatch& b) {
+  const auto unit = F::NormalizeFuncOptions().p(2).dim(1).eps(1e-12);
+  auto v = netvlad->forward(nodes, b.mask);
+  if (config_.has_layout()) {
+    auto h = F::leaky_relu(layout->forward(nodes), F::LeakyReLUFuncOptions().negative_slope(config_.leaky_relu_slope));
+    auto l = layout_pool(h, layout_cells(b, config_), config_.layout_cells());
+    v = torch::cat({v, F::normalize(l, unit)}, 1);
+  }
+  return F::normalize(fc->forward(v), unit);
 }
 
 torch::Tensor DscNetImpl::forward(const GraphBatch& batch) { return forward_impl(batch, false); }

@@ -12,7 +12,8 @@
 //
 // There is no BatchNorm / dropout, so train() and eval() modes compute the same function (the
 // module still honours them for future layers). Parameters are registered in a fixed order
-// (euclidean layers, eigen layers, netvlad, fc): named_parameters() is the file order.
+// (euclidean layers, eigen layers, netvlad, layout when on, fc): named_parameters() is the file
+// order.
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -85,6 +86,15 @@ class NetVladImpl : public torch::nn::Module {
 };
 TORCH_MODULE(NetVlad);
 
+// Layout pooling (NetworkConfig::layout_*): the cell of every node of the batch, [B, N] int64,
+// -1 on padded nodes (model::layout_cell on the Euclidean features).
+torch::Tensor layout_cells(const GraphBatch& batch, const NetworkConfig& config);
+// out[b, m, c] = max over the nodes i of sample b with cells[b, i] == m of h[b, i, c], 0 for a
+// cell without nodes; h [B, N, C] float, cells [B, N] int64 (-1 = no cell) -> [B, num_cells * C]
+// (cell-major). Differentiable in h: the gradient goes to the arg-max node of each cell (the
+// first one on ties).
+torch::Tensor layout_pool(const torch::Tensor& h, const torch::Tensor& cells, int num_cells);
+
 class DscNetImpl : public torch::nn::Module {
  public:
   explicit DscNetImpl(const NetworkConfig& config);
@@ -93,6 +103,9 @@ class DscNetImpl : public torch::nn::Module {
   torch::Tensor forward(const GraphBatch& batch);
   // Same function with EdgeConv::forward_reference; for tests.
   torch::Tensor forward_reference(const GraphBatch& batch);
+  // From the node features [B, N, node_feature_dim] to the descriptors: NetVLAD (+ layout
+  // pooling) -> FC -> L2 normalisation. Shared by forward() and train::train_forward().
+  torch::Tensor head(const torch::Tensor& nodes, const GraphBatch& batch);
 
   // Deterministic initialisation from a seed with the library's own generator (independent of
   // torch's global RNG): every Linear weight and bias U(-1/sqrt(fan_in), 1/sqrt(fan_in)),
@@ -105,6 +118,7 @@ class DscNetImpl : public torch::nn::Module {
   std::vector<EdgeConv> euclidean_layers;
   std::vector<EdgeConv> eigen_layers;
   NetVlad netvlad{nullptr};
+  torch::nn::Linear layout{nullptr};  // node_feature_dim -> layout_width; only with has_layout()
   torch::nn::Linear fc{nullptr};
 
  private:

@@ -139,8 +139,7 @@ torch::Tensor train_forward(model::DscNetImpl& net, const model::GraphBatch& b) 
   for (auto& layer : net.euclidean_layers) xe = edge_conv(*layer, xe, b.knn_euclidean);
   auto xg = b.eigen;
   for (auto& layer : net.eigen_layers) xg = edge_conv(*layer, xg, b.knn_eigen);
-  auto v = net.netvlad->forward(torch::cat({xe, xg}, -1), b.mask);
-  return F::normalize(net.fc->forward(v), F::NormalizeFuncOptions().p(2).dim(1).eps(1e-12));
+  return net.head(torch::cat({xe, xg}, -1), b);
 }
 
 }  // namespace dsc::train

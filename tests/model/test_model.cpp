@@ -119,12 +119,22 @@ model::GraphInput permute(const model::GraphInput& g, const std::vector<int>& pe
   return p;
 }
 
-// Every ModelTest runs for the paper's sensor frame and for the yaw-invariant polar frame.
-class ModelTest : public ::testing::TestWithParam<dsc::EdgeFrame> {
+// Every ModelTest runs for the paper's sensor frame, for the yaw-invariant polar frame, and for
+// the sensor frame with layout pooling (8 x 6 cells).
+struct Variant {
+  dsc::EdgeFrame frame;
+  bool layout;
+};
+class ModelTest : public ::testing::TestWithParam<Variant> {
  protected:
   void SetUp() override {
     dsc::set_num_threads(1);
-    config.euclidean_frame = GetParam();
+    config.euclidean_frame = GetParam().frame;
+    if (GetParam().layout) {
+      config.layout_sectors = 8;
+      config.layout_rings = 6;
+      config.layout_width = 8;
+    }
     net = model::DscNet(config);
     net->reset_parameters(42);
     fast = std::make_unique<model::FastNet>(config, weights_of(*net));
@@ -263,6 +273,66 @@ TEST(Config, JsonRoundTripAndValidation) {
   EXPECT_THROW(model::config_from_json("[1, 2"), dsc::Error);
 }
 
+TEST(Config, LayoutPoolingRoundTripAndValidation) {
+  NetworkConfig c;
+  // The paper's network writes no layout keys (its model files keep their bytes) and reads
+  // back without layout pooling.
+  EXPECT_EQ(model::config_to_json(c).find("layout"), std::string::npos);
+  EXPECT_FALSE(model::config_from_json("{}").has_layout());
+  EXPECT_EQ(c.fc_input_dim(), 16 * 128);
+  c.layout_sectors = 8;
+  c.layout_rings = 6;
+  c.layout_width = 12;
+  EXPECT_EQ(c.layout_cells(), 48);
+  EXPECT_EQ(c.fc_input_dim(), 16 * 128 + 48 * 12);
+  const auto back = model::config_from_json(model::config_to_json(c));
+  EXPECT_EQ(back.layout_sectors, 8);
+  EXPECT_EQ(back.layout_rings, 6);
+  EXPECT_EQ(back.layout_width, 12);
+  EXPECT_THROW(model::config_from_json("{\"layout_sectors\": 8, \"layout_rings\": 0}"), dsc::Error);
+  EXPECT_THROW(model::config_from_json("{\"layout_sectors\": -1, \"layout_rings\": -1}"), dsc::Error);
+  EXPECT_THROW(model::config_from_json("{\"layout_sectors\": 8, \"layout_rings\": 6, \"layout_width\": 0}"),
+               dsc::Error);
+}
+
+TEST(Layout, CellsOfHandPlacedCentroids) {
+  NetworkConfig c;
+  c.layout_sectors = 4;  // 90 degree sectors from the x axis
+  c.layout_rings = 3;    // bands [0, 1/3), [1/3, 2/3), [2/3, ...) of Lmax
+  auto cell = [&](double az_deg, double r) {
+    const double a = az_deg * M_PI / 180.0;
+    return model::layout_cell(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), c);
+  };
+  EXPECT_EQ(cell(10, 0.1), 0);        // sector 0, ring 0
+  EXPECT_EQ(cell(10, 0.5), 1);        // sector 0, ring 1
+  EXPECT_EQ(cell(100, 0.9), 3 + 2);   // sector 1, ring 2
+  EXPECT_EQ(cell(-10, 0.1), 3 * 3);   // azimuth 350 degrees: sector 3
+  EXPECT_EQ(cell(190, 0.5), 2 * 3 + 1);
+  EXPECT_EQ(cell(45, 1.4), 2);        // beyond Lmax: the last band
+  EXPECT_EQ(model::layout_cell(0.f, 0.f, c), 0);
+  EXPECT_EQ(model::layout_cell(0.f, -0.5f, c), 3 * 3 + 1);  // exactly 270 degrees
+}
+
+TEST(Layout, PoolIsThePerCellMaximumWithItsGradient) {
+  // Two samples, four nodes, two channels, three cells.
+  auto h = torch::tensor({1.f, -2.f, 3.f, -1.f, 0.5f, 4.f, -7.f, -8.f,  //
+                          2.f, 2.f, -3.f, 5.f, 9.f, 9.f, 1.f, 1.f})
+               .reshape({2, 4, 2})
+               .requires_grad_(true);
+  auto cells = torch::tensor({0, 0, 2, -1, 1, 1, -1, 1}, torch::kInt64).reshape({2, 4});
+  const auto out = model::layout_pool(h, cells, 3);
+  ASSERT_EQ(out.sizes(), (std::vector<std::int64_t>{2, 6}));
+  // Sample 0: cell 0 = max(node 0, node 1) = (3, -1); cell 1 empty = 0; cell 2 = node 2.
+  // Sample 1: cell 0 empty; cell 1 = max(nodes 0, 1, 3) = (2, 5); cell 2 empty (node 2 is -1).
+  const std::vector<float> want = {3, -1, 0, 0, 0.5f, 4, 0, 0, 2, 5, 0, 0};
+  EXPECT_EQ(row(out.reshape({1, 12}), 0), want);
+  (out * torch::arange(1, 13, torch::kFloat32).reshape({2, 6})).sum().backward();
+  // Each output's weight goes to its arg-max node only (ties: the first node).
+  const std::vector<float> grad = {0, 0, 1, 2, 5, 6, 0, 0,  //
+                                   9, 0, 0, 10, 0, 0, 0, 0};
+  EXPECT_EQ(row(h.grad().reshape({1, 16}), 0), grad);
+}
+
 TEST_P(ModelTest, DescriptorIsA256dUnitVector) {
   ASSERT_GT(graph.num_nodes, 100);
   const auto d = fast->forward(graph);
@@ -389,7 +459,7 @@ TEST_P(ModelTest, PolarFrameIsExactlyYawInvariant) {
   const float apart = max_abs_diff(other, base);
   // Measured: polar 2e-8 (float rounding), sensor 1.5e-4, other scene 1.6e-3 (a random network
   // maps every scene close to one direction).
-  if (GetParam() == dsc::EdgeFrame::Polar)
+  if (GetParam().frame == dsc::EdgeFrame::Polar)
     EXPECT_LE(worst, 1e-3f * apart);
   else
     EXPECT_GT(worst, 2e-2f * apart);  // the paper's network sees the heading
@@ -413,16 +483,20 @@ TEST_P(ModelTest, PolarFrameOnARotatedCloud) {
     }
     const auto d = m.describe(r).values;
     const float worst = max_abs_diff(d, base);
-    if (GetParam() == dsc::EdgeFrame::Polar)
+    if (GetParam().frame == dsc::EdgeFrame::Polar)
       EXPECT_LE(worst, 1e-2f * apart) << sectors << " sectors";
     else
       EXPECT_GT(worst, 2e-2f * apart) << sectors << " sectors";
   }
 }
 
-std::string frame_name(const ::testing::TestParamInfo<dsc::EdgeFrame>& p) { return dsc::to_string(p.param); }
-INSTANTIATE_TEST_SUITE_P(Frames, ModelTest, ::testing::Values(dsc::EdgeFrame::Sensor, dsc::EdgeFrame::Polar),
-                         frame_name);
+std::string variant_name(const ::testing::TestParamInfo<Variant>& p) {
+  return std::string(dsc::to_string(p.param.frame)) + (p.param.layout ? "_layout" : "");
+}
+INSTANTIATE_TEST_SUITE_P(Frames, ModelTest,
+                         ::testing::Values(Variant{dsc::EdgeFrame::Sensor, false}, Variant{dsc::EdgeFrame::Polar, false},
+                                           Variant{dsc::EdgeFrame::Sensor, true}),
+                         variant_name);
 
 TEST(Method, RandomInitIsDeterministicFromTheSeed) {
   const PointCloud cloud = synthetic_scene(11);
@@ -532,6 +606,16 @@ TEST(ModelFile, SaveLoadGivesBitIdenticalDescriptors) {
   EXPECT_EQ(model::serialize_network(*net), dsc::read_file(dir / "m.dscm"));
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(e.path().filename(), "m.dscm");  // no temporary left behind
+  // With layout pooling: its configuration and weights travel in the file too.
+  NetworkConfig l;
+  l.layout_sectors = 8;
+  l.layout_rings = 6;
+  const auto ml = DscMethod::random_init(9, l);
+  ml.save(dir / "l.dscm");
+  const auto lback = DscMethod::load(dir / "l.dscm");
+  EXPECT_EQ(lback.config().layout_cells(), 48);
+  EXPECT_EQ(lback.describe(cloud).values, ml.describe(cloud).values);
+  EXPECT_NE(lback.describe(cloud).values, DscMethod::random_init(9).describe(cloud).values);
   std::filesystem::remove_all(dir);
 }
 
