@@ -126,6 +126,20 @@ void BM_DescribeK(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
 }
 
+// The whole descriptor without (0) and with (1) layout pooling, 8 x 6 cells x 16 (the shipped
+// model's configuration): what the extra head costs.
+void BM_DescribeLayout(benchmark::State& state) {
+  if (skip(state)) return;
+  dsc::NetworkConfig c;
+  if (state.range(0) == 1) {
+    c.layout_sectors = 8;
+    c.layout_rings = 6;
+    c.layout_width = 16;
+  }
+  const auto m = dsc::DscMethod::random_init(1, c);
+  for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
+}
+
 // The whole descriptor with N yaw hypotheses (dsc-yawN: one segmentation and graph, N forwards).
 void BM_DescribeYawHypotheses(benchmark::State& state) {
   if (skip(state)) return;
@@ -147,5 +161,6 @@ BENCHMARK(BM_ForwardFast)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)
 BENCHMARK(BM_Describe)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
 BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
 BENCHMARK(BM_DescribeYawHypotheses)->Unit(benchmark::kMillisecond)->Arg(1)->Arg(2)->Arg(8)->Arg(12);
+BENCHMARK(BM_DescribeLayout)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1);
 
 BENCHMARK_MAIN();
