@@ -167,6 +167,8 @@ int layout_cell(float x, float y, const NetworkConfig& config) {
   if (a < 0) a += kTwoPi;
   const int sector = std::min(static_cast<int>(a / kTwoPi * S), S - 1);
   const double r = std::hypot(static_cast<double>(x), static_cast<double>(y));
+  if (!std::isfinite(a) || !std::isfinite(r))
+    throw Error("layout_cell: non-finite centroid", Error::Kind::Internal);
   const int ring = std::min(static_cast<int>(r * R), R - 1);
   return sector * R + ring;
 }

@@ -38,6 +38,7 @@ std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int
 // centroid / Lmax: sector * layout_rings + ring, sector = floor(azimuth / (2 pi / layout_sectors))
 // with the azimuth in [0, 2 pi) from the x axis, ring = floor(r * layout_rings) clamped to the
 // last band. Computed in double from the floats, so the torch and fast paths agree bit for bit.
+// Throws dsc::Error (Internal) on a non-finite centroid.
 // Requires config.has_layout().
 int layout_cell(float x, float y, const NetworkConfig& config);
 

@@ -311,6 +311,7 @@ TEST(Layout, CellsOfHandPlacedCentroids) {
   EXPECT_EQ(cell(45, 1.4), 2);        // beyond Lmax: the last band
   EXPECT_EQ(model::layout_cell(0.f, 0.f, c), 0);
   EXPECT_EQ(model::layout_cell(0.f, -0.5f, c), 3 * 3 + 1);  // exactly 270 degrees
+  EXPECT_THROW(model::layout_cell(std::nanf(""), 0.f, c), dsc::Error);
 }
 
 TEST(Layout, PoolIsThePerCellMaximumWithItsGradient) {
