@@ -164,11 +164,12 @@ int layout_cell(float x, float y, const NetworkConfig& config) {
   constexpr double kTwoPi = 6.283185307179586476925;
   const int S = config.layout_sectors, R = config.layout_rings;
   double a = std::atan2(static_cast<double>(y), static_cast<double>(x));
-  if (a < 0) a += kTwoPi;
-  const int sector = std::min(static_cast<int>(a / kTwoPi * S), S - 1);
   const double r = std::hypot(static_cast<double>(x), static_cast<double>(y));
+  // Before any cast to int: converting a NaN or infinity is undefined behaviour.
   if (!std::isfinite(a) || !std::isfinite(r))
     throw Error("layout_cell: non-finite centroid", Error::Kind::Internal);
+  if (a < 0) a += kTwoPi;
+  const int sector = std::min(static_cast<int>(a / kTwoPi * S), S - 1);
   const int ring = std::min(static_cast<int>(r * R), R - 1);
   return sector * R + ring;
 }
