@@ -33,9 +33,13 @@ void normalize(float* v, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) v[i] *= inv;
 }
 
+// LeakyReLU with the configured slope (monotone for slope in [0, 1)).
+inline float leaky(float z, float slope) { return z > 0.f ? z : slope * z; }
+
 // Per-thread scratch, so forward() allocates nothing after the first call on a thread.
 struct Scratch {
   std::vector<float> a, b, y, nodes, assign, vlad;
+  std::vector<char> seen;  // layout pooling: whether a cell has a node yet
 };
 Scratch& scratch() {
   thread_local Scratch s;
@@ -152,8 +156,7 @@ void FastNet::polar_layer(const Layer& L, const float* x, const std::int32_t* kn
     }
     const float* qi = q + static_cast<std::size_t>(i) * static_cast<std::size_t>(C);
     for (int ch = 0; ch < C; ++ch) {
-      const float z = m[ch] - qi[ch] + bias[ch];
-      m[ch] = z > 0.f ? z : slope * z;
+      m[ch] = leaky(m[ch] - qi[ch] + bias[ch], slope);
     }
   }
 }
@@ -198,8 +201,7 @@ void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, con
       }
       const float* q = Y + static_cast<std::ptrdiff_t>(i) * C2 + C;
       for (int c = 0; c < C; ++c) {
-        const float z = m[c] - q[c] + b[c];
-        m[c] = z > 0.f ? z : slope * z;
+        m[c] = leaky(m[c] - q[c] + b[c], slope);
       }
     }
     x = dst;
@@ -261,7 +263,8 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
       for (int i = 0; i < n; ++i) std::copy(layout_b_.begin(), layout_b_.end(), H + static_cast<std::ptrdiff_t>(i) * C);
       gemm(n, C, D, X, layout_wt_.data(), H, 1.f);
       const float slope = config_.leaky_relu_slope;
-      std::vector<char> seen(static_cast<std::size_t>(config_.layout_cells()), 0);
+      std::vector<char>& seen = s.seen;
+      seen.assign(static_cast<std::size_t>(config_.layout_cells()), 0);
       for (int i = 0; i < n; ++i) {
         const int cell = layout_cell(g.euclidean[3 * static_cast<std::size_t>(i)],
                                      g.euclidean[3 * static_cast<std::size_t>(i) + 1], config_);
@@ -270,7 +273,7 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
         const bool first = !seen[static_cast<std::size_t>(cell)];
         seen[static_cast<std::size_t>(cell)] = 1;
         for (int c = 0; c < C; ++c) {
-          const float a = h[c] >= 0.f ? h[c] : slope * h[c];
+          const float a = leaky(h[c], slope);
           if (first || a > o[c]) o[c] = a;
         }
       }
