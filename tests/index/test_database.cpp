@@ -355,24 +355,40 @@ TEST(Database, ConcurrentReadersSeeAPrefix) {
     std::size_t before, after;
     std::vector<Match> answer;
   };
+  // Gates, so that the test does not depend on the scheduler (under load the writer can finish
+  // before a reader runs once): the writer starts only after every reader has answered one
+  // query, and at half its adds it waits until every reader has kept one answer taken while the
+  // database held at least half (and so was still growing, or just full).
+  constexpr std::size_t kHalf = kAdds / 2;
   std::atomic<bool> done{false};
+  std::atomic<std::size_t> started{0}, mid{0};
   std::vector<std::vector<Seen>> seen(kReaders);
   std::vector<std::thread> readers;
   for (std::size_t t = 0; t < kReaders; ++t) {
     readers.emplace_back([&, t] {
       std::mt19937_64 r(100 + t);
+      bool first = true, kept_mid = false;
       while (!done.load()) {
         Seen s;
         s.q = unit_vector(r, kDim);
         s.before = db.size();
         s.answer = db.query(s.q, 3);
         s.after = db.size();
-        if (seen[t].size() < 400) seen[t].push_back(std::move(s));
+        const bool is_mid = !kept_mid && s.before >= kHalf;
+        if (seen[t].size() < 400 || is_mid) seen[t].push_back(std::move(s));
+        if (first) started.fetch_add(1);
+        if (is_mid) mid.fetch_add(1);
+        first = false;
+        kept_mid = kept_mid || is_mid;
         std::this_thread::yield();
       }
     });
   }
+  while (started.load() < kReaders) std::this_thread::yield();
   for (std::size_t i = 0; i < kAdds; ++i) {
+    if (i == kHalf) {
+      while (mid.load() < kReaders) std::this_thread::yield();
+    }
     db.add(keys[i], std::int64_t(i), double(i));
     if (i % 64 == 0) std::this_thread::yield();
   }
@@ -395,7 +411,7 @@ TEST(Database, ConcurrentReadersSeeAPrefix) {
       ++checked;
     }
   }
-  EXPECT_GT(checked, 0u);
+  EXPECT_GE(checked, 2 * kReaders);  // at least the first answer and the mid answer of each reader
   expect_same(db.query(keys[5], 3), db.query_brute_force(keys[5].data(), 3), "after the writer");
 }
 
