@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "dsc/eval/sources.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/revisit_pass.hpp"
@@ -46,10 +47,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-std::uint64_t fnv1a(const char* p, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ull) {
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 0x100000001b3ull;
-  return h;
-}
 
 std::string hex16(std::uint64_t v) {
   char hex[17];
@@ -95,7 +92,7 @@ dsc::eval::OpenedSource open_revisit_pass(const dsc::eval::OpenedSource& plain, 
       sim->name() + "-rev" + std::to_string(k));
   // The plain id names the simulator version (its first frame's hash); the pass adds its knobs.
   const std::string knobs = rc.describe();
-  o.id = plain.id + "-rev" + std::to_string(k) + "-" + hex16(dsc::train::mix_seed(fnv1a(knobs.data(), knobs.size()), seed));
+  o.id = plain.id + "-rev" + std::to_string(k) + "-" + hex16(dsc::train::mix_seed(dsc::fnv1a(knobs), seed));
   return o;
 }
 

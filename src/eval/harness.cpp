@@ -12,6 +12,7 @@
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 
 namespace dsc::eval {
 
@@ -20,13 +21,6 @@ namespace {
 constexpr char kMagic[4] = {'D', 'S', 'C', 'D'};
 constexpr std::uint32_t kVersion = 1;
 
-std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ULL) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
 
 std::string hex16(std::uint64_t h) {
   char buf[17];
@@ -45,11 +39,11 @@ void put(std::string& out, const T& v) {
 
 }  // namespace
 
-std::string fingerprint(const std::string& text) { return hex16(fnv1a(text.data(), text.size())); }
+std::string fingerprint(const std::string& text) { return hex16(fnv1a(text)); }
 
 std::string file_fingerprint(const std::filesystem::path& path) {
   const std::string bytes = read_file(path);
-  return hex16(fnv1a(bytes.data(), bytes.size()));
+  return hex16(fnv1a(bytes));
 }
 
 void write_descriptor(const std::filesystem::path& path, const Descriptor& d) {
@@ -63,7 +57,7 @@ void write_descriptor(const std::filesystem::path& path, const Descriptor& d) {
   put(out, na);
   for (const auto* v : {&d.values, &d.key, &d.aux})
     out.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(float));
-  const std::uint64_t check = fnv1a(out.data(), out.size());
+  const std::uint64_t check = fnv1a(out);
   put(out, check);
   write_file_atomic(path, out);
 }
@@ -90,7 +84,7 @@ std::optional<Descriptor> read_descriptor(const std::filesystem::path& path) {
     return std::nullopt;
   std::uint64_t check = 0;
   std::memcpy(&check, bytes.data() + bytes.size() - 8, 8);
-  if (check != fnv1a(bytes.data(), bytes.size() - 8)) return std::nullopt;
+  if (check != fnv1a(std::string_view(bytes).substr(0, bytes.size() - 8))) return std::nullopt;
   const char* f = bytes.data() + header;
   for (auto [v, n] : {std::pair{&d.values, nv}, std::pair{&d.key, nk}, std::pair{&d.aux, na}}) {
     v->resize(n);

@@ -16,6 +16,7 @@
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "method_impl.hpp"
 #include "network.hpp"
 
@@ -25,14 +26,7 @@ namespace {
 
 constexpr char kMagic[8] = {'D', 'S', 'C', 'M', 'O', 'D', 'E', 'L'};
 
-std::uint64_t fnv1a(const char* data, std::size_t n) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+std::uint64_t checksum_of(std::string_view bytes) { return fnv1a(bytes, kFnv1aBasisFileV1); }
 
 template <class T>
 void put(std::string& out, T v) {
@@ -129,7 +123,7 @@ std::string encode_model(const ModelBlob& blob) {
   put<std::uint64_t>(out, floats);
   for (const auto& t : blob.tensors)
     out.append(reinterpret_cast<const char*>(t.data.data()), t.data.size() * sizeof(float));
-  put<std::uint64_t>(out, fnv1a(out.data(), out.size()));
+  put<std::uint64_t>(out, checksum_of(out));
   return out;
 }
 
@@ -152,7 +146,7 @@ ModelBlob decode_model(const std::string& in, const std::string& source) {
   const std::size_t checked = pos;
   const auto checksum = get<std::uint64_t>(in, pos, source);
   if (pos != in.size()) throw file_error(source, "model file has trailing bytes");
-  if (checksum != fnv1a(in.data(), checked)) throw file_error(source, "model file corrupt (checksum mismatch)");
+  if (checksum != checksum_of(std::string_view(in).substr(0, checked))) throw file_error(source, "model file corrupt (checksum mismatch)");
 
   ModelBlob blob;
   try {

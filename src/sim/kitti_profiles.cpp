@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "hash.hpp"
 
 namespace dsc::sim {
@@ -140,8 +141,7 @@ std::string kitti_world_profile_summary(const std::string& sequence) {
 }
 
 WorldProfile randomized_world_profile(std::uint64_t seed, const std::string& sequence) {
-  std::uint64_t name_hash = 0xcbf29ce484222325ull;  // FNV-1a of the sequence name
-  for (unsigned char ch : sequence) name_hash = (name_hash ^ ch) * 0x100000001b3ull;
+  const std::uint64_t name_hash = fnv1a(sequence);
   constexpr std::uint64_t kSalt = 0x52414E44574C44ull;  // "RANDWLD"
   std::uint64_t draw = 0;
   // Each knob its own draw (index), so adding a knob at the end changes none of the others.

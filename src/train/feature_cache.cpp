@@ -9,6 +9,7 @@
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "dsc/train.hpp"
 
 namespace dsc::train {
@@ -18,14 +19,7 @@ namespace {
 constexpr char kMagic[8] = {'D', 'S', 'C', 'F', 'E', 'A', 'T', '1'};
 constexpr std::uint32_t kVersion = 1;
 
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
+std::uint64_t id_hash(const std::string& s) { return fnv1a(s, kFnv1aBasisFileV1); }
 
 class Writer {
  public:
@@ -93,7 +87,7 @@ fs::path feature_cache_path(const fs::path& cache_dir, const std::string& source
   for (char c : source_id) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
   if (name.size() > 48) name.resize(48);
   char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(key)));
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(id_hash(key)));
   return cache_dir / (name + "-" + hex + ".dscf");
 }
 
@@ -198,7 +192,7 @@ SequenceFeatures cached_features(const FrameSource& source, const std::string& s
       list += std::to_string(only[k]) + ",";
     }
     char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(list)));
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(id_hash(list)));
     key += ";only=" + std::to_string(only.size()) + ":" + hex;
   }
   fs::path path;
