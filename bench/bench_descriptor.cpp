@@ -126,8 +126,9 @@ void BM_DescribeK(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
 }
 
-// The whole descriptor without (0) and with layout pooling, 8 x 6 cells x 16 (1: run Q) or
-// 16 x 10 cells x 8 (2: run R, the shipped model's configuration): what the extra head costs.
+// The whole descriptor without (0) and with layout pooling, 8 x 6 cells x 16 (1: run Q),
+// 16 x 10 x 8 (2: run R) or 24 x 12 x 8 (3: run S, the shipped model's configuration): what
+// the extra head costs.
 void BM_DescribeLayout(benchmark::State& state) {
   if (skip(state)) return;
   dsc::NetworkConfig c;
@@ -135,9 +136,13 @@ void BM_DescribeLayout(benchmark::State& state) {
     c.layout_sectors = 8;
     c.layout_rings = 6;
     c.layout_width = 16;
-  } else if (state.range(0) == 2) {  // run R's grid (the shipped model)
+  } else if (state.range(0) == 2) {  // run R's grid
     c.layout_sectors = 16;
     c.layout_rings = 10;
+    c.layout_width = 8;
+  } else if (state.range(0) == 3) {  // run S's grid (the shipped model)
+    c.layout_sectors = 24;
+    c.layout_rings = 12;
     c.layout_width = 8;
   }
   const auto m = dsc::DscMethod::random_init(1, c);
@@ -165,6 +170,6 @@ BENCHMARK(BM_ForwardFast)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)
 BENCHMARK(BM_Describe)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
 BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
 BENCHMARK(BM_DescribeYawHypotheses)->Unit(benchmark::kMillisecond)->Arg(1)->Arg(2)->Arg(8)->Arg(12);
-BENCHMARK(BM_DescribeLayout)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1)->Arg(2);
+BENCHMARK(BM_DescribeLayout)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
 
 BENCHMARK_MAIN();
