@@ -47,7 +47,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-
 std::string hex16(std::uint64_t v) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(v));
