@@ -131,20 +131,15 @@ void BM_DescribeK(benchmark::State& state) {
 // the extra head costs.
 void BM_DescribeLayout(benchmark::State& state) {
   if (skip(state)) return;
+  struct Grid {
+    int sectors, rings, width;
+  };
+  constexpr Grid kGrids[] = {{0, 0, 16}, {8, 6, 16}, {16, 10, 8}, {24, 12, 8}};  // off, Q, R, S
+  const Grid& grid = kGrids[state.range(0)];
   dsc::NetworkConfig c;
-  if (state.range(0) == 1) {  // run Q's grid
-    c.layout_sectors = 8;
-    c.layout_rings = 6;
-    c.layout_width = 16;
-  } else if (state.range(0) == 2) {  // run R's grid
-    c.layout_sectors = 16;
-    c.layout_rings = 10;
-    c.layout_width = 8;
-  } else if (state.range(0) == 3) {  // run S's grid (the shipped model)
-    c.layout_sectors = 24;
-    c.layout_rings = 12;
-    c.layout_width = 8;
-  }
+  c.layout_sectors = grid.sectors;
+  c.layout_rings = grid.rings;
+  c.layout_width = grid.width;
   const auto m = dsc::DscMethod::random_init(1, c);
   for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
 }

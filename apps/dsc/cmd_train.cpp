@@ -47,12 +47,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-std::string hex16(std::uint64_t v) {
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(v));
-  return hex;
-}
-
 // "09" -> the simulator along KITTI 09's trajectory; anything with a '/' -> a KITTI-layout folder.
 // (A trajectory folder without calib.txt, the shared data's 03, is simulated with KITTI 00's Tr:
 // eval::open_simulated.)
@@ -91,7 +85,7 @@ dsc::eval::OpenedSource open_revisit_pass(const dsc::eval::OpenedSource& plain, 
       sim->name() + "-rev" + std::to_string(k));
   // The plain id names the simulator version (its first frame's hash); the pass adds its knobs.
   const std::string knobs = rc.describe();
-  o.id = plain.id + "-rev" + std::to_string(k) + "-" + hex16(dsc::train::mix_seed(dsc::fnv1a(knobs), seed));
+  o.id = plain.id + "-rev" + std::to_string(k) + "-" + dsc::hex16(dsc::train::mix_seed(dsc::fnv1a(knobs), seed));
   return o;
 }
 

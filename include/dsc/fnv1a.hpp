@@ -1,6 +1,9 @@
 #pragma once
-// FNV-1a, 64 bit: the one byte hash behind the project's file checksums and cache ids.
+// FNV-1a, 64 bit: the one byte hash behind the project's file checksums and cache ids, and
+// hex16, the way those ids are written.
 #include <cstdint>
+#include <cstdio>
+#include <string>
 #include <string_view>
 
 namespace dsc {
@@ -17,6 +20,13 @@ inline constexpr std::uint64_t kFnv1aBasisFileV1 = 1469598103934665603ull;
 inline std::uint64_t fnv1a(std::string_view bytes, std::uint64_t h = kFnv1aBasis) noexcept {
   for (const char c : bytes) h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ull;
   return h;
+}
+
+// A 64-bit hash as 16 lower-case hex digits (cache ids and fingerprints).
+inline std::string hex16(std::uint64_t h) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 }  // namespace dsc

@@ -21,12 +21,6 @@ namespace {
 constexpr char kMagic[4] = {'D', 'S', 'C', 'D'};
 constexpr std::uint32_t kVersion = 1;
 
-std::string hex16(std::uint64_t h) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

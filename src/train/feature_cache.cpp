@@ -86,9 +86,7 @@ fs::path feature_cache_path(const fs::path& cache_dir, const std::string& source
   std::string name;
   for (char c : source_id) name += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
   if (name.size() > 48) name.resize(48);
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(id_hash(key)));
-  return cache_dir / (name + "-" + hex + ".dscf");
+  return cache_dir / (name + "-" + hex16(id_hash(key)) + ".dscf");
 }
 
 void save_features(const fs::path& path, const SequenceFeatures& seq, const std::string& key) {
@@ -191,9 +189,7 @@ SequenceFeatures cached_features(const FrameSource& source, const std::string& s
       todo.push_back(only[k]);
       list += std::to_string(only[k]) + ",";
     }
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(id_hash(list)));
-    key += ";only=" + std::to_string(only.size()) + ":" + hex;
+    key += ";only=" + std::to_string(only.size()) + ":" + hex16(id_hash(list));
   }
   fs::path path;
   if (!cache_dir.empty()) {
