@@ -179,6 +179,10 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--layout-width", c.network.layout_width, "width of the layout pooling's per-node feature")
       ->capture_default_str();
+  sub.add_option("--max-height-unit", c.network.max_height_unit,
+                 "segment height input: each node's highest point z / this (metres) as a 4th Euclidean input "
+                 "(not in the paper; 0: off; docs/model.md)")
+      ->capture_default_str();
   sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
       ->capture_default_str();
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");

@@ -94,11 +94,21 @@ struct NetworkConfig {
   int layout_rings = 0;
   int layout_width = 16;
 
+  // Segment height (not in the paper; 0 = off, the paper's input). With a unit u > 0 (metres),
+  // each node's Euclidean-branch input gets a 4th value, the segment's highest point z / u
+  // (SegmentFeatures::max_z, Scan Context's bin value); the kNN graph stays over the centroids.
+  // A parked car moves a segment's centroid and eigenvalues, but not the highest point of a
+  // segment that also holds a facade behind it (docs/model.md, segment height).
+  float max_height_unit = 0.f;
+
   // Throws dsc::Error naming the bad field.
   void validate() const;
   // Width of the per-node feature that enters NetVLAD (sum of the two branches' last widths).
   int node_feature_dim() const;
   bool has_layout() const { return layout_sectors > 0 && layout_rings > 0; }
+  bool has_max_height() const { return max_height_unit > 0.f; }
+  // Width of the first Euclidean layer's node input: 3 (centroid / Lmax), 4 with the height.
+  int euclidean_input_dim() const { return has_max_height() ? 4 : 3; }
   int layout_cells() const { return has_layout() ? layout_sectors * layout_rings : 0; }
   // Width of the vector entering the FC: clusters * node_feature_dim (+ cells * layout_width).
   int fc_input_dim() const;

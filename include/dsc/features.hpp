@@ -21,9 +21,12 @@ struct FeatureConfig {
 struct SegmentFeatures {
   int num_sectors = 0;
   int num_rings = 0;
-  // All three have num_sectors * num_rings rows (segment index = sector * Nr + ring).
+  // All have num_sectors * num_rings rows (segment index = sector * Nr + ring).
   std::vector<float> centroids;    // 3 floats a segment: x, y, z (metres, LiDAR frame)
   std::vector<float> eigenvalues;  // 3 floats a segment: lambda1 >= lambda2 >= lambda3 >= 0 (m^2)
+  // 1 float a segment: the z of its highest point (metres, LiDAR frame), 0 where counts == 0.
+  // Scan Context's bin value; the network reads it only with NetworkConfig::max_height_unit > 0.
+  std::vector<float> max_z;
   std::vector<std::uint32_t> counts;  // points per segment
   std::vector<std::uint8_t> mask;     // 1 where counts >= min_points
 

@@ -1,5 +1,6 @@
 #include "dsc/features.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -17,6 +18,7 @@ SegmentFeatures SegmentFeatures::empty(int num_sectors, int num_rings) {
   const auto S = static_cast<std::size_t>(f.num_segments());
   f.centroids.assign(3 * S, 0.f);
   f.eigenvalues.assign(3 * S, 0.f);
+  f.max_z.assign(S, 0.f);
   f.counts.assign(S, 0);
   f.mask.assign(S, 0);
   return f;
@@ -35,6 +37,7 @@ struct Accumulator {
   double ref[3] = {0, 0, 0};
   double s[3] = {0, 0, 0};
   double ss[6] = {0, 0, 0, 0, 0, 0};  // xx xy xz yy yz zz
+  float max_z = 0.f;
   std::uint32_t n = 0;
 };
 }  // namespace
@@ -55,7 +58,9 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
       a.ref[0] = p.x;
       a.ref[1] = p.y;
       a.ref[2] = p.z;
+      a.max_z = p.z;
     }
+    a.max_z = std::max(a.max_z, p.z);
     const double dx = p.x - a.ref[0], dy = p.y - a.ref[1], dz = p.z - a.ref[2];
     a.s[0] += dx;
     a.s[1] += dy;
@@ -78,6 +83,7 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
     const double n = a.n;
     const double m[3] = {a.s[0] / n, a.s[1] / n, a.s[2] / n};
     for (int k = 0; k < 3; ++k) f.centroids[static_cast<std::size_t>(3 * s + k)] = static_cast<float>(a.ref[k] + m[k]);
+    f.max_z[static_cast<std::size_t>(s)] = a.max_z;
     if (static_cast<int>(a.n) < config.min_points) continue;
     // Population covariance (divide by n): E[dd^T] - m m^T.
     Eigen::Matrix3d C;

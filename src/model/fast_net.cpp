@@ -38,7 +38,7 @@ inline float leaky(float z, float slope) { return z > 0.f ? z : slope * z; }
 
 // Per-thread scratch, so forward() allocates nothing after the first call on a thread.
 struct Scratch {
-  std::vector<float> a, b, y, nodes, assign, vlad;
+  std::vector<float> a, b, y, nodes, assign, vlad, input;
   std::vector<char> seen;  // layout pooling: whether a cell has a node yet
 };
 Scratch& scratch() {
@@ -56,9 +56,8 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
   // default 2 threads, 2.29 ms with 1 (one-thread benchmark: 2.45 ms). The same process-wide
   // setting dsc::set_num_threads() makes.
   openblas_set_num_threads(1);
-  auto layers = [&](const std::vector<int>& widths, const std::string& prefix) {
+  auto layers = [&](const std::vector<int>& widths, const std::string& prefix, int in) {
     std::vector<Layer> out;
-    int in = 3;
     for (std::size_t l = 0; l < widths.size(); ++l) {
       Layer L;
       L.in = in;
@@ -80,9 +79,9 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
     }
     return out;
   };
-  euclidean_ = layers(config_.euclidean_widths, "euclidean");
+  euclidean_ = layers(config_.euclidean_widths, "euclidean", config_.euclidean_input_dim());
   euclidean_.front().polar = config_.euclidean_frame == EdgeFrame::Polar;
-  eigen_ = layers(config_.eigen_widths, "eigen");
+  eigen_ = layers(config_.eigen_widths, "eigen", 3);
   dim_ = config_.node_feature_dim();
   clusters_ = config_.netvlad_clusters;
   const std::size_t D = static_cast<std::size_t>(dim_), K = static_cast<std::size_t>(clusters_);
@@ -221,7 +220,19 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
   s.vlad.assign(static_cast<std::size_t>(fc_in), 0.f);  // [NetVLAD K*D | layout cells*width]
   float* V = s.vlad.data();
   if (n > 0) {
-    edge_branch(euclidean_, g.euclidean.data(), g.knn_euclidean.data(), g.k_euclidean, n, X, D);
+    const float* xe = g.euclidean.data();
+    if (config_.has_max_height()) {
+      // (x, y, z, height) rows, as DscNetImpl::euclidean_input.
+      const std::size_t un = static_cast<std::size_t>(n);
+      if (g.height.size() != un) throw Error("dsc model: graph built without heights", Error::Kind::Internal);
+      s.input.resize(4 * un);
+      for (std::size_t i = 0; i < un; ++i) {
+        for (std::size_t d = 0; d < 3; ++d) s.input[4 * i + d] = g.euclidean[3 * i + d];
+        s.input[4 * i + 3] = g.height[i];
+      }
+      xe = s.input.data();
+    }
+    edge_branch(euclidean_, xe, g.knn_euclidean.data(), g.k_euclidean, n, X, D);
     edge_branch(eigen_, g.eigen.data(), g.knn_eigen.data(), g.k_eigen, n, X + config_.euclidean_widths.back(), D);
 
     // NetVLAD soft assignment: A = softmax(X W^T + b) [n, K].

@@ -61,6 +61,10 @@ void NetworkConfig::validate() const {
   if (layout_sectors < 0 || layout_rings < 0 || (layout_sectors > 0) != (layout_rings > 0))
     throw Error("network config: layout_sectors and layout_rings must both be 0 (off) or both positive");
   if (has_layout() && layout_width < 1) throw Error("network config: layout_width must be positive");
+  if (!(max_height_unit >= 0.f) || !std::isfinite(max_height_unit))
+    throw Error("network config: max_height_unit must be 0 (off) or a positive number of metres");
+  if (has_max_height() && euclidean_frame == EdgeFrame::Polar)
+    throw Error("network config: max_height_unit needs euclidean_frame sensor (the polar frame takes 3-d input)");
 }
 
 int NetworkConfig::node_feature_dim() const { return euclidean_widths.back() + eigen_widths.back(); }
@@ -183,6 +187,8 @@ GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config) {
   const std::size_t S = static_cast<std::size_t>(f.num_segments());
   if (f.centroids.size() != 3 * S || f.eigenvalues.size() != 3 * S || f.mask.size() != S)
     throw Error("dsc: segment features have inconsistent sizes");
+  const bool height = config.has_max_height();
+  if (height && f.max_z.size() != S) throw Error("dsc: segment features have no max_z (the network reads heights)");
 
   GraphInput g;
   g.k_euclidean = config.k_euclidean;
@@ -194,10 +200,13 @@ GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config) {
   const std::size_t n = g.segment.size();
   g.euclidean.resize(3 * n);
   g.eigen.resize(3 * n);
+  if (height) g.height.resize(n);
   const float inv_range = static_cast<float>(1.0 / seg.max_range);
+  const float inv_unit = height ? 1.f / config.max_height_unit : 0.f;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t s = static_cast<std::size_t>(g.segment[i]);
     for (int d = 0; d < 3; ++d) g.euclidean[3 * i + d] = f.centroids[3 * s + d] * inv_range;
+    if (height) g.height[i] = f.max_z[s] * inv_unit;
     transform_eigenvalues(&f.eigenvalues[3 * s], config.eigen_transform, config.eigen_log_epsilon, &g.eigen[3 * i]);
   }
   g.knn_euclidean = knn_graph(g.euclidean, g.num_nodes, g.k_euclidean);

@@ -24,6 +24,9 @@ struct GraphInput {
   // neighbour when num_nodes < k.
   std::vector<std::int32_t> knn_euclidean;
   std::vector<std::int32_t> knn_eigen;
+  // num_nodes with config.has_max_height() (else empty): the segment's max_z / max_height_unit,
+  // the Euclidean branch's 4th input (not a kNN coordinate).
+  std::vector<float> height;
 };
 
 // The eigenvalue-branch features of one segment (3 floats) from its eigenvalues (l1 >= l2 >= l3).

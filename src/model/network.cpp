@@ -17,11 +17,15 @@ namespace F = torch::nn::functional;
 GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to) {
   if (graphs.empty()) throw Error("collate: empty batch", Error::Kind::Internal);
   const int ke = graphs.front()->k_euclidean, kg = graphs.front()->k_eigen;
+  bool height = false;
+  for (const GraphInput* g : graphs) height = height || !g->height.empty();
   int n_max = std::max(pad_to, 1);
   for (const GraphInput* g : graphs) {
     if (g->k_euclidean != ke || g->k_eigen != kg)
       throw Error("collate: graphs of one batch must have the same k", Error::Kind::Internal);
     n_max = std::max(n_max, g->num_nodes);
+    if (height && g->height.size() != static_cast<std::size_t>(g->num_nodes))
+      throw Error("collate: graphs of one batch must all carry heights or none", Error::Kind::Internal);
   }
   if (pad_to > 0 && n_max > pad_to)
     throw Error("collate: a graph has more nodes than pad_to", Error::Kind::Internal);
@@ -30,6 +34,8 @@ GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to) {
   b.euclidean = torch::zeros({B, N, 3}, torch::kFloat32);
   b.eigen = torch::zeros({B, N, 3}, torch::kFloat32);
   b.mask = torch::zeros({B, N}, torch::kBool);
+  if (height) b.height = torch::zeros({B, N, 1}, torch::kFloat32);
+  float* ph = height ? b.height.data_ptr<float>() : nullptr;
   b.knn_euclidean = torch::zeros({B, N, ke}, torch::kInt64);
   b.knn_eigen = torch::zeros({B, N, kg}, torch::kInt64);
   float* pe = b.euclidean.data_ptr<float>();
@@ -42,6 +48,7 @@ GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to) {
     const std::size_t n = static_cast<std::size_t>(g.num_nodes);
     std::copy(g.euclidean.begin(), g.euclidean.begin() + static_cast<std::ptrdiff_t>(3 * n), pe + s * N * 3);
     std::copy(g.eigen.begin(), g.eigen.begin() + static_cast<std::ptrdiff_t>(3 * n), pg + s * N * 3);
+    if (ph) std::copy(g.height.begin(), g.height.end(), ph + s * N);
     std::fill(pm + s * N, pm + s * N + static_cast<std::int64_t>(n), true);
     for (std::size_t i = 0; i < n * static_cast<std::size_t>(ke); ++i) qe[s * N * ke + static_cast<std::int64_t>(i)] = g.knn_euclidean[i];
     for (std::size_t i = 0; i < n * static_cast<std::size_t>(kg); ++i) qg[s * N * kg + static_cast<std::int64_t>(i)] = g.knn_eigen[i];
@@ -226,7 +233,7 @@ torch::Tensor layout_pool(const torch::Tensor& h, const torch::Tensor& cells, in
 // ---------------------------------------------------------------------------------------------
 DscNetImpl::DscNetImpl(const NetworkConfig& config) : config_(config) {
   config_.validate();
-  int in = 3;
+  int in = config_.euclidean_input_dim();
   for (std::size_t l = 0; l < config_.euclidean_widths.size(); ++l) {
     const bool polar = l == 0 && config_.euclidean_frame == EdgeFrame::Polar;
     euclidean_layers.push_back(register_module(
@@ -246,8 +253,16 @@ DscNetImpl::DscNetImpl(const NetworkConfig& config) : config_(config) {
   reset_parameters(0);
 }
 
+torch::Tensor DscNetImpl::euclidean_input(const GraphBatch& b) const {
+  if (!config_.has_max_height()) return b.euclidean;
+  if (b.height.defined()) return torch::cat({b.euclidean, b.height}, -1);
+  // A batch of scans without a single node (all-empty scans) carries no heights: any value works.
+  if (b.mask.any().item<bool>()) throw Error("dsc network: the batch has no segment heights", Error::Kind::Internal);
+  return torch::cat({b.euclidean, torch::zeros_like(b.euclidean.narrow(2, 0, 1))}, -1);
+}
+
 torch::Tensor DscNetImpl::forward_impl(const GraphBatch& b, bool reference) {
-  auto xe = b.euclidean;
+  auto xe = euclidean_input(b);
   for (auto& layer : euclidean_layers)
     xe = reference ? layer->forward_reference(xe, b.knn_euclidean) : layer->forward(xe, b.knn_euclidean);
   auto xg = b.eigen;

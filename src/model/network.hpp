@@ -31,13 +31,14 @@ namespace dsc::model {
 struct GraphBatch {
   torch::Tensor euclidean;      // [B, N, 3] float32 (0 on padded nodes)
   torch::Tensor eigen;          // [B, N, 3] float32
+  torch::Tensor height;         // [B, N, 1] float32 when the graphs carry heights, else undefined
   torch::Tensor mask;           // [B, N] bool, true on valid nodes
   torch::Tensor knn_euclidean;  // [B, N, k_euclidean] int64, indices into the same sample's nodes
   torch::Tensor knn_eigen;      // [B, N, k_eigen] int64 (padded nodes point at node 0)
   int batch_size() const { return static_cast<int>(mask.size(0)); }
 };
 
-// All graphs must have the same k's. pad_to (>= every num_nodes) fixes N, 0 = the largest.
+// All graphs must have the same k's and all or none carry heights. pad_to (>= every num_nodes) fixes N, 0 = the largest.
 // Samples with no valid node get one masked dummy node so that N >= 1.
 GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to = 0);
 GraphBatch collate(const std::vector<GraphInput>& graphs, int pad_to = 0);
@@ -103,6 +104,10 @@ class DscNetImpl : public torch::nn::Module {
   torch::Tensor forward(const GraphBatch& batch);
   // Same function with EdgeConv::forward_reference; for tests.
   torch::Tensor forward_reference(const GraphBatch& batch);
+  // The first Euclidean layer's input: the centroids [B, N, 3], with the heights appended
+  // ([B, N, 4]) when config().has_max_height(); dsc::Error if the batch lacks them (unless it
+  // has no valid node at all).
+  torch::Tensor euclidean_input(const GraphBatch& batch) const;
   // From the node features [B, N, node_feature_dim] to the descriptors: NetVLAD (+ layout
   // pooling) -> FC -> L2 normalisation. Shared by forward() and train::train_forward().
   torch::Tensor head(const torch::Tensor& nodes, const GraphBatch& batch);

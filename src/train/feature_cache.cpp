@@ -17,7 +17,9 @@ namespace dsc::train {
 namespace {
 
 constexpr char kMagic[8] = {'D', 'S', 'C', 'F', 'E', 'A', 'T', '1'};
-constexpr std::uint32_t kVersion = 1;
+// 2: each valid segment also stores max_z (version 1 files are not read: their key names
+// format=1, so a version-2 build renders the sequence again).
+constexpr std::uint32_t kVersion = 2;
 
 std::uint64_t id_hash(const std::string& s) { return fnv1a(s, kFnv1aBasisFileV1); }
 
@@ -119,6 +121,7 @@ void save_features(const fs::path& path, const SequenceFeatures& seq, const std:
       for (int k = 0; k < 3; ++k) w.put(f.centroids[3 * u + static_cast<std::size_t>(k)]);
       for (int k = 0; k < 3; ++k) w.put(f.eigenvalues[3 * u + static_cast<std::size_t>(k)]);
       w.put(f.counts.empty() ? std::uint32_t{0} : f.counts[u]);
+      w.put(f.max_z.empty() ? 0.f : f.max_z[u]);
     }
   }
   if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
@@ -159,13 +162,14 @@ SequenceFeatures load_features(const fs::path& path, const std::string& expected
     f = SegmentFeatures::empty(ns, nr);
     const auto valid = r.get<std::uint32_t>();
     if (valid > S) throw file_error(path.string(), "frame " + std::to_string(i) + ": too many segments");
-    r.need(static_cast<std::size_t>(valid) * 32);
+    r.need(static_cast<std::size_t>(valid) * 36);
     for (std::uint32_t v = 0; v < valid; ++v) {
       const auto s = r.get<std::uint32_t>();
       if (s >= S) throw file_error(path.string(), "frame " + std::to_string(i) + ": segment index out of range");
       for (std::size_t k = 0; k < 3; ++k) f.centroids[3 * s + k] = r.get<float>();
       for (std::size_t k = 0; k < 3; ++k) f.eigenvalues[3 * s + k] = r.get<float>();
       f.counts[s] = r.get<std::uint32_t>();
+      f.max_z[s] = r.get<float>();
       f.mask[s] = 1;
     }
   }

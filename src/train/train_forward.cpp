@@ -135,7 +135,7 @@ torch::Tensor edge_conv(model::EdgeConvImpl& layer, const torch::Tensor& x, cons
 torch::Tensor gather_max(const torch::Tensor& p, const torch::Tensor& knn) { return GatherMax::apply(p, knn); }
 
 torch::Tensor train_forward(model::DscNetImpl& net, const model::GraphBatch& b) {
-  auto xe = b.euclidean;
+  auto xe = net.euclidean_input(b);
   for (auto& layer : net.euclidean_layers) xe = edge_conv(*layer, xe, b.knn_euclidean);
   auto xg = b.eigen;
   for (auto& layer : net.eigen_layers) xg = edge_conv(*layer, xg, b.knn_eigen);

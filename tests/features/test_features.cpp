@@ -24,6 +24,8 @@ TEST(Features, CentroidAndCountsOnHandMadeSegment) {
   EXPECT_FLOAT_EQ(f.centroids[3 * s + 0], 10.5f);
   EXPECT_FLOAT_EQ(f.centroids[3 * s + 1], 0.2f);
   EXPECT_FLOAT_EQ(f.centroids[3 * s + 2], 2.0f);
+  EXPECT_EQ(f.max_z[s], 3.f);  // the highest corner
+  EXPECT_EQ(f.max_z[s + 1], 0.f);  // an empty segment
   // Independent axes: variances 0.25 (x), 0.01 (y), 1.0 (z), population covariance.
   EXPECT_NEAR(f.eigenvalues[3 * s + 0], 1.0f, 1e-6);
   EXPECT_NEAR(f.eigenvalues[3 * s + 1], 0.25f, 1e-6);
@@ -32,6 +34,19 @@ TEST(Features, CentroidAndCountsOnHandMadeSegment) {
   f = dsc::compute_segment_features(cloud, cfg);
   EXPECT_EQ(f.mask[s], 0);  // too few points: masked out, eigenvalues zero
   EXPECT_EQ(f.eigenvalues[3 * s], 0.f);
+  EXPECT_EQ(f.max_z[s], 3.f);  // still measured, like the centroid
+}
+
+TEST(Features, MaxZIsTheHighestPointEvenBelowTheSensor) {
+  dsc::PointCloud cloud;
+  // All below z = 0 (the sensor), so a maximum started at 0 would be wrong.
+  for (float z : {-1.75f, -0.5f, -1.25f, -2.f}) cloud.points.push_back({20.5f, 0.5f, z, 0.f});
+  cloud.points.push_back({20.5f, 0.5f, std::nanf(""), 0.f});  // dropped, not a maximum
+  const auto f = dsc::compute_segment_features(cloud);
+  const int s = 0 * 20 + 6;  // azimuth ~1.4 deg, range ~20.5 m: ring 6 of 3 m rings
+  EXPECT_EQ(f.counts[s], 4u);
+  EXPECT_EQ(f.max_z[s], -0.5f);
+  ASSERT_EQ(f.max_z.size(), 1200u);
 }
 
 TEST(Features, EigenvaluesOfAKnownCovariance) {

@@ -111,6 +111,7 @@ model::GraphInput permute(const model::GraphInput& g, const std::vector<int>& pe
       p.euclidean[3 * i + d] = g.euclidean[3 * o + d];
       p.eigen[3 * i + d] = g.eigen[3 * o + d];
     }
+    if (!g.height.empty()) p.height[i] = g.height[o];
     for (int j = 0; j < g.k_euclidean; ++j)
       p.knn_euclidean[i * g.k_euclidean + j] = inv[static_cast<std::size_t>(g.knn_euclidean[o * g.k_euclidean + j])];
     for (int j = 0; j < g.k_eigen; ++j)
@@ -119,11 +120,12 @@ model::GraphInput permute(const model::GraphInput& g, const std::vector<int>& pe
   return p;
 }
 
-// Every ModelTest runs for the paper's sensor frame, for the yaw-invariant polar frame, and for
-// the sensor frame with layout pooling (8 x 6 cells).
+// Every ModelTest runs for the paper's sensor frame, for the yaw-invariant polar frame, for
+// the sensor frame with layout pooling (8 x 6 cells), and for that with the segment height input.
 struct Variant {
   dsc::EdgeFrame frame;
   bool layout;
+  bool height = false;
 };
 class ModelTest : public ::testing::TestWithParam<Variant> {
  protected:
@@ -135,6 +137,7 @@ class ModelTest : public ::testing::TestWithParam<Variant> {
       config.layout_rings = 6;
       config.layout_width = 8;
     }
+    if (GetParam().height) config.max_height_unit = 2.f;
     net = model::DscNet(config);
     net->reset_parameters(42);
     fast = std::make_unique<model::FastNet>(config, weights_of(*net));
@@ -290,6 +293,15 @@ TEST(Config, LayoutPoolingRoundTripAndValidation) {
   EXPECT_EQ(back.layout_rings, 6);
   EXPECT_EQ(back.layout_width, 12);
   EXPECT_THROW(model::config_from_json("{\"layout_sectors\": 8, \"layout_rings\": 0}"), dsc::Error);
+  // The segment height input: no key when off, so the paper's files keep their bytes.
+  EXPECT_EQ(model::config_to_json(NetworkConfig{}).find("max_height"), std::string::npos);
+  EXPECT_FALSE(model::config_from_json("{}").has_max_height());
+  NetworkConfig h;
+  h.max_height_unit = 2.5f;
+  EXPECT_EQ(h.euclidean_input_dim(), 4);
+  EXPECT_EQ(model::config_from_json(model::config_to_json(h)).max_height_unit, 2.5f);
+  EXPECT_THROW(model::config_from_json("{\"max_height_unit\": -1}"), dsc::Error);
+  EXPECT_THROW(model::config_from_json("{\"max_height_unit\": 2, \"euclidean_frame\": \"polar\"}"), dsc::Error);
   EXPECT_THROW(model::config_from_json("{\"layout_sectors\": -1, \"layout_rings\": -1}"), dsc::Error);
   EXPECT_THROW(model::config_from_json("{\"layout_sectors\": 8, \"layout_rings\": 6, \"layout_width\": 0}"),
                dsc::Error);
@@ -403,6 +415,7 @@ TEST_P(ModelTest, UnchangedByEmptySegmentsAndPadding) {
       f.centroids[3 * s] = 1000.f + static_cast<float>(s);
       f.eigenvalues[3 * s] = 5.f;
       f.counts[s] = 2;
+      f.max_z[s] = 40.f;
       ++changed;
     }
   ASSERT_GT(changed, 0);
@@ -411,7 +424,40 @@ TEST_P(ModelTest, UnchangedByEmptySegmentsAndPadding) {
   torch::NoGradGuard ng;
   auto padded = model::collate(std::vector<model::GraphInput>{graph}, graph.num_nodes + 300);
   padded.euclidean.index_put_({0, torch::indexing::Slice(graph.num_nodes)}, 7.f);
+  if (padded.height.defined()) padded.height.index_put_({0, torch::indexing::Slice(graph.num_nodes)}, 7.f);
   expect_near(row(net->forward(padded), 0), base, 1e-5f);
+}
+
+TEST_P(ModelTest, SegmentHeightIsAnInputOnlyWhenOn) {
+  ASSERT_EQ(graph.height.size(), GetParam().height ? static_cast<std::size_t>(graph.num_nodes) : 0u);
+  const auto base = fast->forward(graph);
+  // Lift the highest point of every tenth valid segment by 1.5 m (a parked car's roof on the
+  // ground): centroids, eigenvalues and both kNN graphs stay as they are.
+  dsc::SegmentFeatures f = features;
+  int valid = 0;
+  for (std::size_t s = 0; s < f.mask.size(); ++s)
+    if (f.mask[s] && valid++ % 10 == 0) f.max_z[s] += 1.5f;
+  const auto g = model::build_graph(f, config);
+  EXPECT_EQ(g.knn_euclidean, graph.knn_euclidean);
+  EXPECT_EQ(g.euclidean, graph.euclidean);
+  const auto d = fast->forward(g);
+  if (!GetParam().height) {
+    EXPECT_EQ(d, base);
+    return;
+  }
+  for (std::size_t i = 0; i < g.height.size(); ++i)  // nodes are the valid segments in order
+    EXPECT_FLOAT_EQ(g.height[i], graph.height[i] + (i % 10 == 0 ? 0.75f : 0.f));  // 1.5 m in 2 m units
+  float moved = 0.f;
+  for (std::size_t i = 0; i < d.size(); ++i) moved = std::max(moved, std::abs(d[i] - base[i]));
+  EXPECT_GT(moved, 1e-3f);
+  torch::NoGradGuard ng;
+  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{g})), 0), d, 1e-5f);
+  // A batch must carry heights for a height network, and all its graphs or none.
+  model::GraphInput bare = g;
+  bare.height.clear();
+  EXPECT_THROW(net->forward(model::collate(std::vector<model::GraphInput>{bare})), dsc::Error);
+  EXPECT_THROW(model::collate(std::vector<model::GraphInput>{g, bare}), dsc::Error);
+  EXPECT_THROW(fast->forward(bare), dsc::Error);
 }
 
 TEST_P(ModelTest, FewAndNoNodes) {
@@ -429,7 +475,7 @@ TEST_P(ModelTest, FewAndNoNodes) {
   auto m = model::make_method(*net);
   const auto e = m.describe(PointCloud{});
   EXPECT_NEAR(norm(e.values), 1.f, 1e-5f);
-  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{model::GraphInput{0, config.k_euclidean, config.k_eigen, {}, {}, {}, {}, {}}})), 0),
+  expect_near(row(net->forward(model::collate(std::vector<model::GraphInput>{model::GraphInput{0, config.k_euclidean, config.k_eigen, {}, {}, {}, {}, {}, {}}})), 0),
               e.values, 1e-5f);
 }
 
@@ -492,11 +538,13 @@ TEST_P(ModelTest, PolarFrameOnARotatedCloud) {
 }
 
 std::string variant_name(const ::testing::TestParamInfo<Variant>& p) {
-  return std::string(dsc::to_string(p.param.frame)) + (p.param.layout ? "_layout" : "");
+  return std::string(dsc::to_string(p.param.frame)) + (p.param.layout ? "_layout" : "") +
+         (p.param.height ? "_height" : "");
 }
 INSTANTIATE_TEST_SUITE_P(Frames, ModelTest,
                          ::testing::Values(Variant{dsc::EdgeFrame::Sensor, false}, Variant{dsc::EdgeFrame::Polar, false},
-                                           Variant{dsc::EdgeFrame::Sensor, true}),
+                                           Variant{dsc::EdgeFrame::Sensor, true},
+                                           Variant{dsc::EdgeFrame::Sensor, true, true}),
                          variant_name);
 
 TEST(Method, RandomInitIsDeterministicFromTheSeed) {
@@ -617,6 +665,15 @@ TEST(ModelFile, SaveLoadGivesBitIdenticalDescriptors) {
   EXPECT_EQ(lback.config().layout_cells(), 48);
   EXPECT_EQ(lback.describe(cloud).values, ml.describe(cloud).values);
   EXPECT_NE(lback.describe(cloud).values, DscMethod::random_init(9).describe(cloud).values);
+  // With the segment height input: its unit and the 4-input first layer travel too.
+  NetworkConfig h = l;
+  h.max_height_unit = 4.f;
+  const auto mh = DscMethod::random_init(9, h);
+  mh.save(dir / "h.dscm");
+  const auto hback = DscMethod::load(dir / "h.dscm");
+  EXPECT_EQ(hback.config().max_height_unit, 4.f);
+  EXPECT_EQ(hback.describe(cloud).values, mh.describe(cloud).values);
+  EXPECT_EQ(model::load_network(dir / "h.dscm")->euclidean_layers[0]->linear->weight.size(1), 8);
   std::filesystem::remove_all(dir);
 }
 

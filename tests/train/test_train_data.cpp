@@ -25,10 +25,12 @@ SegmentFeatures tiny_features(float shift) {
   f.eigenvalues.assign(24, 0.f);
   f.counts.assign(8, 0);
   f.mask.assign(8, 0);
+  f.max_z.assign(8, 0.f);
   for (int s = 0; s < 8; s += 2) {  // segments 0, 2, 4, 6 valid
     const auto u = static_cast<std::size_t>(s);
     f.mask[u] = 1;
     f.counts[u] = 10u + static_cast<std::uint32_t>(u);
+    f.max_z[u] = shift - 1.5f + 0.125f * static_cast<float>(s);
     for (std::size_t k = 0; k < 3; ++k) {
       f.centroids[3 * u + k] = shift + static_cast<float>(s) + 0.25f * static_cast<float>(k);
       f.eigenvalues[3 * u + k] = 1.f / static_cast<float>(1 + k + u);
@@ -76,6 +78,7 @@ void expect_same(const SegmentFeatures& a, const SegmentFeatures& b) {
   EXPECT_EQ(a.centroids, b.centroids);
   EXPECT_EQ(a.eigenvalues, b.eigenvalues);
   EXPECT_EQ(a.counts, b.counts);
+  EXPECT_EQ(a.max_z, b.max_z);
 }
 
 TEST(FeatureCache, RoundTripIsExact) {

@@ -40,20 +40,21 @@ TEST(TrainForward, GatherMaxMatchesGatherAmax) {
   EXPECT_TRUE(torch::allclose(p.grad(), p2.grad(), 1e-6, 1e-6));
 }
 
-class TrainForward : public ::testing::TestWithParam<dsc::EdgeFrame> {};
-
-TEST_P(TrainForward, SameValuesAndGradientsAsTheModule) {
+dsc::NetworkConfig small_config(dsc::EdgeFrame frame) {
   dsc::NetworkConfig c;
-  c.euclidean_frame = GetParam();
+  c.euclidean_frame = frame;
   c.k_euclidean = c.k_eigen = 5;
   c.euclidean_widths = {8, 12};
   c.eigen_widths = {6};
   c.netvlad_clusters = 4;
   c.output_dim = 16;
+  return c;
+}
+
+void expect_same_values_and_gradients(const dsc::NetworkConfig& c, const dsc::model::GraphBatch& batch) {
   dsc::model::DscNet a(c), b(c);
   a->reset_parameters(11);
   b->reset_parameters(11);
-  const auto batch = random_batch(3, 20, 5, 4);
   const auto da = a->forward(batch);
   const auto db = dsc::train::train_forward(*b, batch);
   EXPECT_TRUE(torch::allclose(da, db, 1e-5, 1e-6));
@@ -72,6 +73,30 @@ TEST_P(TrainForward, SameValuesAndGradientsAsTheModule) {
     EXPECT_TRUE(torch::allclose(ga, gb, 1e-4, 1e-6)) << item.key() << " max diff "
                                                      << (ga - gb).abs().max().item<float>();
   }
+}
+
+class TrainForward : public ::testing::TestWithParam<dsc::EdgeFrame> {};
+
+TEST_P(TrainForward, SameValuesAndGradientsAsTheModule) {
+  expect_same_values_and_gradients(small_config(GetParam()), random_batch(3, 20, 5, 4));
+}
+
+TEST(TrainForward, SameWithTheSegmentHeightInput) {
+  dsc::NetworkConfig c = small_config(dsc::EdgeFrame::Sensor);
+  c.max_height_unit = 2.f;
+  c.layout_sectors = 4;
+  c.layout_rings = 2;
+  c.layout_width = 3;
+  auto batch = random_batch(3, 20, 5, 4);
+  batch.height = torch::randn({3, 20, 1});
+  expect_same_values_and_gradients(c, batch);
+  // The height is an input: other heights, other descriptors.
+  dsc::model::DscNet net(c);
+  net->reset_parameters(11);
+  torch::NoGradGuard ng;
+  const auto d = net->forward(batch);
+  batch.height = batch.height + 0.5f;
+  EXPECT_GT((net->forward(batch) - d).abs().max().item<float>(), 1e-3f);
 }
 
 std::string frame_name(const ::testing::TestParamInfo<dsc::EdgeFrame>& p) { return dsc::to_string(p.param); }
