@@ -38,8 +38,9 @@ struct GraphBatch {
   int batch_size() const { return static_cast<int>(mask.size(0)); }
 };
 
-// All graphs must have the same k's and all or none carry heights. pad_to (>= every num_nodes) fixes N, 0 = the largest.
-// Samples with no valid node get one masked dummy node so that N >= 1.
+// All graphs must have the same k's, and all or none carry heights. pad_to (>= every
+// num_nodes) fixes N, 0 = the largest. Samples with no valid node get one masked dummy node so
+// that N >= 1.
 GraphBatch collate(const std::vector<const GraphInput*>& graphs, int pad_to = 0);
 GraphBatch collate(const std::vector<GraphInput>& graphs, int pad_to = 0);
 
