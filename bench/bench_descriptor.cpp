@@ -127,19 +127,22 @@ void BM_DescribeK(benchmark::State& state) {
 }
 
 // The whole descriptor without (0) and with layout pooling, 8 x 6 cells x 16 (1: run Q),
-// 16 x 10 x 8 (2: run R) or 24 x 12 x 8 (3: run S, the shipped model's configuration): what
-// the extra head costs.
+// 16 x 10 x 8 (2: run R) or 24 x 12 x 8 (3: run S), and S's grid with the segment height input
+// (4: run U, the shipped model's configuration): what the extra head and input cost.
 void BM_DescribeLayout(benchmark::State& state) {
   if (skip(state)) return;
   struct Grid {
     int sectors, rings, width;
+    float max_height_unit;
   };
-  constexpr Grid kGrids[] = {{0, 0, 16}, {8, 6, 16}, {16, 10, 8}, {24, 12, 8}};  // off, Q, R, S
+  constexpr Grid kGrids[] = {{0, 0, 16, 0.f}, {8, 6, 16, 0.f}, {16, 10, 8, 0.f}, {24, 12, 8, 0.f},
+                             {24, 12, 8, 4.f}};  // off, Q, R, S, U
   const Grid& grid = kGrids[state.range(0)];
   dsc::NetworkConfig c;
   c.layout_sectors = grid.sectors;
   c.layout_rings = grid.rings;
   c.layout_width = grid.width;
+  c.max_height_unit = grid.max_height_unit;
   const auto m = dsc::DscMethod::random_init(1, c);
   for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
 }
@@ -165,6 +168,6 @@ BENCHMARK(BM_ForwardFast)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)
 BENCHMARK(BM_Describe)->Unit(benchmark::kMillisecond)->Threads(1)->Threads(2)->UseRealTime();
 BENCHMARK(BM_DescribeK)->Unit(benchmark::kMillisecond)->Arg(8)->Arg(12)->Arg(16)->Arg(20);
 BENCHMARK(BM_DescribeYawHypotheses)->Unit(benchmark::kMillisecond)->Arg(1)->Arg(2)->Arg(8)->Arg(12);
-BENCHMARK(BM_DescribeLayout)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
+BENCHMARK(BM_DescribeLayout)->Unit(benchmark::kMillisecond)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Arg(4);
 
 BENCHMARK_MAIN();
