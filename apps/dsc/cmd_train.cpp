@@ -35,6 +35,7 @@ struct TrainArgs {
   std::string eigen = "log", edge_frame = "sensor", positive = "closest", ablation = "none", validate_only;
   int k = 0;
   int revisit_passes = 0;
+  int twin_passes = 0;
   dsc::sim::RevisitPassConfig revisit;
 };
 
@@ -69,24 +70,37 @@ dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a,
   return dsc::eval::open_simulated(spec, so);
 }
 
-// Revisit pass k (1-based) of the simulated source `plain`: rendered in plain's own world (the
-// very World object, so the static world is that of the original pass whatever its profile),
-// along sim::revisit_pass(trajectory, config with k times the time offset, seed mixed with k).
-dsc::eval::OpenedSource open_revisit_pass(const dsc::eval::OpenedSource& plain, int k, const TrainArgs& a) {
+// Another pass of the simulated source `plain`, named plain's label + `suffix`: rendered in
+// plain's own world (the very World object, so the static world is that of the original pass
+// whatever its profile), along sim::revisit_pass(trajectory, rc, seed mixed with k).
+dsc::eval::OpenedSource open_pass(const dsc::eval::OpenedSource& plain, int k, const dsc::sim::RevisitPassConfig& rc,
+                                  const std::string& suffix, const char* option) {
   const auto* sim = dynamic_cast<const dsc::sim::SimulatedSequence*>(plain.source.get());
-  if (!sim) throw dsc::Error("--revisit-passes needs simulated training sequences; " + plain.label + " is not one");
-  dsc::sim::RevisitPassConfig rc = a.revisit;
-  rc.time_offset_s *= k;
+  if (!sim) throw dsc::Error(std::string(option) + " needs simulated training sequences; " + plain.label + " is not one");
   const std::uint64_t seed = dsc::train::mix_seed(sim->seed(), 0x2E7151ull, static_cast<std::uint64_t>(k));
   dsc::eval::OpenedSource o;
-  o.label = plain.label + "-rev" + std::to_string(k);
-  o.source = std::make_shared<dsc::sim::SimulatedSequence>(
-      sim->world_ptr(), dsc::sim::revisit_pass(sim->trajectory(), rc, seed), sim->raycaster().sensor(), sim->seed(),
-      sim->name() + "-rev" + std::to_string(k));
+  o.label = plain.label + suffix;
+  o.source = std::make_shared<dsc::sim::SimulatedSequence>(sim->world_ptr(), dsc::sim::revisit_pass(sim->trajectory(), rc, seed),
+                                                           sim->raycaster().sensor(), sim->seed(), sim->name() + suffix);
   // The plain id names the simulator version (its first frame's hash); the pass adds its knobs.
   const std::string knobs = rc.describe();
-  o.id = plain.id + "-rev" + std::to_string(k) + "-" + dsc::hex16(dsc::train::mix_seed(dsc::fnv1a(knobs), seed));
+  o.id = plain.id + suffix + "-" + dsc::hex16(dsc::train::mix_seed(dsc::fnv1a(knobs), seed));
   return o;
+}
+
+// Revisit pass k (1-based): the configured perturbation, k times the time offset.
+dsc::eval::OpenedSource open_revisit_pass(const dsc::eval::OpenedSource& plain, int k, const TrainArgs& a) {
+  dsc::sim::RevisitPassConfig rc = a.revisit;
+  rc.time_offset_s *= k;
+  return open_pass(plain, k, rc, "-rev" + std::to_string(k), "--revisit-passes");
+}
+
+// Twin pass j (1-based): the drive's own poses, (revisit passes + j) times the time offset later,
+// so that its parked cars and traffic are drawn apart from every revisit pass's.
+dsc::eval::OpenedSource open_twin_pass(const dsc::eval::OpenedSource& plain, int j, const TrainArgs& a) {
+  const int k = a.revisit_passes + j;
+  const auto rc = dsc::sim::RevisitPassConfig::twin(a.revisit.time_offset_s * k);
+  return open_pass(plain, k, rc, "-twin" + std::to_string(j), "--twin-passes");
 }
 
 std::function<int()> setup_train(CLI::App& sub) {
@@ -153,6 +167,10 @@ std::function<int()> setup_train(CLI::App& sub) {
                  "revisit pass: share of stretches driven in reverse (yaw + pi)")
       ->capture_default_str();
   sub.add_option("--revisit-time-offset", a->revisit.time_offset_s, "revisit pass k: times + k * this (s)")
+      ->capture_default_str();
+  sub.add_option("--twin-passes", a->twin_passes,
+                 "passes along the drive's very poses, later (only parked cars and traffic differ), joined "
+                 "like the revisit passes (0: none)")
       ->capture_default_str();
   sub.add_option("--alpha", c.loss.alpha, "margin of the query-negative term")->capture_default_str();
   sub.add_option("--beta", c.loss.beta, "margin of the other-negative term")->capture_default_str();
@@ -222,6 +240,7 @@ std::function<int()> setup_train(CLI::App& sub) {
     std::vector<dsc::train::SequenceFeatures> training;
     const auto t0 = std::chrono::steady_clock::now();
     if (a->revisit_passes < 0) throw dsc::Error("--revisit-passes must be >= 0");
+    if (a->twin_passes < 0) throw dsc::Error("--twin-passes must be >= 0");
     a->revisit.validate();
     auto parse_seeds = [](const std::string& list, const char* option) {
       std::vector<std::uint64_t> out;
@@ -264,8 +283,10 @@ std::function<int()> setup_train(CLI::App& sub) {
     for (const auto& [spec, seed, random_world, world] : drives) {
       const auto src = open_source(spec, *a, seed, a->sim_root, random_world);
       std::vector<dsc::train::SequenceFeatures> passes;
-      for (int k = 0; k <= a->revisit_passes; ++k) {
-        const auto pass = k == 0 ? src : open_revisit_pass(src, k, *a);
+      for (int k = 0; k <= a->revisit_passes + a->twin_passes; ++k) {
+        const auto pass = k == 0                    ? src
+                          : k <= a->revisit_passes ? open_revisit_pass(src, k, *a)
+                                                    : open_twin_pass(src, k - a->revisit_passes, *a);
         dsc::cli::ProgressBar bar("features " + pass.label);
         passes.push_back(dsc::train::cached_features(*pass.source, pass.id, fc, a->cache, cfg.threads, bar.fn()));
         bar.finish();
@@ -274,8 +295,9 @@ std::function<int()> setup_train(CLI::App& sub) {
         training.push_back(std::move(passes[0]));
         training.back().name += world;
       } else {
+        const std::string twins = a->twin_passes > 0 ? "+" + std::to_string(a->twin_passes) + "twin" : "";
         training.push_back(dsc::train::join_passes(
-            passes, passes[0].name + world + "+" + std::to_string(a->revisit_passes) + "rev"));
+            passes, passes[0].name + world + "+" + std::to_string(a->revisit_passes) + "rev" + twins));
       }
       dsc::train::apply_ablation(training.back(), ablation);
     }

@@ -67,6 +67,15 @@ std::string RevisitPassConfig::describe() const {
   return os.str();
 }
 
+RevisitPassConfig RevisitPassConfig::twin(double time_offset_s) {
+  RevisitPassConfig c;
+  c.lateral_amplitude_m = 0.0;
+  c.yaw_jitter_deg = 0.0;
+  c.reverse_fraction = 0.0;
+  c.time_offset_s = time_offset_s;
+  return c;
+}
+
 RevisitPerturbation revisit_perturbation(const Trajectory& trajectory, const RevisitPassConfig& config,
                                          std::uint64_t seed) {
   config.validate();

@@ -210,13 +210,31 @@ TEST(Simulator, RevisitSharesStaticGeometryButNotDynamicObjects) {
   EXPECT_LT(fraction_within(da, db, 0.08f), 0.5);
 }
 
-// A revisit pass with no spatial perturbation: only the time offset.
-dsc::sim::RevisitPassConfig time_only_pass() {
-  dsc::sim::RevisitPassConfig c;
-  c.lateral_amplitude_m = 0.0;
-  c.yaw_jitter_deg = 0.0;
-  c.reverse_fraction = 0.0;
-  return c;
+// A revisit pass with no spatial perturbation, only the time offset: `dsc train --twin-passes`.
+dsc::sim::RevisitPassConfig time_only_pass() { return dsc::sim::RevisitPassConfig::twin(10000.0); }
+
+TEST(RevisitPass, TwinKeepsEveryPoseAndOnlyShiftsTime) {
+  const dsc::sim::RevisitPassConfig c = dsc::sim::RevisitPassConfig::twin(30000.0);
+  EXPECT_EQ(c.lateral_amplitude_m, 0.0);
+  EXPECT_EQ(c.yaw_jitter_deg, 0.0);
+  EXPECT_EQ(c.reverse_fraction, 0.0);
+  EXPECT_EQ(c.time_offset_s, 30000.0);
+  EXPECT_NO_THROW(c.validate());
+  // The offset is in the cache key: twins at other times are other passes.
+  EXPECT_NE(c.describe(), dsc::sim::RevisitPassConfig::twin(20000.0).describe());
+  const dsc::Trajectory traj = straight(400, 0.9);
+  const auto pert = dsc::sim::revisit_perturbation(traj, c, 7);
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    EXPECT_EQ(pert.lateral[i], 0.0) << i;
+    EXPECT_EQ(pert.yaw[i], 0.0) << i;
+    EXPECT_EQ(pert.reversed[i], 0) << i;
+  }
+  const dsc::Trajectory pass = dsc::sim::revisit_pass(traj, c, 7);
+  ASSERT_EQ(pass.size(), traj.size());
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    EXPECT_TRUE(pass.camera_poses[i].isApprox(traj.camera_poses[i], 1e-12)) << i;
+    EXPECT_DOUBLE_EQ(pass.times[i], traj.times[i] + 30000.0) << i;
+  }
 }
 
 TEST(RevisitPass, TimeOnlyPassSeesTheSameStaticWorld) {

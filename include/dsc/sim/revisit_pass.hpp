@@ -41,6 +41,12 @@ struct RevisitPassConfig {
 
   void validate() const;             // throws dsc::Error on a negative / inverted parameter
   std::string describe() const;      // every parameter, for cache keys and logs
+
+  // A twin pass: the very poses of the drive (no lateral offset, no yaw jitter, no reversal),
+  // `time_offset_s` later. Only what moves or is parked differs (parked cars, pedestrians and
+  // traffic are drawn per time bucket: World::dynamic_boxes), and the sensor noise of frame i is
+  // the drive's own. Positives that differ in nothing else.
+  static RevisitPassConfig twin(double time_offset_s);
 };
 
 // Per-frame perturbation that revisit_pass applies (for tests and plots).
