@@ -73,15 +73,18 @@ dsc::eval::OpenedSource open_source(const std::string& spec, const TrainArgs& a,
 // Another pass of the simulated source `plain`, named plain's label + `suffix`: rendered in
 // plain's own world (the very World object, so the static world is that of the original pass
 // whatever its profile), along sim::revisit_pass(trajectory, rc, seed mixed with k).
-dsc::eval::OpenedSource open_pass(const dsc::eval::OpenedSource& plain, int k, const dsc::sim::RevisitPassConfig& rc,
-                                  const std::string& suffix, const char* option) {
+dsc::eval::OpenedSource open_pass(const dsc::eval::OpenedSource& plain, int k,
+                                  const dsc::sim::RevisitPassConfig& rc, const std::string& suffix,
+                                  const char* option) {
   const auto* sim = dynamic_cast<const dsc::sim::SimulatedSequence*>(plain.source.get());
-  if (!sim) throw dsc::Error(std::string(option) + " needs simulated training sequences; " + plain.label + " is not one");
+  if (!sim)
+    throw dsc::Error(std::string(option) + " needs simulated training sequences; " + plain.label + " is not one");
   const std::uint64_t seed = dsc::train::mix_seed(sim->seed(), 0x2E7151ull, static_cast<std::uint64_t>(k));
   dsc::eval::OpenedSource o;
   o.label = plain.label + suffix;
-  o.source = std::make_shared<dsc::sim::SimulatedSequence>(sim->world_ptr(), dsc::sim::revisit_pass(sim->trajectory(), rc, seed),
-                                                           sim->raycaster().sensor(), sim->seed(), sim->name() + suffix);
+  o.source = std::make_shared<dsc::sim::SimulatedSequence>(
+      sim->world_ptr(), dsc::sim::revisit_pass(sim->trajectory(), rc, seed), sim->raycaster().sensor(), sim->seed(),
+      sim->name() + suffix);
   // The plain id names the simulator version (its first frame's hash); the pass adds its knobs.
   const std::string knobs = rc.describe();
   o.id = plain.id + suffix + "-" + dsc::hex16(dsc::train::mix_seed(dsc::fnv1a(knobs), seed));
