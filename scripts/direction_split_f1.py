@@ -13,52 +13,33 @@ models by after the fact.
 import math
 import sys
 
-
-def f1max(items, positives):
-    """Best F1 over thresholds; items are (score, label), higher score = more similar."""
-    items.sort(key=lambda x: -x[0])
-    tp = fp = 0
-    best = 0.0
-    for _, label in items:
-        if label:
-            tp += 1
-        else:
-            fp += 1
-        if tp:
-            best = max(best, 2 * tp / (2 * tp + fp + (positives - tp)))
-    return best
+from eval_run import f1max, read_poses, read_scored_pairs
 
 
 def main(argv):
     if len(argv) != 5:
         sys.exit(__doc__)
     out, seq, method, poses_path = argv[1:]
-    yaw = []
-    for line in open(poses_path):
-        v = [float(x) for x in line.split()]
-        if len(v) != 12:
-            sys.exit(f"{poses_path}: a line without 12 numbers")
-        yaw.append(math.atan2(v[10], v[2]))
-    pairs = [line.split() for line in open(f"{out}/pairs/{seq}.txt")]
-    scores = [line.split() for line in open(f"{out}/scores/none/{method}/{seq}.txt")]
-    if len(pairs) != len(scores):
-        sys.exit(f"{out}: {len(pairs)} pairs but {len(scores)} scores")
+    yaw = [math.atan2(v[10], v[2]) for v in read_poses(poses_path)]
     every, same, reverse = [], [], []
-    for (i, j, label), (score, label2) in zip(pairs, scores):
-        if label != label2:
-            sys.exit(f"{out}: pair {i} {j} labelled {label} in the pairs, {label2} in the scores")
-        item = (float(score), int(label))
+    for score, i, j, label in read_scored_pairs(out, seq, method):
+        item = (score, label)
         every.append(item)
-        if not item[1]:
+        if not label:
             same.append(item)
             reverse.append(item)
             continue
-        d = abs((yaw[int(i)] - yaw[int(j)] + math.pi) % (2 * math.pi) - math.pi)
+        d = abs((yaw[i] - yaw[j] + math.pi) % (2 * math.pi) - math.pi)
         (same if d < math.pi / 2 else reverse).append(item)
     n_same = sum(label for _, label in same)
     n_reverse = sum(label for _, label in reverse)
-    print(f"{seq} {method}: F1max all {f1max(every, n_same + n_reverse):.3f} ({n_same + n_reverse} positives), "
-          f"same direction {f1max(same, n_same):.3f} ({n_same}), reverse {f1max(reverse, n_reverse):.3f} ({n_reverse})")
+
+    def best(items, positives):
+        items.sort(key=lambda x: -x[0])
+        return f1max([label for _, label in items], positives)[0]
+
+    print(f"{seq} {method}: F1max all {best(every, n_same + n_reverse):.3f} ({n_same + n_reverse} positives), "
+          f"same direction {best(same, n_same):.3f} ({n_same}), reverse {best(reverse, n_reverse):.3f} ({n_reverse})")
 
 
 if __name__ == "__main__":

@@ -10,29 +10,17 @@ and counts the negatives scored above it by their ground distance (camera x-z of
 import math
 import sys
 
+from eval_run import f1max, read_poses, read_scored_pairs
+
 
 def main(argv):
     if len(argv) != 5:
         sys.exit(__doc__)
     out, seq, method, poses_path = argv[1:]
-    poses = []
-    for line in open(poses_path):
-        v = [float(x) for x in line.split()]
-        poses.append((v[3], v[11]))
-    pairs = [line.split() for line in open(f"{out}/pairs/{seq}.txt")]
-    scores = [line.split() for line in open(f"{out}/scores/none/{method}/{seq}.txt")]
-    if len(pairs) != len(scores):
-        sys.exit(f"{len(pairs)} pairs but {len(scores)} scores")
-    rows = sorted((-float(s), int(a), int(b), int(lab)) for (a, b, _), (s, lab) in zip(pairs, scores))
+    poses = [(v[3], v[11]) for v in read_poses(poses_path)]
+    rows = sorted((-s, a, b, lab) for s, a, b, lab in read_scored_pairs(out, seq, method))
     positives = sum(r[3] for r in rows)
-    tp = fp = 0
-    best_f1, best_i = 0.0, -1
-    for i, r in enumerate(rows):
-        tp += r[3]
-        fp += 1 - r[3]
-        f1 = 2 * tp / (tp + fp + positives)
-        if f1 > best_f1:
-            best_f1, best_i = f1, i
+    best_f1, best_i = f1max([r[3] for r in rows], positives)
     false = [r for r in rows[: best_i + 1] if r[3] == 0]
     edges = [20, 30, 50, 100, 200, math.inf]
     counts = [0] * len(edges)
