@@ -210,9 +210,6 @@ TEST(Simulator, RevisitSharesStaticGeometryButNotDynamicObjects) {
   EXPECT_LT(fraction_within(da, db, 0.08f), 0.5);
 }
 
-// A revisit pass with no spatial perturbation, only the time offset: `dsc train --twin-passes`.
-dsc::sim::RevisitPassConfig time_only_pass() { return dsc::sim::RevisitPassConfig::twin(10000.0); }
-
 TEST(RevisitPass, TwinKeepsEveryPoseAndOnlyShiftsTime) {
   const dsc::sim::RevisitPassConfig c = dsc::sim::RevisitPassConfig::twin(30000.0);
   EXPECT_EQ(c.lateral_amplitude_m, 0.0);
@@ -247,7 +244,7 @@ TEST(RevisitPass, TimeOnlyPassSeesTheSameStaticWorld) {
   exact.grazing_dropout = 0.0f;
   exact.range_50 = 1e6f;
   const SimulatedSequence a(traj, small_world(), exact, 9);
-  const dsc::Trajectory pass = dsc::sim::revisit_pass(traj, time_only_pass(), 4);
+  const dsc::Trajectory pass = dsc::sim::revisit_pass(traj, dsc::sim::RevisitPassConfig::twin(10000.0), 4);
   ASSERT_EQ(pass.size(), traj.size());
   for (std::size_t i = 0; i < traj.size(); ++i) {
     EXPECT_TRUE(pass.camera_poses[i].isApprox(traj.camera_poses[i], 1e-12)) << i;
