@@ -1,0 +1,76 @@
+#!/bin/bash
+# The six validation drives of docs/training.md (session 11), none used by any training, the
+# trainer's validation or the test, scored at stride 2:
+#   city11..13  procedural city drives (`dsc simulate --make-city-trajectory --seed 11/12/13`),
+#               each in a randomized world (`--world-profile random --sim-seed 21/22/23`);
+#               revisits half the same way, half reversed;
+#   loopA..C    two laps the same way of a 420 x 160, 300 x 220, 520 x 110 m rectangle
+#               (scripts/make_loop_drive.py), in the default world (`--world-profile none
+#               --sim-seed 31/32/33`); every revisit in the same direction.
+# Prints F1max / EP per drive and method, and the mean F1max per set and over all six.
+#
+#   scripts/validation_drives.sh MODEL OUT [METHODS]     (METHODS default dsc,dsc-yaw12,sc)
+#
+# OUT/trajectories holds the drives (written once), OUT/<drive> one `dsc eval` run each,
+# OUT/cache-<drive> their descriptor caches (shared across models: the key names the model).
+# About 3 min for all six with the default methods on 2 threads.
+set -euo pipefail
+if [ $# -lt 2 ] || [ $# -gt 3 ]; then
+  sed -n 2,15p "$0" >&2
+  exit 2
+fi
+model=$1
+out=$2
+methods=${3:-dsc,dsc-yaw12,sc}
+root=$(cd "$(dirname "$0")/.." && pwd)
+dsc=${DSC:-$root/build/apps/dsc/dsc}
+[ -x "$dsc" ] || { echo "validation_drives: no dsc binary at $dsc (make build, or set DSC)" >&2; exit 1; }
+[ -f "$model" ] || { echo "validation_drives: no model file $model" >&2; exit 1; }
+trajectories=$out/trajectories
+mkdir -p "$trajectories"
+for s in 11 12 13; do
+  [ -f "$trajectories/city$s/poses.txt" ] ||
+    "$dsc" simulate --make-city-trajectory --seed "$s" --out "$trajectories/city$s" >/dev/null
+done
+loop_size=(420 160 300 220 520 110)
+for k in 0 1 2; do
+  L=$(echo ABC | cut -c$((k + 1)))
+  [ -f "$trajectories/loop$L/poses.txt" ] ||
+    python3 "$root/scripts/make_loop_drive.py" "$trajectories/loop$L" "${loop_size[2 * k]}" "${loop_size[2 * k + 1]}" \
+      >/dev/null
+done
+run() {  # drive world-profile sim-seed
+  "$dsc" eval --sim "$1" --sim-root "$trajectories" --world-profile "$2" --sim-seed "$3" \
+    --methods "$methods" --stride 2 --model "$model" --threads 2 --no-plots \
+    --cache "$out/cache-$1" --out "$out/$1" >"$out/$1.log" 2>&1 ||
+    { echo "validation_drives: dsc eval failed on $1, see $out/$1.log" >&2; exit 1; }
+}
+run city11 random 21
+run city12 random 22
+run city13 random 23
+run loopA none 31
+run loopB none 32
+run loopC none 33
+python3 - "$out" "$methods" <<'EOF'
+import sys
+out, methods = sys.argv[1], sys.argv[2].split(",")
+drives = ["city11", "city12", "city13", "loopA", "loopB", "loopC"]
+rows = {m: [] for m in methods}
+for d in drives:
+    table = False
+    for line in open(f"{out}/{d}.log"):
+        if line.startswith("### "):
+            table = line.startswith("### F1max / EP")
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if table and cells[0] in rows:
+            rows[cells[0]].append(tuple(float(x) for x in cells[1].split("/")))
+print("| method | " + " | ".join(drives) + " | city mean | loop mean | mean F1max |")
+print("|---" * (len(drives) + 4) + "|")
+for m in methods:
+    r = rows[m]
+    if len(r) != len(drives):
+        sys.exit(f"validation_drives: {m}: {len(r)} of {len(drives)} drives found in {out}/*.log")
+    f1 = [f for f, _ in r]
+    cells = " | ".join(f"{f:.3f}/{e:.3f}" for f, e in r)
+    print(f"| {m} | {cells} | {sum(f1[:3]) / 3:.4f} | {sum(f1[3:]) / 3:.4f} | {sum(f1) / 6:.4f} |")
+EOF
