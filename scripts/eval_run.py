@@ -1,5 +1,6 @@
 """Reading a `dsc eval --out DIR` run from the diagnosis scripts (false_positive_distances.py,
-direction_split_f1.py): KITTI poses, the scored pair list, and F1max over a ranked list."""
+direction_split_f1.py, validation_drives.sh, other_worlds.sh): KITTI poses, the scored pair
+list, F1max over a ranked list, and the F1max / EP table of DIR/tables.md."""
 import sys
 
 
@@ -41,3 +42,24 @@ def f1max(labels, positives):
         if f1 > best:
             best, best_i = f1, i
     return best, best_i
+
+
+def read_f1max_table(out):
+    """{method: {sequence: (F1max, EP)}} from the "### F1max / EP" table of DIR/tables.md, as
+    printed there (three decimals)."""
+    path = f"{out}/tables.md"
+    table, header, rows = False, None, {}
+    for line in open(path):
+        if line.startswith("### "):
+            table = line.startswith("### F1max / EP")
+            continue
+        if not table or not line.startswith("|") or line.startswith("|---"):
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if header is None:
+            header = cells[1:]
+            continue
+        rows[cells[0]] = {seq: tuple(float(x) for x in v.split("/")) for seq, v in zip(header, cells[1:])}
+    if not rows:
+        sys.exit(f"{path}: no F1max / EP table")
+    return rows

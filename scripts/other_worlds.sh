@@ -41,8 +41,9 @@ for w in "${worlds[@]}"; do
       { echo "other_worlds: dsc eval failed, see $out/$k-$w.log" >&2; exit 1; }
   done
 done
-python3 - "$out" "$seq" "${#models[@]}" "${worlds[@]}" -- "${models[@]}" <<'EOF'
+PYTHONPATH="$root/scripts" python3 - "$out" "$seq" "${#models[@]}" "${worlds[@]}" -- "${models[@]}" <<'EOF'
 import sys
+from eval_run import read_f1max_table
 args = sys.argv[1:]
 cut = args.index("--")
 out, seq, n = args[0], args[1], int(args[2])
@@ -50,11 +51,10 @@ worlds, models = args[3:cut], args[cut + 1:]
 
 
 def f1(run, method):
-    for line in open(f"{out}/{run}/tables.md"):
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if cells[0] == method:
-            return float(cells[1].split("/")[0])  # the first table is F1max / EP
-    sys.exit(f"other_worlds: no {method} row in {out}/{run}/tables.md")
+    table = read_f1max_table(f"{out}/{run}")
+    if seq not in table.get(method, {}):
+        sys.exit(f"other_worlds: no {method} {seq} in {out}/{run}/tables.md")
+    return table[method][seq][0]
 
 
 cols = [(f"{k}-", "dsc-yaw12", models[k]) for k in range(n)] + [("0-", "sc", "sc")]

@@ -32,13 +32,12 @@ for s in 11 12 13; do
   [ -f "$trajectories/city$s/poses.txt" ] ||
     "$dsc" simulate --make-city-trajectory --seed "$s" --out "$trajectories/city$s" >/dev/null
 done
-loop_size=(420 160 300 220 520 110)
-for k in 0 1 2; do
-  L=$(echo ABC | cut -c$((k + 1)))
-  [ -f "$trajectories/loop$L/poses.txt" ] ||
-    python3 "$root/scripts/make_loop_drive.py" "$trajectories/loop$L" "${loop_size[2 * k]}" "${loop_size[2 * k + 1]}" \
-      >/dev/null
-done
+loop() {  # name width height
+  [ -f "$trajectories/$1/poses.txt" ] || python3 "$root/scripts/make_loop_drive.py" "$trajectories/$1" "$2" "$3" >/dev/null
+}
+loop loopA 420 160
+loop loopB 300 220
+loop loopC 520 110
 run() {  # drive world-profile sim-seed
   "$dsc" eval --sim "$1" --sim-root "$trajectories" --world-profile "$2" --sim-seed "$3" \
     --methods "$methods" --stride 2 --model "$model" --threads 2 --no-plots \
@@ -51,25 +50,19 @@ run city13 random 23
 run loopA none 31
 run loopB none 32
 run loopC none 33
-python3 - "$out" "$methods" <<'EOF'
+PYTHONPATH="$root/scripts" python3 - "$out" "$methods" <<'EOF'
 import sys
+from eval_run import read_f1max_table
 out, methods = sys.argv[1], sys.argv[2].split(",")
 drives = ["city11", "city12", "city13", "loopA", "loopB", "loopC"]
-rows = {m: [] for m in methods}
-for d in drives:
-    table = False
-    for line in open(f"{out}/{d}.log"):
-        if line.startswith("### "):
-            table = line.startswith("### F1max / EP")
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if table and cells[0] in rows:
-            rows[cells[0]].append(tuple(float(x) for x in cells[1].split("/")))
+tables = {d: read_f1max_table(f"{out}/{d}") for d in drives}
 print("| method | " + " | ".join(drives) + " | city mean | loop mean | mean F1max |")
 print("|---" * (len(drives) + 4) + "|")
 for m in methods:
-    r = rows[m]
-    if len(r) != len(drives):
-        sys.exit(f"validation_drives: {m}: {len(r)} of {len(drives)} drives found in {out}/*.log")
+    missing = [d for d in drives if d not in tables[d].get(m, {})]
+    if missing:
+        sys.exit(f"validation_drives: no {m} row for {', '.join(missing)} in {out}/*/tables.md")
+    r = [tables[d][m][d] for d in drives]
     f1 = [f for f, _ in r]
     cells = " | ".join(f"{f:.3f}/{e:.3f}" for f, e in r)
     print(f"| {m} | {cells} | {sum(f1[:3]) / 3:.4f} | {sum(f1[3:]) / 3:.4f} | {sum(f1) / 6:.4f} |")
