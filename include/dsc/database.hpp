@@ -27,6 +27,8 @@
 
 #include <Eigen/Core>
 
+#include "dsc/distance.hpp"  // l2_squared: the reference metric of the database
+
 #include "dsc/method.hpp"
 
 namespace dsc {
@@ -132,9 +134,6 @@ class Database {
  private:
   std::unique_ptr<Impl> impl_;
 };
-
-// Exact squared L2 distance in double precision (the reference metric of the database).
-double l2_squared(const float* a, const float* b, std::size_t dim) noexcept;
 
 // CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib's crc32(); `crc` continues a running value.
 std::uint32_t crc32(const void* data, std::size_t bytes, std::uint32_t crc = 0) noexcept;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "dsc/baselines.hpp"
+#include "dsc/distance.hpp"
 #include "polar.hpp"
 
 namespace dsc {
@@ -199,12 +200,7 @@ double M2dp::similarity(const Descriptor& a, const Descriptor& b) const {
                         static_cast<std::size_t>(config_.num_rings) * config_.num_sectors;
   check_shape(a, "m2dp", 1, static_cast<std::uint32_t>(n), n, n, 0);
   check_shape(b, "m2dp", 1, static_cast<std::uint32_t>(n), n, n, 0);
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double diff = double(a.values[i]) - double(b.values[i]);
-    sum += diff * diff;
-  }
-  return -std::sqrt(sum);
+  return -l2_distance(a.values.data(), b.values.data(), n);
 }
 
 }  // namespace dsc

@@ -8,6 +8,7 @@
 #include <cblas.h>
 
 #include "dsc/atomic_file.hpp"
+#include "dsc/distance.hpp"
 #include "dsc/error.hpp"
 #include "method_impl.hpp"
 #include "network.hpp"
@@ -105,33 +106,20 @@ Descriptor DscMethod::describe(const PointCloud& cloud) const {
   return describe_features(compute_segment_features(cloud, config().features));
 }
 
-namespace {
-
-double l2(const float* a, const float* b, std::size_t n) {
-  double s = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double d = static_cast<double>(a[i]) - b[i];
-    s += d * d;
-  }
-  return std::sqrt(s);
-}
-
-}  // namespace
-
 double DscMethod::similarity(const Descriptor& a, const Descriptor& b) const {
   if (a.values.size() != b.values.size() || a.rows != b.rows)
     throw Error("dsc similarity: descriptors of different sizes (" + std::to_string(a.rows) + " x " +
                 std::to_string(a.values.size()) + " and " + std::to_string(b.rows) + " x " +
                 std::to_string(b.values.size()) + " values)");
-  if (a.rows <= 1) return -l2(a.values.data(), b.values.data(), a.values.size());
+  if (a.rows <= 1) return -l2_distance(a.values.data(), b.values.data(), a.values.size());
   if (a.cols != b.cols || static_cast<std::size_t>(a.rows) * a.cols != a.values.size())
     throw Error("dsc similarity: " + std::to_string(a.values.size()) + " values are not " + std::to_string(a.rows) +
                 " yaw hypotheses of " + std::to_string(a.cols));
   const std::size_t dim = a.cols;
-  double best = l2(a.values.data(), b.values.data(), dim);
+  double best = l2_distance(a.values.data(), b.values.data(), dim);
   for (std::uint32_t r = 1; r < a.rows; ++r)
-    best = std::min({best, l2(a.values.data() + r * dim, b.values.data(), dim),
-                     l2(a.values.data(), b.values.data() + r * dim, dim)});
+    best = std::min({best, l2_distance(a.values.data() + r * dim, b.values.data(), dim),
+                     l2_distance(a.values.data(), b.values.data() + r * dim, dim)});
   return -best;
 }
 

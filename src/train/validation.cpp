@@ -4,6 +4,7 @@
 #include <limits>
 #include <set>
 
+#include "dsc/distance.hpp"
 #include "dsc/error.hpp"
 #include "dsc/train.hpp"
 
@@ -12,11 +13,7 @@ namespace dsc::train {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-double l2(const std::vector<float>& x, const std::vector<float>& y) {
-  double d = 0;
-  for (std::size_t c = 0; c < x.size(); ++c) d += (double(x[c]) - y[c]) * (double(x[c]) - y[c]);
-  return std::sqrt(d);
-}
+double l2(const std::vector<float>& x, const std::vector<float>& y) { return l2_distance(x.data(), y.data(), x.size()); }
 }  // namespace
 
 Trajectory to_trajectory(const SequenceFeatures& seq) {
