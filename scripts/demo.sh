@@ -23,11 +23,11 @@ echo "== 1. Evaluation on the simulated demo drive (DSC vs Scan Context, ISC, M2
   --pairs generated --rotate --occlude --out "$OUT/eval"
 
 echo
-# Threshold 0.47 (L2 between unit descriptors): the best-F1 distance dsc loop reports for the
-# shipped model on this drive (0.467); a real deployment picks it from a run with ground truth.
+# Threshold 0.56 (L2 between unit descriptors): the best-F1 distance dsc loop reports for the
+# shipped model on this drive (0.562); a real deployment picks it from a run with ground truth.
 echo "== 2. Online loop closure (dsc loop, DSC descriptors in the exact database) =="
 "$DSC" loop --sim demo --sim-root data --method dsc "${MODEL_ARGS[@]}" \
-  --threshold 0.47 --out "$OUT/loops.csv" --save-db "$OUT/demo.dscdb"
+  --threshold 0.56 --out "$OUT/loops.csv" --save-db "$OUT/demo.dscdb"
 echo "loop closures: $OUT/loops.csv ($(($(wc -l < "$OUT/loops.csv") - 1)) lines)"
 
 echo
