@@ -12,6 +12,7 @@
 #include <nanoflann.hpp>
 
 #include "dsc/database.hpp"
+#include "dsc/distance.hpp"
 
 #include "dsc/error.hpp"
 #include "dsc/eval/harness.hpp"
@@ -23,15 +24,6 @@ namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double key_distance2(const std::vector<float>& a, const std::vector<float>& b) {
-  double s = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const double d = static_cast<double>(a[i]) - static_cast<double>(b[i]);
-    s += d * d;
-  }
-  return s;
 }
 
 // Candidates of one query, best first: key order, then (when the key is not final) the first
@@ -111,7 +103,7 @@ RecallResult evaluate_recall(const Method& method, const std::vector<Descriptor>
           if (qk.size() != descriptors[j].key.size() || descriptors[j].key.empty())
             throw Error("evaluate_recall: frame " + std::to_string(j) + " has no key of the query's size",
                         Error::Kind::Internal);
-          d2 = std::min(d2, key_distance2(qk, descriptors[j].key));
+          d2 = std::min(d2, l2_squared(qk.data(), descriptors[j].key.data(), qk.size()));
         }
         by_key.push_back({d2, j});
       }
