@@ -43,7 +43,7 @@ function(dsc_warnings target)
 endfunction()
 
 # Libraries are one folder per concept under src/; each folder defines dsc_<concept>.
-set(DSC_COMPONENTS core io features model baselines index sim eval train)
+set(DSC_COMPONENTS core io features model baselines methods index sim sources eval train)
 foreach(c ${DSC_COMPONENTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${c}/CMakeLists.txt)
     add_subdirectory(src/${c})

@@ -5,7 +5,9 @@ set -euo pipefail
 PKGS=(build-essential cmake ccache pkg-config
       libtorch-dev libopenblas-dev libeigen3-dev libnanoflann-dev libfaiss-dev
       libembree-dev libtbb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
-      libcairo2-dev libgtest-dev libbenchmark-dev)
+      libcairo2-dev libgtest-dev libbenchmark-dev
+      libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev
+      python3-numpy python3-rosbag python3-sensor-msgs python3-roslz4 python3-lz4 python3-zstandard)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -59,13 +59,41 @@ void add_sim_options(CLI::App& sub, SimArgs& a) {
       ->capture_default_str();
 }
 
-eval::SimSourceOptions sim_source_options(const SimArgs& a) {
-  eval::SimSourceOptions so;
-  so.root = a.root.empty() ? eval::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.root);
+sources::SimSourceOptions sim_source_options(const SimArgs& a) {
+  sources::SimSourceOptions so;
+  so.root = a.root.empty() ? sources::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.root);
   so.seed = a.seed;
   so.sensor = a.sensor;
   so.world_profile = a.world_profile;
   return so;
+}
+
+void add_input_options(CLI::App& sub, InputArgs& a, bool repeatable) {
+  std::string kinds;
+  for (const auto& f : sources::input_formats()) kinds += (kinds.empty() ? "" : ", ") + f;
+  auto* in = sub.add_option("--input,--sequence", a.paths,
+                            std::string("recording: KITTI folder, folder of *.bin/*.pcd/*.ply scans, scan file, ROS 1 .bag, "
+                                        "ROS 2 bag (folder or .db3), .mcap, MulRan or NCLT folder") +
+                                (repeatable ? "; repeatable" : ""));
+  if (!repeatable) in->expected(1);
+  sub.add_option("--format", a.options.format, "force the kind of --input: " + kinds + " (default: detected)")
+      ->check(CLI::IsMember(sources::input_formats()));
+  sub.add_option("--topic", a.options.topic, "bags: the sensor_msgs/PointCloud2 topic (default: the only one)");
+  sub.add_option("--poses", a.options.poses, "ground truth for an input without its own (see --poses-format)");
+  sub.add_option("--poses-format", a.options.poses_format,
+                 "kitti: 12 numbers a line, a pose per frame (LiDAR poses, or camera-0 poses with a calib.txt beside "
+                 "the file); tum: 't x y z qx qy qz qw', matched to frames by nearest time")
+      ->check(CLI::IsMember({"kitti", "tum"}))
+      ->capture_default_str();
+  sub.add_option("--poses-tolerance", a.options.poses_tolerance_s,
+                 "tum: seconds within which a frame's nearest pose must lie")
+      ->capture_default_str();
+}
+
+std::vector<sources::OpenedSource> open_inputs(const InputArgs& a) {
+  std::vector<sources::OpenedSource> out;
+  for (const auto& p : a.paths) out.push_back(sources::open_input(p, a.options));
+  return out;
 }
 
 void add_model_options(CLI::App& sub, ModelArgs& a) {
@@ -73,8 +101,8 @@ void add_model_options(CLI::App& sub, ModelArgs& a) {
   sub.add_option("--random-init", a.random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
 }
 
-eval::MethodOptions method_options(const ModelArgs& a) {
-  eval::MethodOptions mo;
+MethodOptions method_options(const ModelArgs& a) {
+  MethodOptions mo;
   mo.model = a.model;
   mo.random_init_seed = a.random_init;
   return mo;

@@ -11,9 +11,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "dsc/eval/methods.hpp"
-#include "dsc/eval/sources.hpp"
+#include "dsc/method_registry.hpp"
 #include "dsc/progress.hpp"
+#include "dsc/sources.hpp"
 
 namespace dsc::cli {
 
@@ -42,7 +42,18 @@ struct SimArgs {
   std::string world_profile = "kitti";
 };
 void add_sim_options(CLI::App& sub, SimArgs& a);
-eval::SimSourceOptions sim_source_options(const SimArgs& a);
+sources::SimSourceOptions sim_source_options(const SimArgs& a);
+
+// The recording of the commands that read one (describe, eval, loop, info, pairs): --input PATH
+// (alias --sequence; eval takes it repeatedly), --format, --topic, --poses, --poses-format,
+// --poses-tolerance (dsc/sources.hpp: open_input).
+struct InputArgs {
+  std::vector<std::string> paths;
+  sources::InputOptions options;
+};
+void add_input_options(CLI::App& sub, InputArgs& a, bool repeatable = false);
+// open_input of each path (with a line on stderr for the kinds that take a while to index).
+std::vector<sources::OpenedSource> open_inputs(const InputArgs& a);
 
 // The DSC network of the commands that run methods by name (eval, loop): --model, --random-init.
 struct ModelArgs {
@@ -50,7 +61,7 @@ struct ModelArgs {
   std::optional<std::uint64_t> random_init;
 };
 void add_model_options(CLI::App& sub, ModelArgs& a);
-eval::MethodOptions method_options(const ModelArgs& a);
+MethodOptions method_options(const ModelArgs& a);
 
 // A progress bar on stderr (redrawn at most 10 times a second; plain lines when stderr is not
 // a terminal). Use as a dsc::ProgressFn.

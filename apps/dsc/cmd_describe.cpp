@@ -1,7 +1,9 @@
-// `dsc describe`: DSC descriptors of one scan file or of every frame of a KITTI-layout sequence,
-// written to one descriptor file (include/dsc/descriptor_file.hpp).
+// `dsc describe`: DSC descriptors of one scan file or of every frame of a recording (KITTI folder,
+// folder of scans, ROS 1 / ROS 2 / MCAP bag, MulRan, NCLT: dsc/sources.hpp), written to one
+// descriptor file (include/dsc/descriptor_file.hpp).
 //
 //   dsc describe --input ../shared/data/kitti/sequences/00 --allow-sparse --out 00.dscd
+//   dsc describe --input drive.bag --topic /velodyne_points --out drive.dscd
 //   dsc describe --model my.pt --input scan.pcd --out scan.dscd
 //   dsc describe --random-init 1 --input scan.bin --out scan.dscd    # untrained network
 //
@@ -20,17 +22,16 @@
 #include "dsc/descriptor_file.hpp"
 #include "dsc/dsc_method.hpp"
 #include "dsc/error.hpp"
-#include "dsc/io.hpp"
+#include "dsc/sources.hpp"
 
 namespace {
 
 struct DescribeArgs {
   std::string model;
   std::optional<std::uint64_t> random_init;
-  std::string input;
+  dsc::cli::InputArgs input;
   std::string out;
   int threads = 1;
-  bool allow_sparse = false;
 };
 
 dsc::DscMethod open_method(const DescribeArgs& a) {
@@ -50,14 +51,10 @@ int run_describe(const DescribeArgs& a) {
   dsc::io::DescriptorFile file;
   file.method = method.name();
 
-  if (!std::filesystem::is_directory(a.input)) {
-    const dsc::PointCloud cloud = dsc::io::read_cloud(a.input);
-    file.append(0, method.describe(cloud));
-  } else {
-    dsc::io::KittiSequenceOptions opt;
-    opt.allow_sparse = a.allow_sparse;
-    const dsc::io::KittiSequence seq(a.input, opt);
-    if (seq.size() == 0) throw dsc::file_error(a.input, "no frames");
+  const dsc::sources::OpenedSource in = dsc::cli::open_inputs(a.input).front();
+  const dsc::FrameSource& seq = *in.source;
+  if (seq.size() == 0) throw dsc::file_error(a.input.paths.front(), "no frames");
+  {
     std::vector<dsc::Descriptor> out(seq.size());
     std::atomic<std::size_t> next{0}, done{0};
     std::mutex mutex;
@@ -75,7 +72,7 @@ int run_describe(const DescribeArgs& a) {
         }
         const std::size_t d = ++done;
         std::lock_guard<std::mutex> lock(mutex);
-        bar(d, seq.size(), "");
+        if (seq.size() > 1) bar(d, seq.size(), "");
       }
     };
     std::vector<std::thread> pool;
@@ -85,7 +82,8 @@ int run_describe(const DescribeArgs& a) {
     for (auto& t : pool) t.join();
     bar.finish();
     if (error) std::rethrow_exception(error);
-    for (std::size_t i = 0; i < seq.size(); ++i) file.append(seq.frame_index(i), out[i]);
+    for (std::size_t i = 0; i < seq.size(); ++i)
+      file.append(in.original_index.empty() ? i : in.original_index[i], out[i]);
   }
   dsc::io::write_descriptor_file(a.out, file);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -96,15 +94,16 @@ int run_describe(const DescribeArgs& a) {
 
 }  // namespace
 
-DSC_COMMAND("describe", "DSC descriptors of a scan file or a KITTI sequence folder", [](CLI::App& sub) {
+DSC_COMMAND("describe", "DSC descriptors of a scan file or of every frame of a recording", [](CLI::App& sub) {
   auto a = std::make_shared<DescribeArgs>();
   auto* model = sub.add_option("--model", a->model,
                                "DSC model file (default: $DSC_MODEL, else models/dsc-default.pt)");
   sub.add_option("--random-init", a->random_init, "Use an untrained network with random weights from SEED")
       ->excludes(model);
-  sub.add_option("--input", a->input, "Scan file (.bin KITTI, .pcd) or KITTI-layout sequence folder")->required();
+  dsc::cli::add_input_options(sub, a->input);
+  sub.get_option("--input")->required();
   sub.add_option("--out", a->out, "Descriptor file to write")->required();
   sub.add_option("--threads", a->threads, "Worker threads (frames described in parallel)")->capture_default_str();
-  sub.add_flag("--allow-sparse", a->allow_sparse, "Sequence folders: accept a subset of the frames of poses.txt");
+  sub.add_flag("--allow-sparse", a->input.options.allow_sparse, "KITTI folders: accept a subset of the frames of poses.txt");
   return [a] { return run_describe(*a); };
 });

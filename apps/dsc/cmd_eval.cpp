@@ -1,5 +1,6 @@
-// `dsc eval`: the paper's evaluation (Tables F1_EP, robust, time) on KITTI-layout folders or the
-// simulator along real KITTI trajectories. All logic lives in dsc_eval (include/dsc/eval/*);
+// `dsc eval`: the paper's evaluation (Tables F1_EP, robust, time) on recordings with ground truth
+// (KITTI folders, bags or folders of scans with --poses, MulRan, NCLT) or the simulator along real
+// KITTI trajectories. All logic lives in dsc_eval (include/dsc/eval/*);
 // this file parses options, prints tables and writes OUT/{tables.md, *.csv, scores/, plots/}.
 #include <cstdio>
 #include <memory>
@@ -17,10 +18,9 @@ namespace {
 namespace ev = dsc::eval;
 
 struct EvalArgs {
-  std::vector<std::string> sequences;
+  dsc::cli::InputArgs input;
   std::string sim;  // "00,02"
   dsc::cli::SimArgs simulator;
-  bool allow_sparse = false;
   bool concat = false;
   std::string methods = "sc";
   dsc::cli::ModelArgs network;
@@ -78,7 +78,7 @@ int run_eval(const EvalArgs& a) {
     throw dsc::Error("--recall needs every frame (no --stride; --max-frames is fine): its exclusion window counts frames");
   const auto shared = ev::default_shared_data();
   std::vector<ev::OpenedSource> sources;
-  for (const auto& dir : a.sequences) sources.push_back(ev::open_kitti(dir, a.allow_sparse));
+  for (auto& s : dsc::cli::open_inputs(a.input)) sources.push_back(std::move(s));
   if (!a.sim.empty()) {
     const ev::SimSourceOptions so = dsc::cli::sim_source_options(a.simulator);
     std::stringstream ss(a.sim);
@@ -89,7 +89,7 @@ int run_eval(const EvalArgs& a) {
         sources.push_back(ev::open_simulated(nn, so));
       }
   }
-  if (sources.empty()) throw dsc::Error("nothing to evaluate: give --sequence DIR and/or --sim NN[,NN...]");
+  if (sources.empty()) throw dsc::Error("nothing to evaluate: give --input PATH and/or --sim NN[,NN...]");
   if (a.concat && sources.size() > 1) sources = {ev::concat_sources(sources)};
 
   const ev::MethodOptions mo = dsc::cli::method_options(a.network);
@@ -265,10 +265,11 @@ int run_eval(const EvalArgs& a) {
 DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k recall, retrieval time",
             [](CLI::App& sub) {
               auto a = std::make_shared<EvalArgs>();
-              sub.add_option("--sequence", a->sequences, "KITTI-layout folder (real or simulated scans); repeatable");
+              dsc::cli::add_input_options(sub, a->input, true);
               sub.add_option("--sim", a->sim, "simulate along these real KITTI trajectories, e.g. 00,02,05,06,07,08");
               dsc::cli::add_sim_options(sub, a->simulator);
-              sub.add_flag("--allow-sparse", a->allow_sparse, "accept folders holding only some of the scans");
+              sub.add_flag("--allow-sparse", a->input.options.allow_sparse,
+                           "KITTI folders: accept a folder holding only some of the scans");
               sub.add_flag("--concat", a->concat,
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
               sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all; dsc-yawN: DSC with N yaw hypotheses (docs/model.md)")->capture_default_str();

@@ -1,4 +1,5 @@
-// `dsc loop`: online loop closure. Streams a KITTI-layout sequence or the simulator through a
+// `dsc loop`: online loop closure. Streams a recording (--input: KITTI folder, folder of scans,
+// ROS 1 / ROS 2 / MCAP bag, MulRan, NCLT; dsc/sources.hpp) or the simulator through a
 // method's describe() and the place database: each frame queries the frames older than
 // --exclude-seconds, then joins the map. Loop closures go out as CSV
 //   query_frame,match_frame,distance[,yaw_deg]
@@ -28,17 +29,17 @@
 #include "dsc/database.hpp"
 #include "dsc/loop_closure.hpp"
 #include "dsc/error.hpp"
-#include "dsc/eval/methods.hpp"
-#include "dsc/eval/sources.hpp"
+#include "dsc/method_registry.hpp"
+#include "dsc/sources.hpp"
 
 namespace {
 
-namespace ev = dsc::eval;
+namespace ds = dsc::sources;
 
 constexpr double kDegPerRad = 57.29577951308232;
 
 struct LoopArgs {
-  std::string sequence;
+  dsc::cli::InputArgs input;
   std::string sim;
   dsc::cli::SimArgs simulator;
   std::string method = "dsc";
@@ -56,30 +57,30 @@ struct LoopArgs {
 
 int run_loop(const LoopArgs& a) {
   // The source.
-  ev::OpenedSource src;
-  if (!a.sequence.empty() && !a.sim.empty()) throw dsc::Error("loop: give --sequence or --sim, not both");
-  if (!a.sequence.empty()) {
-    src = ev::open_kitti(a.sequence);
+  ds::OpenedSource src;
+  if (!a.input.paths.empty() && !a.sim.empty()) throw dsc::Error("loop: give --input or --sim, not both");
+  if (!a.input.paths.empty()) {
+    src = dsc::cli::open_inputs(a.input).front();
   } else if (!a.sim.empty()) {
-    const ev::SimSourceOptions so = dsc::cli::sim_source_options(a.simulator);
+    const ds::SimSourceOptions so = dsc::cli::sim_source_options(a.simulator);
     std::fprintf(stderr, "building the simulated world along %s ...\n", a.sim.c_str());
-    src = ev::open_simulated(a.sim, so);
+    src = ds::open_simulated(a.sim, so);
   } else {
-    throw dsc::Error("loop: nothing to stream: give --sequence DIR or --sim NN");
+    throw dsc::Error("loop: nothing to stream: give --input PATH or --sim NN");
   }
   const dsc::FrameSource& source = *src.source;
   const dsc::Trajectory& traj = source.trajectory();
   const std::size_t n = a.max_frames ? std::min(a.max_frames, source.size()) : source.size();
-  const bool have_times = traj.has_times() && traj.size() >= n;
-  const bool have_poses = traj.size() >= n;
+  const bool have_times = traj.times.size() >= n;
+  const bool have_poses = traj.size() >= n && n > 0;
   if (!have_times) {
-    std::fprintf(stderr, "loop: no times.txt: frames are taken 0.1 s apart (10 Hz) for the exclusion window\n");
+    std::fprintf(stderr, "loop: no timestamps: frames are taken 0.1 s apart (10 Hz) for the exclusion window\n");
   }
 
-  const ev::MethodOptions mo = dsc::cli::method_options(a.network);
-  const dsc::MethodPtr method = ev::make_method(a.method, mo);
+  const dsc::MethodOptions mo = dsc::cli::method_options(a.network);
+  const dsc::MethodPtr method = dsc::make_method(a.method, mo);
   std::fprintf(stderr, "method %s (%s); exclusion %.1f s; threshold %s\n", a.method.c_str(),
-               ev::method_origin(a.method, mo).c_str(), a.exclude_seconds,
+               dsc::method_origin(a.method, mo).c_str(), a.exclude_seconds,
                std::isfinite(a.threshold) ? std::to_string(a.threshold).c_str() : "none (best match of every frame)");
 
   // The map: loaded (continued) or empty until the first key tells its dimension.
@@ -201,7 +202,7 @@ int run_loop(const LoopArgs& a) {
 DSC_COMMAND("loop", "Online loop closure over a sequence: CSV of query_frame,match_frame,distance[,yaw_deg]",
             [](CLI::App& sub) {
               auto a = std::make_shared<LoopArgs>();
-              sub.add_option("--sequence", a->sequence, "KITTI-layout folder (DIR or DIR/velodyne)");
+              dsc::cli::add_input_options(sub, a->input);
               sub.add_option("--sim", a->sim, "stream the simulator along this real KITTI trajectory, e.g. 00");
               dsc::cli::add_sim_options(sub, a->simulator);
               sub.add_option("--method", a->method, "dsc, dsc-yawN (N yaw hypotheses), sc, isc, m2dp, iris")->capture_default_str();

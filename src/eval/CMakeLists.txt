@@ -2,8 +2,8 @@
 #  dsc_eval_core  ground truth, metrics, perturbations, descriptor cache + harness, retrieval,
 #                 cairo plots, the pair-evaluation runner and tables (no method, no torch: its
 #                 tests start fast)
-#  dsc_eval       + the method factory (methods.cpp) and the sources (KITTI folders, simulator),
-#                 linking whichever of io/model/baselines/sim exist; what `dsc eval`/`dsc loop` use.
+#  dsc_eval       + the pair lists of sources (dsc_sources) and the cache fingerprints of methods
+#                 (dsc_methods): what `dsc eval` uses. Nothing online links it.
 add_library(dsc_eval_core
   ground_truth.cpp
   metrics.cpp
@@ -17,21 +17,6 @@ target_include_directories(dsc_eval_core PUBLIC ${PROJECT_SOURCE_DIR}/include PR
 target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE dsc_index faiss PkgConfig::CAIRO)
 dsc_warnings(dsc_eval_core)
 
-add_library(dsc_eval methods.cpp sources.cpp)
-target_link_libraries(dsc_eval PUBLIC dsc_eval_core)
-# DSC_EVAL_METHODS=OFF builds dsc_eval without model/baselines/sim (only while those are being
-# written: the factory then knows no method).
-option(DSC_EVAL_METHODS "dsc_eval links dsc_model / dsc_baselines / dsc_sim for the method factory" ON)
-set(DSC_EVAL_DEPS io)
-if(DSC_EVAL_METHODS)
-  list(APPEND DSC_EVAL_DEPS model baselines sim)
-endif()
-foreach(dep ${DSC_EVAL_DEPS})
-  if(TARGET dsc_${dep})
-    target_link_libraries(dsc_eval PUBLIC dsc_${dep})
-    string(TOUPPER ${dep} DEP)
-    target_compile_definitions(dsc_eval PRIVATE DSC_HAVE_${DEP}=1)
-  endif()
-endforeach()
+add_library(dsc_eval methods.cpp pair_sets.cpp)
+target_link_libraries(dsc_eval PUBLIC dsc_eval_core dsc_sources dsc_methods)
 dsc_warnings(dsc_eval)
-target_compile_definitions(dsc_eval PRIVATE DSC_EVAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <string>
 
+#include "dsc/cloud_formats.hpp"
 #include "dsc/io.hpp"
 #include "file_buffer.hpp"
 
@@ -78,10 +79,11 @@ std::vector<std::uint32_t> read_labels(const fs::path& path) {
 PointCloud read_cloud(const fs::path& path) {
   const std::string name = lower(path.filename().string());
   if (ends_with(name, ".pcd")) return read_pcd(path);
+  if (ends_with(name, ".ply")) return read_ply(path);
   if (ends_with(name, ".pcd.bin")) return read_float_bin(path, 5);  // nuScenes sweep: x y z intensity ring
   if (ends_with(name, ".bin")) return read_kitti_bin(path);
   throw file_error(path.string(), "unknown point cloud extension (known: .bin = KITTI float32 x y z intensity, "
-                                  ".pcd, .pcd.bin = nuScenes float32 x y z intensity ring; NCLT and other layouts "
+                                  ".pcd, .ply, .pcd.bin = nuScenes float32 x y z intensity ring; NCLT and other layouts "
                                   "need their explicit reader)");
 }
 

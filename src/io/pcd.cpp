@@ -9,6 +9,7 @@
 #include <system_error>
 #include <vector>
 
+#include "dsc/cloud_formats.hpp"
 #include "dsc/io.hpp"
 #include "file_buffer.hpp"
 
@@ -63,7 +64,7 @@ std::size_t parse_size(const fs::path& path, std::size_t lineno, std::string_vie
   return v;
 }
 
-Header parse_header(const fs::path& path, const std::string& text) {
+Header parse_header(const fs::path& path, std::string_view text) {
   Header h;
   std::vector<std::string_view> sizes, types, counts;
   std::size_t fields_line = 0;
@@ -197,8 +198,19 @@ bool is_float32(const Header& h, int field, std::size_t offset) {
 
 }  // namespace
 
-PointCloud read_pcd(const fs::path& path) {
-  const std::string text = detail::read_whole(path);
+PointCloud read_pcd(const fs::path& path) { return parse_pcd(detail::read_whole(path), path.string()); }
+
+std::vector<std::string> pcd_fields(std::string_view header_bytes, const std::string& name) {
+  const Header h = parse_header(name, header_bytes);
+  std::vector<std::string> out;
+  for (const auto& f : h.fields)
+    out.push_back(f.name + ":" + (f.type == 'F' ? "float" : f.type == 'I' ? "int" : "uint") + std::to_string(8 * f.size) +
+                  (f.count > 1 ? "[" + std::to_string(f.count) + "]" : ""));
+  return out;
+}
+
+PointCloud parse_pcd(std::string_view text, const std::string& name) {
+  const fs::path path(name);
   const Header h = parse_header(path, text);
   const int fx = find_field(h, "x"), fy = find_field(h, "y"), fz = find_field(h, "z");
   if (fx < 0 || fy < 0 || fz < 0) fail(path, "PCD has no x y z fields");

@@ -1,56 +1,26 @@
 #pragma once
-// The method factory shared by `dsc eval`, `dsc loop` and friends: a method by name with its
-// options, plus the fingerprint that keys the descriptor cache.
+// The method registry (dsc/method_registry.hpp) as the evaluation uses it: a method by name with
+// the fingerprint that keys the descriptor cache.
 //
 //   dsc::eval::MethodOptions opt;  opt.model = "models/dsc-default.pt";
-//   auto m = dsc::eval::make_method("sc", opt);          // MethodPtr
 //   auto e = dsc::eval::make_method_entry("dsc", opt);   // name + method + fingerprint
-#include <cstdint>
-#include <filesystem>
-#include <optional>
 #include <string>
-#include <vector>
 
 #include "dsc/eval/harness.hpp"
-#include "dsc/method.hpp"
+#include "dsc/method_registry.hpp"
 
 namespace dsc::eval {
 
-struct MethodOptions {
-  // DSC: the model file. Empty: default_model_path() when it exists; otherwise random_init_seed
-  // must be set (an untrained network: only good for testing the pipeline).
-  std::filesystem::path model;
-  std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
-};
+using dsc::available_methods;
+using dsc::default_model_path;
+using dsc::dsc_yaw_hypotheses;
+using dsc::make_method;
+using dsc::method_fingerprint;
+using dsc::method_origin;
+using dsc::MethodOptions;
+using dsc::parse_method_list;
 
-// DscMethod::default_model_path(): $DSC_MODEL, else models/dsc-default.pt (current directory,
-// then the source tree).
-std::filesystem::path default_model_path();
-
-// Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris"
-// (when the baselines are built).
-std::vector<std::string> available_methods();
-
-// "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)
-// -> N, any other name -> 0.
-int dsc_yaw_hypotheses(const std::string& name);
-
-// make_method also makes "dsc-yawN". Throws dsc::Error (BadInput) for an unknown or unavailable
-// name, or a DSC model that is missing.
-MethodPtr make_method(const std::string& name, const MethodOptions& options = {});
-
-// make_method + fingerprint: the fingerprint hashes the method name, what it was made from
-// (model file bytes or random seed) and its descriptor of a fixed synthetic probe scan, so a
-// change of configuration or code that changes descriptors invalidates the cache by itself.
+// make_method + method_fingerprint(method, method_made_from(name, options)).
 MethodEntry make_method_entry(const std::string& name, const MethodOptions& options = {});
-
-// What make_method_entry does after construction (usable for any Method).
-std::string method_fingerprint(const Method& method, const std::string& made_from);
-
-// Where the DSC method came from, for printing next to tables: "model FILE" / "random-init SEED".
-std::string method_origin(const std::string& name, const MethodOptions& options);
-
-// Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods().
-std::vector<std::string> parse_method_list(const std::string& list);
 
 }  // namespace dsc::eval

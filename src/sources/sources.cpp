@@ -1,39 +1,47 @@
-#include "dsc/eval/sources.hpp"
+// The sources every tool opens: KITTI-layout folders, the simulator along a real trajectory,
+// concatenation; the shared and built-in data folders.
+#include "dsc/sources.hpp"
 
 #include <algorithm>
 #include <cstdlib>
-#include <unordered_map>
 
 #include "dsc/error.hpp"
-#include "dsc/eval/harness.hpp"
-#ifdef DSC_HAVE_IO
+#include "dsc/fnv1a.hpp"
 #include "dsc/io.hpp"
-#endif
+#include "recording.hpp"
 #ifdef DSC_HAVE_SIM
 #include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #endif
 
-namespace dsc::eval {
+#ifndef DSC_SOURCES_SOURCE_DIR
+#define DSC_SOURCES_SOURCE_DIR "."
+#endif
+
+namespace dsc::sources {
+
+namespace detail {
+std::string id_hash(const std::string& text) { return hex16(fnv1a(text)); }
+}  // namespace detail
+using detail::id_hash;
 
 #ifdef DSC_HAVE_SIM
 namespace {
 std::string hash_cloud(const PointCloud& c) {
-  return fingerprint(std::string(reinterpret_cast<const char*>(c.points.data()), c.points.size() * sizeof(Point)));
+  return id_hash(std::string(reinterpret_cast<const char*>(c.points.data()), c.points.size() * sizeof(Point)));
 }
 }  // namespace
 #endif
 
 std::filesystem::path default_shared_data() {
   if (const char* env = std::getenv("DSC_SHARED_DATA")) return env;
-  return std::filesystem::path(DSC_EVAL_SOURCE_DIR).parent_path() / "shared" / "data";
+  return std::filesystem::path(DSC_SOURCES_SOURCE_DIR).parent_path() / "shared" / "data";
 }
 
-std::filesystem::path builtin_data() { return std::filesystem::path(DSC_EVAL_SOURCE_DIR) / "data"; }
+std::filesystem::path builtin_data() { return std::filesystem::path(DSC_SOURCES_SOURCE_DIR) / "data"; }
 
 OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
-#ifdef DSC_HAVE_IO
   io::KittiSequenceOptions opt;
   opt.allow_sparse = allow_sparse;
   auto seq = std::make_shared<io::KittiSequence>(dir, opt);
@@ -50,17 +58,18 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
       identity += "," + std::to_string(seq->frame_index(i));
     }
   }
-  o.id = "kitti-" + o.label + "-" + fingerprint(identity);
+  o.id = "kitti-" + o.label + "-" + id_hash(identity);
+  o.info.kind = "kitti";
+  o.info.path = dir;
+  o.info.fields = {"x:float32", "y:float32", "z:float32", "intensity:float32"};
+  if (seq->trajectory().size() > 0) o.info.poses = (seq->dir() / "poses.txt").string();
+  if (seq->trajectory().has_times() && seq->trajectory().size() > 0) o.info.times = (seq->dir() / "times.txt").string();
   o.source = std::move(seq);
   return o;
-#else
-  (void)allow_sparse;
-  throw Error("reading KITTI folders needs src/io, which this build lacks: " + dir.string());
-#endif
 }
 
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options) {
-#if defined(DSC_HAVE_SIM) && defined(DSC_HAVE_IO)
+#ifdef DSC_HAVE_SIM
   auto dir = options.root / sequence;
   if (!std::filesystem::exists(dir / "poses.txt")) {
     const auto builtin = builtin_data() / sequence;
@@ -92,7 +101,11 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   const std::string summary = sim::world_profile_summary(profile);
   o.id = "sim-" + sequence + "-s" + std::to_string(options.seed) + "-" + options.sensor + "-" +
          (default_tr ? "kittiTr-" : "") + hash_cloud(sim->frame(0)).substr(0, 12) +
-         (summary.empty() ? "" : "-w" + fingerprint(summary).substr(0, 8));
+         (summary.empty() ? "" : "-w" + id_hash(summary).substr(0, 8));
+  o.info.kind = "simulator";
+  o.info.path = dir;
+  o.info.poses = (dir / "poses.txt").string();
+  o.info.times = (dir / "times.txt").string();
   o.source = std::move(sim);
   return o;
 #else
@@ -147,73 +160,8 @@ OpenedSource concat_sources(const std::vector<OpenedSource>& parts) {
     ids += p.id + ";";
   }
   o.source = std::make_shared<ConcatSource>(srcs, o.label);
-  o.id = "concat-" + fingerprint(ids);
+  o.id = "concat-" + id_hash(ids);
   return o;
 }
 
-std::vector<Pair> to_local_pairs(const std::vector<Pair>& pairs, const std::vector<std::size_t>& original_index) {
-  if (original_index.empty()) return pairs;
-  std::unordered_map<std::size_t, std::uint32_t> local;
-  for (std::size_t i = 0; i < original_index.size(); ++i) local[original_index[i]] = static_cast<std::uint32_t>(i);
-  std::vector<Pair> out;
-  for (const auto& p : pairs) {
-    auto q = local.find(p.query), d = local.find(p.database);
-    if (q != local.end() && d != local.end()) out.push_back({q->second, d->second, p.label});
-  }
-  return out;
-}
-
-std::vector<std::uint32_t> subsample_frames(std::size_t size, std::size_t stride, std::size_t max_frames) {
-  if (stride == 0) throw Error("stride must be >= 1");
-  std::vector<std::uint32_t> f;
-  const std::size_t n = max_frames ? std::min(size, max_frames) : size;
-  for (std::size_t i = 0; i < n; i += stride) f.push_back(static_cast<std::uint32_t>(i));
-  return f;
-}
-
-std::vector<Pair> build_pairs(const OpenedSource& source, const PairSpec& spec, PairSetInfo* info) {
-  PairSetInfo inf;
-  const Trajectory& traj = source.source->trajectory();
-  if (traj.size() != source.source->size())
-    throw Error("source '" + source.label + "' has " + std::to_string(source.source->size()) + " frames but " +
-                std::to_string(traj.size()) + " poses: the evaluation needs a pose per frame");
-  const bool subsampled = spec.stride > 1 || (spec.max_frames && spec.max_frames < traj.size());
-  const auto frames = subsample_frames(traj.size(), spec.stride, spec.max_frames);
-  GroundTruthConfig gt = spec.gt;
-  std::vector<Pair> pairs;
-  bool generate = spec.kind == "generated";
-  if (!generate) {
-    if (spec.kind.rfind("neg_", 0) != 0)
-      throw Error("--pairs must be neg_K (an SSC list, e.g. neg_100) or generated, not '" + spec.kind + "'");
-    try {
-      gt.negatives_per_positive = std::stoi(spec.kind.substr(4));
-    } catch (const std::exception&) {
-      throw Error("--pairs " + spec.kind + ": K of neg_K must be a number");
-    }
-    const auto file = spec.root / spec.kind / (source.label + ".txt");
-    if (std::filesystem::exists(file)) {
-      pairs = to_local_pairs(read_pairs(file), source.original_index);
-      for (const auto& p : pairs)
-        if (p.query >= traj.size() || p.database >= traj.size())
-          throw file_error(file.string(), "pair " + std::to_string(p.query) + " " + std::to_string(p.database) +
-                                              " is beyond the " + std::to_string(traj.size()) + " frames of " +
-                                              source.label);
-      if (subsampled) pairs = restrict_pairs(pairs, frames);
-      inf.origin = "SSC list " + file.string();
-    } else {
-      generate = true;
-    }
-  }
-  if (generate) {
-    pairs = generate_pairs(traj, gt, subsampled ? frames : std::vector<std::uint32_t>{}, source.original_index);
-    inf.origin = "generated (SSC rule, " + std::to_string(gt.negatives_per_positive) + " negatives/positive, seed " +
-                 std::to_string(gt.seed) + ")";
-  }
-  inf.before = count_pairs(pairs);
-  pairs = apply_time_rule(pairs, traj, gt, &inf.dropped);
-  inf.after = count_pairs(pairs);
-  if (info) *info = inf;
-  return pairs;
-}
-
-}  // namespace dsc::eval
+}  // namespace dsc::sources

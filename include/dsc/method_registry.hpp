@@ -1,0 +1,54 @@
+#pragma once
+// Methods by name: the registry behind `dsc loop`, `dsc eval` and a library user, with the
+// fingerprint that keys descriptor caches. Lives beside the Method interface (dsc/method.hpp) in
+// dsc_methods, which links the DSC model and the baselines and nothing of the evaluation.
+//
+//   dsc::MethodOptions opt;  opt.model = "models/dsc-default.pt";
+//   dsc::MethodPtr m = dsc::make_method("sc", opt);
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dsc/method.hpp"
+
+namespace dsc {
+
+struct MethodOptions {
+  // DSC: the model file. Empty: default_model_path() when it exists; otherwise random_init_seed
+  // must be set (an untrained network: only good for testing the pipeline).
+  std::filesystem::path model;
+  std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
+};
+
+// DscMethod::default_model_path(): $DSC_MODEL, else models/dsc-default.pt (current directory,
+// then the source tree).
+std::filesystem::path default_model_path();
+
+// Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris"
+// (when the baselines are built).
+std::vector<std::string> available_methods();
+
+// "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)
+// -> N, any other name -> 0.
+int dsc_yaw_hypotheses(const std::string& name);
+
+// make_method also makes "dsc-yawN". Throws dsc::Error (BadInput) for an unknown or unavailable
+// name, or a DSC model that is missing.
+MethodPtr make_method(const std::string& name, const MethodOptions& options = {});
+
+// A hash of the method name, what it was made from and its descriptor of a fixed synthetic probe
+// scan, so a change of configuration or code that changes descriptors changes the fingerprint.
+std::string method_fingerprint(const Method& method, const std::string& made_from);
+// What `name` was made from, for method_fingerprint: "default", "random-init SEED" or
+// "model <hash of the model file's bytes>".
+std::string method_made_from(const std::string& name, const MethodOptions& options);
+
+// Where the DSC method came from, for printing next to tables: "model FILE" / "random-init SEED".
+std::string method_origin(const std::string& name, const MethodOptions& options);
+
+// Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods().
+std::vector<std::string> parse_method_list(const std::string& list);
+
+}  // namespace dsc

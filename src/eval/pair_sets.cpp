@@ -1,0 +1,75 @@
+#include "dsc/eval/sources.hpp"
+
+#include <algorithm>
+#include <unordered_map>
+
+#include "dsc/error.hpp"
+
+namespace dsc::eval {
+
+std::vector<Pair> to_local_pairs(const std::vector<Pair>& pairs, const std::vector<std::size_t>& original_index) {
+  if (original_index.empty()) return pairs;
+  std::unordered_map<std::size_t, std::uint32_t> local;
+  for (std::size_t i = 0; i < original_index.size(); ++i) local[original_index[i]] = static_cast<std::uint32_t>(i);
+  std::vector<Pair> out;
+  for (const auto& p : pairs) {
+    auto q = local.find(p.query), d = local.find(p.database);
+    if (q != local.end() && d != local.end()) out.push_back({q->second, d->second, p.label});
+  }
+  return out;
+}
+
+std::vector<std::uint32_t> subsample_frames(std::size_t size, std::size_t stride, std::size_t max_frames) {
+  if (stride == 0) throw Error("stride must be >= 1");
+  std::vector<std::uint32_t> f;
+  const std::size_t n = max_frames ? std::min(size, max_frames) : size;
+  for (std::size_t i = 0; i < n; i += stride) f.push_back(static_cast<std::uint32_t>(i));
+  return f;
+}
+
+std::vector<Pair> build_pairs(const OpenedSource& source, const PairSpec& spec, PairSetInfo* info) {
+  PairSetInfo inf;
+  const Trajectory& traj = source.source->trajectory();
+  if (traj.size() != source.source->size())
+    throw Error("source '" + source.label + "' has " + std::to_string(source.source->size()) + " frames but " +
+                std::to_string(traj.size()) + " poses: the evaluation needs a pose per frame (give --poses FILE)");
+  const bool subsampled = spec.stride > 1 || (spec.max_frames && spec.max_frames < traj.size());
+  const auto frames = subsample_frames(traj.size(), spec.stride, spec.max_frames);
+  GroundTruthConfig gt = spec.gt;
+  std::vector<Pair> pairs;
+  bool generate = spec.kind == "generated";
+  if (!generate) {
+    if (spec.kind.rfind("neg_", 0) != 0)
+      throw Error("--pairs must be neg_K (an SSC list, e.g. neg_100) or generated, not '" + spec.kind + "'");
+    try {
+      gt.negatives_per_positive = std::stoi(spec.kind.substr(4));
+    } catch (const std::exception&) {
+      throw Error("--pairs " + spec.kind + ": K of neg_K must be a number");
+    }
+    const auto file = spec.root / spec.kind / (source.label + ".txt");
+    if (std::filesystem::exists(file)) {
+      pairs = to_local_pairs(read_pairs(file), source.original_index);
+      for (const auto& p : pairs)
+        if (p.query >= traj.size() || p.database >= traj.size())
+          throw file_error(file.string(), "pair " + std::to_string(p.query) + " " + std::to_string(p.database) +
+                                              " is beyond the " + std::to_string(traj.size()) + " frames of " +
+                                              source.label);
+      if (subsampled) pairs = restrict_pairs(pairs, frames);
+      inf.origin = "SSC list " + file.string();
+    } else {
+      generate = true;
+    }
+  }
+  if (generate) {
+    pairs = generate_pairs(traj, gt, subsampled ? frames : std::vector<std::uint32_t>{}, source.original_index);
+    inf.origin = "generated (SSC rule, " + std::to_string(gt.negatives_per_positive) + " negatives/positive, seed " +
+                 std::to_string(gt.seed) + ")";
+  }
+  inf.before = count_pairs(pairs);
+  pairs = apply_time_rule(pairs, traj, gt, &inf.dropped);
+  inf.after = count_pairs(pairs);
+  if (info) *info = inf;
+  return pairs;
+}
+
+}  // namespace dsc::eval

@@ -1,0 +1,149 @@
+#include "dsc/method_registry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
+#include "dsc/splitmix64.hpp"
+#ifdef DSC_HAVE_BASELINES
+#include "dsc/baselines.hpp"
+#endif
+#ifdef DSC_HAVE_MODEL
+#include "dsc/dsc_method.hpp"
+#endif
+
+#ifndef DSC_METHODS_SOURCE_DIR
+#define DSC_METHODS_SOURCE_DIR "."
+#endif
+
+namespace dsc {
+
+namespace {
+
+// A fixed synthetic scan: ground ring, walls of a street canyon, a few poles, seeded jitter.
+PointCloud probe_cloud() {
+  PointCloud c;
+  SplitMix64 rng(12345);
+  auto jitter = [&] { return static_cast<float>((rng.uniform() - 0.5) * 0.05); };
+  for (int i = 0; i < 3000; ++i) {  // ground
+    const double a = 2 * M_PI * rng.uniform(), r = 3 + 40 * rng.uniform();
+    c.points.push_back({static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), -1.73f + jitter(), 0.1f});
+  }
+  for (int i = 0; i < 3000; ++i) {  // two walls at y = +-8 m, x in [-30, 30], up to 6 m
+    const float x = static_cast<float>(-30 + 60 * rng.uniform());
+    const float z = static_cast<float>(-1.73 + 7.5 * rng.uniform());
+    c.points.push_back({x, (i % 2 ? 8.f : -8.f) + jitter(), z, 0.4f});
+  }
+  for (int p = 0; p < 6; ++p) {  // poles
+    for (int i = 0; i < 80; ++i)
+      c.points.push_back({static_cast<float>(-20 + 8 * p) + jitter(), 5.5f + jitter(),
+                          static_cast<float>(-1.73 + 0.1 * i), 0.7f});
+  }
+  for (int i = 0; i < 800; ++i) {  // a box-shaped building corner
+    c.points.push_back({static_cast<float>(12 + 6 * rng.uniform()), -12.f + jitter(),
+                        static_cast<float>(-1.73 + 9 * rng.uniform()), 0.3f});
+  }
+  return c;
+}
+
+}  // namespace
+
+std::filesystem::path default_model_path() {
+#ifdef DSC_HAVE_MODEL
+  return DscMethod::default_model_path();
+#else
+  return std::filesystem::path(DSC_METHODS_SOURCE_DIR) / "models" / "dsc-default.pt";
+#endif
+}
+
+std::vector<std::string> available_methods() {
+  std::vector<std::string> names;
+#ifdef DSC_HAVE_MODEL
+  names.push_back("dsc");
+#endif
+#ifdef DSC_HAVE_BASELINES
+  for (const char* n : {"sc", "isc", "m2dp", "iris"}) names.push_back(n);
+#endif
+  return names;
+}
+
+int dsc_yaw_hypotheses(const std::string& name) {
+  if (name == "dsc") return 1;
+  const std::string prefix = "dsc-yaw";
+  if (name.rfind(prefix, 0) != 0) return 0;
+  const std::string n = name.substr(prefix.size());
+  if (n.empty() || n.size() > 3 || n[0] == '0' || n.find_first_not_of("0123456789") != std::string::npos) return 0;
+  const int v = std::stoi(n);
+  return v >= 2 && v <= 360 ? v : 0;
+}
+
+MethodPtr make_method(const std::string& name, const MethodOptions& options) {
+  if (const int hypotheses = dsc_yaw_hypotheses(name); hypotheses > 0) {
+#ifdef DSC_HAVE_MODEL
+    if (options.random_init_seed)
+      return std::make_shared<DscMethod>(
+          DscMethod::random_init(*options.random_init_seed).with_yaw_hypotheses(hypotheses));
+    const auto path = options.model.empty() ? default_model_path() : options.model;
+    if (!std::filesystem::exists(path))
+      throw file_error(path.string(), "DSC model not found (train one with `dsc train`, pass --model FILE, "
+                                      "or --random-init SEED for an untrained network)");
+    return std::make_shared<DscMethod>(DscMethod::load(path).with_yaw_hypotheses(hypotheses));
+#else
+    (void)options;
+    throw Error("method '" + name + "' is not available in this build (src/model was not built)");
+#endif
+  }
+  const auto avail = available_methods();
+  if (std::find(avail.begin(), avail.end(), name) == avail.end()) {
+    std::string list;
+    for (const auto& a : avail) list += (list.empty() ? "" : ", ") + a;
+    throw Error("unknown method '" + name + "' (available: " + (list.empty() ? "none" : list) + ")");
+  }
+#ifdef DSC_HAVE_BASELINES
+  return make_baseline(name);
+#else
+  throw Error("unknown method '" + name + "'");
+#endif
+}
+
+std::string method_fingerprint(const Method& method, const std::string& made_from) {
+  const Descriptor d = method.describe(probe_cloud());
+  std::ostringstream s;
+  s << method.name() << '|' << made_from << '|' << d.rows << 'x' << d.cols << '|';
+  s.write(reinterpret_cast<const char*>(d.values.data()), static_cast<std::streamsize>(d.values.size() * sizeof(float)));
+  s.write(reinterpret_cast<const char*>(d.key.data()), static_cast<std::streamsize>(d.key.size() * sizeof(float)));
+  s.write(reinterpret_cast<const char*>(d.aux.data()), static_cast<std::streamsize>(d.aux.size() * sizeof(float)));
+  return hex16(fnv1a(s.str()));
+}
+
+std::string method_origin(const std::string& name, const MethodOptions& options) {
+  if (dsc_yaw_hypotheses(name) == 0) return "default config";
+  if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)";
+  return "model " + (options.model.empty() ? default_model_path() : options.model).string();
+}
+
+std::string method_made_from(const std::string& name, const MethodOptions& options) {
+  if (dsc_yaw_hypotheses(name) == 0) return "default";
+  if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed);
+  return "model " + hex16(fnv1a(read_file(options.model.empty() ? default_model_path() : options.model)));
+}
+
+std::vector<std::string> parse_method_list(const std::string& list) {
+  if (list == "all") return available_methods();
+  std::vector<std::string> names;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    if (item.empty()) continue;
+    if (std::find(names.begin(), names.end(), item) == names.end()) names.push_back(item);
+  }
+  if (names.empty()) throw Error("no method named in '" + list + "'");
+  return names;
+}
+
+}  // namespace dsc

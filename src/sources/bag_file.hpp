@@ -1,0 +1,84 @@
+#pragma once
+// Private helpers of the bag readers: positional reads of a file shared by threads, a small cache
+// of decompressed chunks, and the message list a bag is indexed into.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "dsc/error.hpp"
+#include "recording.hpp"
+
+namespace dsc::sources::detail {
+
+// A file read with pread(2): any thread, any offset, no shared position.
+class PositionalFile {
+ public:
+  explicit PositionalFile(const std::string& path);
+  ~PositionalFile();
+  PositionalFile(const PositionalFile&) = delete;
+  PositionalFile& operator=(const PositionalFile&) = delete;
+
+  std::uint64_t size() const noexcept { return size_; }
+  const std::string& path() const noexcept { return path_; }
+  // Exactly n bytes at offset; "truncated ...: <what> needs N bytes at offset O, the file has S".
+  std::string read(std::uint64_t offset, std::uint64_t n, const char* what) const;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+};
+
+// Decompresses `compressed` (codec "none", "bz2", "lz4" (LZ4 frame), "zstd") into exactly
+// `size` bytes; errors name `name`.
+std::string decompress(const std::string& codec, std::string compressed, std::uint64_t size, const std::string& name);
+
+// The last few chunks decompressed, shared by threads (the loop's workers read neighbouring
+// frames, which lie in the same chunk).
+class ChunkCache {
+ public:
+  using Loader = std::function<std::string(std::size_t chunk)>;
+  explicit ChunkCache(Loader loader, std::size_t capacity = 4) : loader_(std::move(loader)), capacity_(capacity) {}
+  std::shared_ptr<const std::string> get(std::size_t chunk) const;
+
+ private:
+  Loader loader_;
+  std::size_t capacity_;
+  mutable std::mutex mutex_;
+  mutable std::list<std::pair<std::size_t, std::shared_ptr<const std::string>>> entries_;  // most recent first
+};
+
+// The name of a bag (a file's stem, a folder's name) and what identifies its storage files.
+std::string bag_name(const std::filesystem::path& path);
+std::string bag_identity(const std::vector<std::filesystem::path>& files, const std::string& topic);
+
+// Opens a ROS 2 bag (a storage file, or a folder of them with extension `ext`) as a Bag, a
+// Recording constructed from (files, name, topic, InputInfo&).
+template <typename Bag>
+OpenedSource open_ros2_bag(const fs::path& path, const InputOptions& options, const char* kind, const char* ext,
+                           const char* times) {
+  const auto files = ros2_bag_files(path, ext);
+  OpenedSource o;
+  o.info.kind = kind;
+  o.info.path = path;
+  auto bag = std::make_shared<Bag>(files, bag_name(path), options.topic, o.info);
+  o.info.times = times;
+  const std::string identity = bag_identity(files, o.info.topic);
+  return finish_recording(std::move(bag), std::move(o), options, identity);
+}
+
+// One message of the chosen topic: where it lies and when it was recorded.
+struct MessageRef {
+  double time = 0;            // seconds (record / log time)
+  std::size_t chunk = 0;      // index into the bag's chunks
+  std::uint64_t offset = 0;   // byte offset in the decompressed chunk (or in the file, unchunked)
+  std::uint64_t size = 0;     // bytes of the serialised message where known (0: from the record)
+};
+
+}  // namespace dsc::sources::detail

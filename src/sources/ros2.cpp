@@ -1,0 +1,168 @@
+// ROS 2 bags in sqlite3 storage (.db3): topics(id, name, type, serialization_format) and
+// messages(id, topic_id, timestamp, data) with CDR-serialised sensor_msgs/msg/PointCloud2.
+// Opening lists the message ids of the topic; frame(i) selects one row.
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <map>
+#include <mutex>
+#include <system_error>
+
+#include "bag_file.hpp"
+#include "dsc/error.hpp"
+#include "dsc/sources/parse.hpp"
+#include "recording.hpp"
+
+namespace dsc::sources::detail {
+
+namespace {
+
+class Db3 {
+ public:
+  explicit Db3(const fs::path& path) : path_(path.string()) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) throw file_error(path_, fs::exists(path, ec) ? "is not a file" : "no such file");
+    if (sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_FULLMUTEX, nullptr) != SQLITE_OK) {
+      const std::string e = db_ ? sqlite3_errmsg(db_) : "out of memory";
+      sqlite3_close(db_);
+      throw file_error(path_, "not an sqlite3 database: " + e);
+    }
+  }
+  ~Db3() { sqlite3_close(db_); }
+  Db3(const Db3&) = delete;
+  Db3& operator=(const Db3&) = delete;
+
+  // Runs `sql` (with an optional integer parameter), calling row(stmt) per result row.
+  template <typename Row>
+  void query(const char* sql, Row&& row, const sqlite3_int64* param = nullptr) const {
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db_, sql, -1, &st, nullptr) != SQLITE_OK) fail("cannot query");
+    if (param) sqlite3_bind_int64(st, 1, *param);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) row(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) fail("cannot read");
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw file_error(path_, what + " (" + sqlite3_errmsg(db_) + "; is this a complete ROS 2 .db3 bag?)");
+  }
+  const std::string& path() const { return path_; }
+  std::mutex& mutex() const { return mutex_; }
+
+ private:
+  std::string path_;
+  sqlite3* db_ = nullptr;
+  mutable std::mutex mutex_;
+};
+
+std::string text(sqlite3_stmt* st, int col) {
+  const unsigned char* t = sqlite3_column_text(st, col);
+  return t ? reinterpret_cast<const char*>(t) : "";
+}
+
+class Ros2Bag : public Recording {
+ public:
+  Ros2Bag(const std::vector<fs::path>& files, const std::string& name, const std::string& topic, InputInfo& info) {
+    name_ = name;
+    std::map<std::string, TopicInfo> topics;
+    for (const auto& f : files) dbs_.push_back(std::make_unique<Db3>(f));
+    std::vector<std::map<std::string, sqlite3_int64>> ids(dbs_.size());  // per file: topic -> id
+    for (std::size_t k = 0; k < dbs_.size(); ++k) {
+      std::map<sqlite3_int64, std::string> names;
+      dbs_[k]->query("SELECT id, name, type, serialization_format FROM topics", [&](sqlite3_stmt* st) {
+        const std::string n = text(st, 1);
+        auto& t = topics[n];
+        t.name = n;
+        t.type = text(st, 2);
+        ids[k][n] = sqlite3_column_int64(st, 0);
+        names[sqlite3_column_int64(st, 0)] = n;
+        if (text(st, 3) != "cdr") formats_[n] = text(st, 3);
+      });
+      dbs_[k]->query("SELECT topic_id, COUNT(*) FROM messages GROUP BY topic_id", [&](sqlite3_stmt* st) {
+        const auto it = names.find(sqlite3_column_int64(st, 0));
+        if (it != names.end()) topics[it->second].messages += static_cast<std::size_t>(sqlite3_column_int64(st, 1));
+      });
+    }
+    for (const auto& [n, t] : topics) info.topics.push_back(t);
+    info.topic = choose_topic(info.topics, topic, files.front().string());
+    if (formats_.count(info.topic))
+      throw file_error(files.front().string(), "topic " + info.topic + " is serialised as '" + formats_[info.topic] + "', not cdr");
+    for (std::size_t k = 0; k < dbs_.size(); ++k) {
+      const auto it = ids[k].find(info.topic);
+      if (it == ids[k].end()) continue;
+      dbs_[k]->query(
+          "SELECT id, timestamp FROM messages WHERE topic_id = ? ORDER BY timestamp, id",
+          [&](sqlite3_stmt* st) {
+            const auto ns = sqlite3_column_int64(st, 1);
+            rows_.push_back({k, sqlite3_column_int64(st, 0)});
+            trajectory_.times.push_back(static_cast<double>(ns / 1000000000) + 1e-9 * static_cast<double>(ns % 1000000000));
+          },
+          &it->second);
+    }
+    if (!rows_.empty()) {
+      const std::string bytes = message(0);
+      info.fields = pointcloud2_fields(decode_cdr_pointcloud2(bytes, files.front().string()));
+    }
+  }
+
+  std::size_t size() const override { return rows_.size(); }
+
+  PointCloud frame(std::size_t i) const override {
+    const std::string bytes = message(i);
+    const std::string what = dbs_[rows_.at(i).file]->path() + " (message " + std::to_string(i) + ")";
+    return pointcloud2_points(decode_cdr_pointcloud2(bytes, what), what);
+  }
+
+ private:
+  struct Row {
+    std::size_t file;
+    sqlite3_int64 id;
+  };
+
+  std::string message(std::size_t i) const {
+    const Row& r = rows_.at(i);
+    const Db3& db = *dbs_[r.file];
+    std::lock_guard<std::mutex> lock(db.mutex());
+    std::string out;
+    bool found = false;
+    db.query(
+        "SELECT data FROM messages WHERE id = ?",
+        [&](sqlite3_stmt* st) {
+          const void* b = sqlite3_column_blob(st, 0);
+          out.assign(static_cast<const char*>(b), static_cast<std::size_t>(sqlite3_column_bytes(st, 0)));
+          found = true;
+        },
+        &r.id);
+    if (!found) db.fail("message row " + std::to_string(r.id) + " vanished");
+    return out;
+  }
+
+  std::vector<std::unique_ptr<Db3>> dbs_;
+  std::vector<Row> rows_;
+  std::map<std::string, std::string> formats_;
+};
+
+std::vector<fs::path> bag_files(const fs::path& dir, const std::string& ext) {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file(ec) && e.path().extension() == ext) out.push_back(e.path());
+  std::sort(out.begin(), out.end(),
+            [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });
+  if (out.empty()) throw file_error(dir.string(), "no " + ext + " files in this ROS 2 bag folder");
+  return out;
+}
+
+}  // namespace
+
+std::vector<fs::path> ros2_bag_files(const fs::path& path, const std::string& ext) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return bag_files(path, ext);
+  return {path};
+}
+
+OpenedSource open_ros2(const fs::path& path, const InputOptions& options) {
+  return open_ros2_bag<Ros2Bag>(path, options, "ros2", ".db3", "bag receive timestamps");
+}
+
+}  // namespace dsc::sources::detail

@@ -1,0 +1,50 @@
+#!/bin/sh
+# The CLI on the recordings of make_fixtures.sh: DSC=<dsc binary> FX=<fixtures folder>.
+# describe / loop over a bag, a db3, an MCAP and a PLY folder give byte-identical outputs to the
+# KITTI folder of the same frames; info, pairs; bad input exits 2 and leaves no output.
+set -u
+[ -f "$FX/kitti/poses.txt" ] || { echo "no fixtures in $FX"; exit 1; }
+T=$(mktemp -d) || exit 1
+trap 'rm -rf "$T"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$DSC" describe --random-init 1 --input "$FX/kitti" --out "$T/ref.dscd" >/dev/null 2>&1 || fail "describe kitti"
+"$DSC" loop --method sc --exclude-seconds 0.15 --input "$FX/kitti" --out "$T/ref.csv" 2>/dev/null || fail "loop kitti"
+for IN in bag_lz4.bag bag_odd.bag ros2_dir zstd.mcap ply_ascii; do
+  "$DSC" describe --random-init 1 --input "$FX/$IN" --out "$T/$IN.dscd" >/dev/null 2>&1 || fail "describe $IN"
+  cmp -s "$T/ref.dscd" "$T/$IN.dscd" || fail "descriptors of $IN differ from the KITTI folder's"
+  "$DSC" loop --method sc --exclude-seconds 0.15 --sequence "$FX/$IN" --out "$T/$IN.csv" 2>/dev/null || fail "loop $IN"
+  cmp -s "$T/ref.csv" "$T/$IN.csv" || fail "loop closures of $IN differ from the KITTI folder's"
+done
+
+"$DSC" info "$FX/bag_lz4.bag" > "$T/info.txt" || fail "info"
+grep -q "^kind:    rosbag" "$T/info.txt" || fail "info kind"
+grep -q "/velodyne_points .*sensor_msgs/PointCloud2 .* 4 messages" "$T/info.txt" || fail "info topics"
+grep -q "^frames:  4" "$T/info.txt" || fail "info frames"
+grep -q "^fields:  x:float32 y:float32 z:float32 intensity:float32" "$T/info.txt" || fail "info fields"
+grep -q "^poses:   none" "$T/info.txt" || fail "info poses"
+"$DSC" info --poses "$FX/tum.txt" --poses-format tum "$FX/ros2.db3" | grep -q "^poses:   4 from" || fail "info poses tum"
+
+# KITTI camera poses with their calib.txt: the very ground truth of the folder, so the same pairs.
+"$DSC" pairs --input "$FX/bag_none.bag" --poses "$FX/kitti/poses.txt" --min-index-gap 0 \
+  --time-rule none --out "$T/bag_pairs.txt" >/dev/null || fail "pairs bag"
+"$DSC" pairs --input "$FX/zstd.mcap" --poses "$FX/tum.txt" --poses-format tum --min-index-gap 0 \
+  --time-rule none --out "$T/tum_pairs.txt" >/dev/null || fail "pairs mcap + tum"
+[ -s "$T/tum_pairs.txt" ] || fail "no pairs from TUM poses"
+"$DSC" pairs --input "$FX/kitti" --min-index-gap 0 --time-rule none --out "$T/kitti_pairs.txt" >/dev/null || fail "pairs kitti"
+cmp -s "$T/bag_pairs.txt" "$T/kitti_pairs.txt" || fail "pairs from TUM poses differ from the KITTI folder's"
+[ -s "$T/bag_pairs.txt" ] || fail "no pairs"
+
+# Bad input: exit 2, no output file.
+"$DSC" describe --random-init 1 --input "$FX/bag_noz.bag" --out "$T/bad1" 2>/dev/null
+[ $? -eq 2 ] && [ ! -e "$T/bad1" ] || fail "cloud without z"
+"$DSC" loop --method sc --input "$FX/bag_two.bag" --out "$T/bad2" 2>"$T/err2"
+[ $? -eq 2 ] && [ ! -e "$T/bad2" ] || fail "two PointCloud2 topics"
+grep -q "bag_two.bag: several PointCloud2 topics" "$T/err2" || fail "message of two topics"
+head -c 100000 "$FX/bag_lz4.bag" > "$T/cut.bag"
+"$DSC" describe --random-init 1 --input "$T/cut.bag" --out "$T/bad3" 2>/dev/null
+[ $? -eq 2 ] && [ ! -e "$T/bad3" ] || fail "truncated bag"
+"$DSC" pairs --input "$FX/bag_none.bag" --out "$T/bad4" 2>/dev/null
+[ $? -eq 2 ] && [ ! -e "$T/bad4" ] || fail "pairs without poses"
+[ -z "$(ls "$T" | grep tmp)" ] || fail "temporary file left behind"
+echo "sources_cli: ok"

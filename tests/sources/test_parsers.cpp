@@ -1,0 +1,246 @@
+// The byte-level parsers of dsc_sources (dsc/sources/parse.hpp) on hand-made buffers: exact
+// values, odd layouts, and every truncation refused with dsc::Error.
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "dsc/error.hpp"
+#include "dsc/cloud_formats.hpp"
+#include "dsc/io.hpp"
+#include "dsc/sources/parse.hpp"
+
+namespace {
+
+using namespace dsc::sources;
+
+// ROS 1 / CDR serialiser of the test messages (little-endian host).
+struct Writer {
+  bool cdr = false, big = false;
+  std::string b;
+  void align(std::size_t n) {
+    if (cdr)
+      while ((b.size() - 4) % n) b.push_back('\0');
+  }
+  template <typename T>
+  void put(T v) {
+    align(sizeof(T));
+    char tmp[sizeof(T)];
+    std::memcpy(tmp, &v, sizeof(T));
+    if (big) std::reverse(tmp, tmp + sizeof(T));
+    b.append(tmp, sizeof(T));
+  }
+  void str(const std::string& s) {
+    put<std::uint32_t>(static_cast<std::uint32_t>(s.size() + (cdr ? 1 : 0)));
+    b += s;
+    if (cdr) b.push_back('\0');
+  }
+};
+
+struct Field {
+  std::string name;
+  std::uint32_t offset;
+  std::uint8_t type;
+};
+
+std::string message(bool cdr, bool big_cdr, std::uint32_t h, std::uint32_t w, const std::vector<Field>& fields,
+                    bool big_data, std::uint32_t step, std::uint32_t row_step, const std::string& data) {
+  Writer m;
+  m.cdr = cdr;
+  m.big = cdr && big_cdr;
+  if (cdr) m.b = big_cdr ? std::string("\0\0\0\0", 4) : std::string("\0\1\0\0", 4);
+  if (!cdr) m.put<std::uint32_t>(7);  // seq
+  m.put<std::int32_t>(12);
+  m.put<std::uint32_t>(500000000);
+  m.str("velodyne");
+  m.put<std::uint32_t>(h);
+  m.put<std::uint32_t>(w);
+  m.put<std::uint32_t>(static_cast<std::uint32_t>(fields.size()));
+  for (const auto& f : fields) {
+    m.str(f.name);
+    m.put<std::uint32_t>(f.offset);
+    m.put<std::uint8_t>(f.type);
+    m.put<std::uint32_t>(1);
+  }
+  m.put<std::uint8_t>(big_data);
+  m.put<std::uint32_t>(step);
+  m.put<std::uint32_t>(row_step);
+  m.put<std::uint32_t>(static_cast<std::uint32_t>(data.size()));
+  m.b += data;
+  m.put<std::uint8_t>(0);
+  return m.b;
+}
+
+template <typename T>
+void put_raw(std::string& s, std::size_t at, T v, bool big) {
+  char tmp[sizeof(T)];
+  std::memcpy(tmp, &v, sizeof(T));
+  if (big) std::reverse(tmp, tmp + sizeof(T));
+  std::memcpy(&s[at], tmp, sizeof(T));
+}
+
+// Three points, float64 x y z big-endian at offsets 8/16/0 (z first), uint16 intensity at 24,
+// point_step 32; the middle point NaN.
+std::string odd_data() {
+  std::string d(3 * 32, '\0');
+  const double xyz[3][3] = {{1.5, -2.25, 0.125}, {NAN, 0, 0}, {100.0, 200.0, -3.0}};
+  for (int p = 0; p < 3; ++p) {
+    put_raw<double>(d, 32 * p + 8, xyz[p][0], true);
+    put_raw<double>(d, 32 * p + 16, xyz[p][1], true);
+    put_raw<double>(d, 32 * p + 0, xyz[p][2], true);
+    put_raw<std::uint16_t>(d, 32 * p + 24, static_cast<std::uint16_t>(1000 + p), true);
+  }
+  return d;
+}
+
+const std::vector<Field> kOdd = {{"z", 0, 8}, {"x", 8, 8}, {"y", 16, 8}, {"intensity", 24, 4}};
+
+void expect_odd(const dsc::PointCloud& c) {
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.points[0].x, 1.5f);
+  EXPECT_EQ(c.points[0].y, -2.25f);
+  EXPECT_EQ(c.points[0].z, 0.125f);
+  EXPECT_EQ(c.points[0].intensity, 1000.f);
+  EXPECT_EQ(c.points[1].x, 100.f);
+  EXPECT_EQ(c.points[1].z, -3.f);
+  EXPECT_EQ(c.points[1].intensity, 1002.f);
+}
+
+TEST(Parsers, Ros1PointCloud2Float64BigEndianWithNan) {
+  const std::string m = message(false, false, 1, 3, kOdd, true, 32, 96, odd_data());
+  const PointCloud2 pc = decode_ros1_pointcloud2(m, "m");
+  EXPECT_EQ(pc.stamp, 12.5);
+  EXPECT_EQ(pc.frame_id, "velodyne");
+  EXPECT_EQ(pointcloud2_fields(pc), (std::vector<std::string>{"z:float64", "x:float64", "y:float64", "intensity:uint16"}));
+  expect_odd(pointcloud2_points(pc, "m"));
+}
+
+TEST(Parsers, CdrPointCloud2InBothEncapsulations) {
+  for (bool big : {false, true}) {
+    const std::string m = message(true, big, 1, 3, kOdd, true, 32, 96, odd_data());
+    const PointCloud2 pc = decode_cdr_pointcloud2(m, "m");
+    EXPECT_EQ(pc.stamp, 12.5);
+    expect_odd(pointcloud2_points(pc, "m"));
+  }
+}
+
+TEST(Parsers, OrganisedCloudHonoursRowStep) {
+  // 2 x 2 float32 points, each row padded by 8 bytes.
+  std::string d(2 * (2 * 12 + 8), '\0');
+  float v = 1;
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c)
+      for (int k = 0; k < 3; ++k, v += 1) put_raw<float>(d, 32 * r + 12 * c + 4 * k, v, false);
+  const std::vector<Field> f = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}};
+  const auto c = pointcloud2_points(decode_ros1_pointcloud2(message(false, false, 2, 2, f, false, 12, 32, d), "m"), "m");
+  ASSERT_EQ(c.size(), 4u);
+  EXPECT_EQ(c.points[2].x, 7.f);  // row 1 starts at byte 32, not 24
+  EXPECT_EQ(c.points[3].z, 12.f);
+  EXPECT_EQ(c.points[3].intensity, 0.f);
+}
+
+TEST(Parsers, BadPointCloud2IsAnError) {
+  const std::vector<Field> noz = {{"x", 0, 7}, {"y", 4, 7}};
+  EXPECT_THROW(pointcloud2_points(decode_ros1_pointcloud2(message(false, false, 1, 1, noz, false, 8, 8, std::string(8, '\0')), "m"), "m"),
+               dsc::Error);
+  const std::vector<Field> ints = {{"x", 0, 5}, {"y", 4, 7}, {"z", 8, 7}};
+  EXPECT_THROW(pointcloud2_points(decode_ros1_pointcloud2(message(false, false, 1, 1, ints, false, 12, 12, std::string(12, '\0')), "m"), "m"),
+               dsc::Error);
+  const std::vector<Field> beyond = {{"x", 0, 7}, {"y", 4, 7}, {"z", 12, 7}};
+  EXPECT_THROW(pointcloud2_points(decode_ros1_pointcloud2(message(false, false, 1, 1, beyond, false, 12, 12, std::string(12, '\0')), "m"), "m"),
+               dsc::Error);
+  const std::vector<Field> ok = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}};
+  EXPECT_THROW(pointcloud2_points(decode_ros1_pointcloud2(message(false, false, 1, 2, ok, false, 12, 24, std::string(23, '\0')), "m"), "m"),
+               dsc::Error);  // data one byte short of width x point_step
+}
+
+TEST(Parsers, EveryTruncatedMessageIsRefused) {
+  for (bool cdr : {false, true}) {
+    const std::string m = message(cdr, false, 1, 3, kOdd, true, 32, 96, odd_data());
+    for (std::size_t n = 0; n < m.size(); ++n) {
+      const std::string_view cut(m.data(), n);
+      EXPECT_THROW(cdr ? decode_cdr_pointcloud2(cut, "m") : decode_ros1_pointcloud2(cut, "m"), dsc::Error) << n;
+    }
+  }
+}
+
+TEST(Parsers, PlyBinaryBigEndianSkipsFacesBeforeVertices) {
+  std::string s =
+      "ply\nformat binary_big_endian 1.0\ncomment timestamp 17.25\nelement face 1\nproperty list uchar int vertex_indices\n"
+      "element vertex 2\nproperty double x\nproperty double y\nproperty double z\nproperty uchar intensity\n"
+      "property float nx\nend_header\n";
+  s += '\3';
+  s += std::string(12, '\0');  // one face of 3 int indices
+  for (int p = 0; p < 2; ++p) {
+    std::string rec(8 * 3 + 1 + 4, '\0');
+    put_raw<double>(rec, 0, 1.0 + p, true);
+    put_raw<double>(rec, 8, -2.0, true);
+    put_raw<double>(rec, 16, p ? NAN : 0.5, true);
+    rec[24] = static_cast<char>(200);
+    s += rec;
+  }
+  double t = 0;
+  const auto c = dsc::io::parse_ply(s, "p.ply", &t);
+  EXPECT_EQ(t, 17.25);
+  ASSERT_EQ(c.size(), 1u);  // the NaN point dropped
+  EXPECT_EQ(c.points[0].x, 1.f);
+  EXPECT_EQ(c.points[0].y, -2.f);
+  EXPECT_EQ(c.points[0].z, 0.5f);
+  EXPECT_EQ(c.points[0].intensity, 200.f);
+  for (std::size_t n = s.find("end_header") + 11; n < s.size(); ++n)
+    EXPECT_THROW(dsc::io::parse_ply(std::string_view(s.data(), n), "p.ply"), dsc::Error) << n;
+}
+
+TEST(Parsers, PlyAscii) {
+  const std::string s =
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+      "1 2 3\n4 5 6\n";
+  const auto c = dsc::io::parse_ply(s, "a.ply");
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.points[1].y, 5.f);
+  EXPECT_THROW(dsc::io::parse_ply(s.substr(0, s.size() - 6), "a.ply"), dsc::Error);  // 1 of 2 lines
+  EXPECT_THROW(dsc::io::parse_ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n", "a.ply"),
+               dsc::Error);  // no y z
+}
+
+TEST(Parsers, TumMulranNclt) {
+  const auto tum = parse_tum("# t x y z qx qy qz qw\n1.5 1 2 3 0 0 0.7071067811865476 0.7071067811865476\n", "t.txt");
+  ASSERT_EQ(tum.size(), 1u);
+  EXPECT_EQ(tum[0].t, 1.5);
+  EXPECT_NEAR(tum[0].pose(0, 1), -1.0, 1e-12);  // 90 degrees about z
+  EXPECT_EQ(tum[0].pose(2, 3), 3.0);
+  EXPECT_THROW(parse_tum("1 2 3\n", "t.txt"), dsc::Error);
+  const auto mul = parse_mulran_poses("1566535000123456789,1,0,0,10,0,1,0,20,0,0,1,30\n", "g.csv");
+  ASSERT_EQ(mul.size(), 1u);
+  EXPECT_NEAR(mul[0].t, 1566535000.123456789, 1e-6);
+  EXPECT_EQ(mul[0].pose(1, 3), 20.0);
+  const auto nclt = parse_nclt_groundtruth("1326652795280148,1,2,3,0,0,0\n1326652795380148,nan,nan,nan,0,0,0\n", "g.csv");
+  ASSERT_EQ(nclt.size(), 1u);  // the NaN row skipped
+  EXPECT_NEAR(nclt[0].t, 1326652795.280148, 1e-6);
+}
+
+TEST(Parsers, BagAndMcapRecordsRefuseOverruns) {
+  std::string rec;
+  auto u32 = [&](std::uint32_t v) { rec.append(reinterpret_cast<const char*>(&v), 4); };
+  const std::string f = "op=\x02";
+  u32(static_cast<std::uint32_t>(4 + f.size()));
+  u32(static_cast<std::uint32_t>(f.size()));
+  rec += f;
+  u32(3);
+  rec += "abc";
+  const auto r = parse_ros1_records(rec, "b");
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].data, "abc");
+  EXPECT_EQ(r[0].header[0].name, "op");
+  for (std::size_t n = 1; n < rec.size(); ++n) EXPECT_THROW(parse_ros1_records(std::string_view(rec.data(), n), "b"), dsc::Error);
+  std::string m(1, '\x05');
+  const std::uint64_t len = 4;
+  m.append(reinterpret_cast<const char*>(&len), 8);
+  m += "wxyz";
+  ASSERT_EQ(parse_mcap_records(m, "m").size(), 1u);
+  for (std::size_t n = 1; n < m.size(); ++n) EXPECT_THROW(parse_mcap_records(std::string_view(m.data(), n), "m"), dsc::Error);
+}
+
+}  // namespace
