@@ -7,7 +7,9 @@ PKGS=(build-essential cmake ccache pkg-config
       libembree-dev libtbb-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
       libcairo2-dev libgtest-dev libbenchmark-dev
       libopen3d-dev libceres-dev
-      clang libclang-rt-14-dev libomp-dev)  # clang, libFuzzer and its OpenMP: `make fuzz`
+      libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev
+      clang libclang-rt-14-dev libomp-dev   # clang, libFuzzer and its OpenMP: `make fuzz`
+      python3-numpy python3-rosbag python3-sensor-msgs python3-roslz4 python3-lz4 python3-zstandard)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -315,6 +315,6 @@ TEST(ReadCloud, DispatchesByExtension) {
   EXPECT_EQ(dsc::io::read_cloud(dir / "a.PCD").size(), 2u);
   dsc::io::write_kitti_bin(dir / "b.bin", {pts});
   EXPECT_EQ(dsc::io::read_cloud(dir / "b.bin").points[1].z, 7.f);
-  dsc::write_file_atomic(dir / "c.ply", "ply\n");
-  expect_file_error([&] { dsc::io::read_cloud(dir / "c.ply"); }, dir / "c.ply", "unknown point cloud extension");
+  dsc::write_file_atomic(dir / "c.xyz", "1 2 3\n");
+  expect_file_error([&] { dsc::io::read_cloud(dir / "c.xyz"); }, dir / "c.xyz", "unknown point cloud extension");
 }
