@@ -50,13 +50,18 @@ void ProgressBar::finish() {
 
 void add_sim_options(CLI::App& sub, SimArgs& a) {
   sub.add_option("--sim-root", a.root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
-  sub.add_option("--sim-seed", a.seed, "world + sensor seed of the simulator")->capture_default_str();
-  sub.add_option("--sim-sensor", a.sensor, "sensor preset: hdl64e, vlp16, os1-64")->capture_default_str();
+  sub.add_option("--sim-seed", a.seed, "world + sensor noise seed of the simulator")->capture_default_str();
+  add_sensor_option(sub, a.sensor);
   sub.add_option("--world-profile", a.world_profile,
                  "kitti: per-sequence calibrated worlds (docs/simulator.md); none: the default world; "
                  "random: knobs drawn from the seed and sequence (training's domain randomisation)")
       ->check(CLI::IsMember({"kitti", "none", "random"}))
       ->capture_default_str();
+}
+
+void add_sensor_option(CLI::App& sub, std::string& sensor) {
+  sub.add_option("--sensor", sensor, "simulated sensor preset: hdl64e, vlp16, os1-64, random:SEED")->capture_default_str();
+  sub.add_option("--sim-sensor", sensor, "same as --sensor")->group("");  // the older spelling, hidden
 }
 
 sources::SimSourceOptions sim_source_options(const SimArgs& a) {

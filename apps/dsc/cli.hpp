@@ -33,8 +33,9 @@ struct Registrar {
   }
 };
 
-// The simulator options of the commands that stream simulated sequences (eval, loop):
-// --sim-root, --sim-seed, --sim-sensor, --world-profile.
+// The simulator options of the commands that simulate (eval, loop, simulate): --sim-root,
+// --sim-seed, --sensor, --world-profile. Their defaults are eval's, so `dsc simulate --sim NN`
+// renders exactly the frames `dsc eval --sim NN` scores.
 struct SimArgs {
   std::string root;  // empty: <shared data>/kitti/sequences
   std::uint64_t seed = 0;
@@ -42,6 +43,8 @@ struct SimArgs {
   std::string world_profile = "kitti";
 };
 void add_sim_options(CLI::App& sub, SimArgs& a);
+// --sensor (and its older spelling --sim-sensor, hidden): one name in every sub-command.
+void add_sensor_option(CLI::App& sub, std::string& sensor);
 sources::SimSourceOptions sim_source_options(const SimArgs& a);
 
 // The recording of the commands that read one (describe, eval, loop, info, pairs): --input PATH

@@ -4,6 +4,7 @@
 // this file parses options, prints tables and writes OUT/{tables.md, *.csv, scores/, plots/}.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "cli.hpp"
@@ -26,12 +27,15 @@ struct EvalArgs {
   dsc::cli::ModelArgs network;
   std::string pairs = "neg_100";
   std::string pairs_root;
+  std::vector<std::string> sequence_ids;  // the SSC list of each --sequence, in order
+  std::string pairs_file;
   std::string time_rule = "all";
   double positive_distance = 3.0, negative_distance = 20.0, min_time_gap = 30.0;
   int min_index_gap = 50;
   bool rotate = false, occlude = false, skip_plain = false;
   std::string side = "both";
-  std::uint64_t seed = 0;
+  std::uint64_t pair_seed = 0, perturb_seed = 0, timing_seed = 0;
+  std::optional<std::uint64_t> legacy_seed;  // --seed: all three
   std::size_t stride = 1, max_frames = 0;
   bool recall = false, timing = false;
   int timing_queries = 10;
@@ -59,8 +63,9 @@ struct Bars {
 
 std::string protocol_line(const EvalArgs& a, const std::vector<const ev::PairEvalResult*>& perturbed = {}) {
   std::ostringstream s;
-  if (a.pairs == "generated") s << "pairs: generated with SSC's rule (seed " << a.seed << ")";
-  else s << "pairs: " << a.pairs << " (SSC lists; missing lists generated with SSC's rule, seed " << a.seed << ")";
+  if (!a.pairs_file.empty()) s << "pairs: " << a.pairs_file;
+  else if (a.pairs == "generated") s << "pairs: generated with SSC's rule (seed " << a.pair_seed << ")";
+  else s << "pairs: " << a.pairs << " (SSC lists; missing lists generated with SSC's rule, seed " << a.pair_seed << ")";
   s << "; positive < " << a.positive_distance << " m and index gap > " << a.min_index_gap << ", negative > "
     << a.negative_distance << " m; time rule '" << a.time_rule << "': ";
   if (a.time_rule == "all") s << "every pair <= " << a.min_time_gap << " s apart dropped (positives AND negatives)";
@@ -73,7 +78,11 @@ std::string protocol_line(const EvalArgs& a, const std::vector<const ev::PairEva
   return s.str();
 }
 
-int run_eval(const EvalArgs& a) {
+int run_eval(EvalArgs a) {
+  if (a.legacy_seed) a.pair_seed = a.perturb_seed = a.timing_seed = *a.legacy_seed;
+  if (!a.sequence_ids.empty() && (a.sequence_ids.size() != a.input.paths.size() || a.concat))
+    throw dsc::Error("--sequence-id: give one per --input (" + std::to_string(a.input.paths.size()) +
+                     "), without --concat");
   if (a.recall && a.stride > 1)
     throw dsc::Error("--recall needs every frame (no --stride; --max-frames is fine): its exclusion window counts frames");
   const auto shared = ev::default_shared_data();
@@ -109,23 +118,31 @@ int run_eval(const EvalArgs& a) {
   spec.gt.min_index_gap = a.min_index_gap;
   spec.gt.min_time_gap_s = a.min_time_gap;
   spec.gt.time_rule = ev::time_rule_from_string(a.time_rule);
-  spec.gt.seed = a.seed;
+  spec.gt.seed = a.pair_seed;
+  spec.file = a.pairs_file;
+  if (!a.pairs_file.empty() && sources.size() != 1)
+    throw dsc::Error("--pairs-file names the pairs of one sequence; " + std::to_string(sources.size()) +
+                     " are given (use --concat to join them into one)");
   spec.stride = a.stride;
   spec.max_frames = a.max_frames;
 
   const std::filesystem::path out = a.out;
   std::filesystem::create_directories(out / "pairs");
   std::vector<ev::EvalSequence> seqs;
-  for (const auto& s : sources) {
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    const ev::OpenedSource& s = sources[i];
     ev::PairSetInfo info;
+    spec.sequence_id = i < a.sequence_ids.size() ? a.sequence_ids[i] : std::string();
     auto pairs = ev::build_pairs(s, spec, &info);
+    if (!info.notice.empty()) std::fprintf(stderr, "NOTICE: %s: %s\n", s.label.c_str(), info.notice.c_str());
     std::printf("%s: %zu frames; %s: %zu positives, %zu negatives; time rule dropped %zu positives, %zu negatives "
                 "-> %zu positives, %zu negatives\n",
                 s.label.c_str(), s.source->size(), info.origin.c_str(), info.before.positives, info.before.negatives,
                 info.dropped.positives_dropped, info.dropped.negatives_dropped, info.after.positives,
                 info.after.negatives);
     std::fflush(stdout);
-    ev::write_pairs(out / "pairs" / (s.label + ".txt"), pairs);
+    // Frame numbers of the folder (a sparse folder's scan numbers), as SSC's lists are written.
+    ev::write_pairs(out / "pairs" / (s.label + ".txt"), ev::to_original_pairs(pairs, s.original_index));
     seqs.push_back({s.source, s.id, s.label, std::move(pairs)});
   }
 
@@ -156,7 +173,7 @@ int run_eval(const EvalArgs& a) {
       ev::PerturbConfig p;
       p.rotate = k == 0;
       p.occlude = k == 1;
-      p.seed = a.seed;
+      p.seed = a.perturb_seed;
       perturbations.push_back(p);
     }
     for (const auto& s : seqs) {
@@ -193,7 +210,7 @@ int run_eval(const EvalArgs& a) {
     ev::PairEvalOptions pp = po;
     pp.describe.perturbation.rotate = k == 0;
     pp.describe.perturbation.occlude = k == 1;
-    pp.describe.perturbation.seed = a.seed;
+    pp.describe.perturbation.seed = a.perturb_seed;
     results.push_back(ev::run_pair_evaluation(seqs, methods, pp, bars.factory()));
     bars.finish();
     robust.push_back(results.size() - 1);
@@ -246,7 +263,7 @@ int run_eval(const EvalArgs& a) {
             if (!d.empty()) db.push_back(&d);
         ev::TimingConfig tc;
         tc.queries = a.timing_queries;
-        tc.seed = a.seed;
+        tc.seed = a.timing_seed;
         rows.push_back(ev::time_retrieval(*methods[m].method, db, tc));
         rows.back().describe_ms = described[m] ? 1e3 * describe_s[m] / static_cast<double>(described[m]) : 0.0;
       }
@@ -277,9 +294,24 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
               sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all; dsc-yawN: DSC with N yaw hypotheses (docs/model.md)")->capture_default_str();
               dsc::cli::add_model_options(sub, a->network);
-              sub.add_option("--pairs", a->pairs, "neg_K (SSC list, generated where missing) or generated")->capture_default_str();
+              sub.add_option("--pairs", a->pairs,
+                             "neg_K: SSC's list of the sequence (its name, or --sequence-id), generated with SSC's "
+                             "rule where missing (printed; a loud notice for a name that is no KITTI number); "
+                             "generated: always SSC's rule")
+                  ->capture_default_str();
+              sub.add_option("--sequence-id", a->sequence_ids,
+                             "the KITTI sequence number whose SSC list a --sequence folder uses (e.g. 07 for a "
+                             "folder named sim07); one per --sequence, in order");
+              sub.add_option("--pairs-file", a->pairs_file,
+                             "the pair list to score (SSC format: query database label, the folder's frame numbers); "
+                             "one sequence");
               sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: shared data)");
-              sub.add_option("--negatives-seed,--seed", a->seed, "seed of generated negatives, perturbations, timing queries");
+              sub.add_option("--pair-seed", a->pair_seed, "seed of generated negatives")->capture_default_str();
+              sub.add_option("--perturb-seed", a->perturb_seed, "seed of the random yaw / occlusion of each frame")
+                  ->capture_default_str();
+              sub.add_option("--timing-seed", a->timing_seed, "seed of the timing table's random queries")
+                  ->capture_default_str();
+              sub.add_option("--seed,--negatives-seed", a->legacy_seed, "all three seeds")->group("");  // older spelling
               sub.add_option("--time-rule", a->time_rule, "all | positives | none: which pairs <= --min-time-gap apart are dropped")
                   ->capture_default_str();
               sub.add_option("--min-time-gap", a->min_time_gap, "seconds")->capture_default_str();

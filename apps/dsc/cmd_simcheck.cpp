@@ -22,7 +22,10 @@ std::function<int()> setup_simcheck(CLI::App& sub) {
   auto o = std::make_shared<Opts>();
   sub.add_option("--sequence", o->sequence, "KITTI sequence folder with real velodyne/*.bin")->capture_default_str();
   sub.add_option("--frames", o->frames, "comma-separated frames (default: the real scans of KITTI 00)");
-  sub.add_option("--seed", o->seed, "world seed")->capture_default_str();
+  sub.add_option("--sim-seed", o->seed, "world + sensor noise seed of the simulator (docs/simulator.md's realism "
+                                       "numbers: 1)")
+      ->capture_default_str();
+  sub.add_option("--seed", o->seed, "same as --sim-seed")->group("");  // the older spelling, hidden
   sub.add_option("--png", o->png, "bird's-eye view real vs simulated ('' for none)")->capture_default_str();
   sub.add_flag("--beams", o->beams, "also print points per beam (real vs simulated) of every frame");
   sub.add_option("--png-frame", o->png_frame, "frame shown in the PNG")->capture_default_str();

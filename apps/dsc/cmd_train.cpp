@@ -3,11 +3,14 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli.hpp"
+#include "default_recipe.hpp"
+#include "recipe.hpp"
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
 #include "dsc/eval/sources.hpp"
@@ -37,7 +40,21 @@ struct TrainArgs {
   int revisit_passes = 0;
   int twin_passes = 0;
   dsc::sim::RevisitPassConfig revisit;
+  std::string recipe;
+  bool print_recipe = false;
+  std::string default_recipe_error;  // a broken built-in recipe fails `dsc train`, not every command
 };
+
+// What a recipe may not set: where a run writes and what it does instead of training.
+const dsc::cli::RecipeOptions& recipe_options() {
+  static const dsc::cli::RecipeOptions ro{{"recipe", "print-recipe", "out", "resume", "validate-only"},
+                                          {{"seed", "train-seed"}}};
+  return ro;
+}
+const dsc::cli::Recipe& default_recipe() {
+  static const dsc::cli::Recipe r = dsc::cli::parse_recipe(kDefaultRecipe, "models/dsc-default.recipe.json (built in)");
+  return r;
+}
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -120,7 +137,6 @@ dsc::eval::OpenedSource open_twin_pass(const dsc::eval::OpenedSource& plain, int
 std::function<int()> setup_train(CLI::App& sub) {
   auto a = std::make_shared<TrainArgs>();
   auto& c = a->c;
-  c.epochs = 10;
   sub.add_option("--train", a->train, "training sequences: simulated KITTI NN, or KITTI-layout folders")
       ->capture_default_str();
   sub.add_option("--val", a->val, "validation sequence: simulated NN or a built-in drive, or a KITTI-layout folder")
@@ -229,7 +245,9 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
       ->capture_default_str();
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");
-  sub.add_option("--seed", c.seed, "seed of initialisation, tuples and augmentation")->capture_default_str();
+  sub.add_option("--train-seed", c.seed, "seed of the network's initialisation, the tuples and the augmentation")
+      ->capture_default_str();
+  sub.add_option("--seed", c.seed, "same as --train-seed")->group("");  // the older spelling, hidden
   sub.add_option("--threads", c.threads, "torch threads (OpenBLAS: 1)")->capture_default_str();
   sub.add_option("--near-negatives", c.tuples.near_negatives,
                  "of the negatives, this many from the query's own drive --negative-distance to "
@@ -243,7 +261,27 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--time-budget", c.time_budget_s, "stop before an epoch that would pass this many seconds")
       ->capture_default_str();
   sub.add_option("--stop-after", c.stop_after_epochs, "stop after this many epochs (resume later)");
-  return [a] {
+  sub.add_option("--recipe", a->recipe,
+                 "JSON file of options (keys: these options without --; models/dsc-default.recipe.json is the "
+                 "shipped model's and these defaults); options given here win over it");
+  sub.add_flag("--print-recipe", a->print_recipe, "print the recipe in effect (defaults, --recipe, options) and stop");
+  try {
+    dsc::cli::set_recipe_defaults(sub, default_recipe(), recipe_options());
+  } catch (const dsc::Error& e) {
+    a->default_recipe_error = e.what();
+  }
+  return [a, &sub] {
+    if (!a->default_recipe_error.empty()) throw dsc::Error(a->default_recipe_error, dsc::Error::Kind::Internal);
+    std::optional<dsc::cli::Recipe> file;
+    if (!a->recipe.empty()) {
+      file = dsc::cli::read_recipe(a->recipe);
+      dsc::cli::apply_recipe(sub, *file, recipe_options());
+    }
+    if (a->print_recipe) {
+      std::fputs(dsc::cli::effective_recipe(sub, default_recipe(), file ? &*file : nullptr, recipe_options()).c_str(),
+                 stdout);
+      return 0;
+    }
     auto cfg = a->c;
     cfg.out_dir = a->out;
     cfg.network.eigen_transform = dsc::eigen_transform_from_string(a->eigen);
@@ -309,7 +347,8 @@ std::function<int()> setup_train(CLI::App& sub) {
     auto world_name = [&](std::uint64_t seed, bool random_world) {
       return several_worlds ? "-s" + std::to_string(seed) + (random_world ? "r" : "") : std::string();
     };
-    for (const auto& spec : split(a->train)) {
+    // Scoring a model (--validate-only) needs the validation set only.
+    for (const auto& spec : a->validate_only.empty() ? split(a->train) : std::vector<std::string>{}) {
       if (spec.find('/') != std::string::npos) {
         drives.push_back({spec, seeds[0], false, std::string(), std::string()});
         continue;
@@ -324,8 +363,13 @@ std::function<int()> setup_train(CLI::App& sub) {
       if (!sensor.empty() && spec == split(a->train).front())
         std::fprintf(stderr, "world %llu%s: sensor %s\n", static_cast<unsigned long long>(seed), random_world ? "r" : "",
                      sensor.c_str());
+      // Extra passes are rendered for simulated drives; a KITTI-layout folder is used as it is.
+      const bool folder = spec.find('/') != std::string::npos;
+      if (folder && a->revisit_passes + a->twin_passes > 0)
+        std::fprintf(stderr, "%s: a folder is used as it is (revisit and twin passes are for simulated drives)\n",
+                     spec.c_str());
       std::vector<dsc::train::SequenceFeatures> passes;
-      for (int k = 0; k <= a->revisit_passes + a->twin_passes; ++k) {
+      for (int k = 0; k <= (folder ? 0 : a->revisit_passes + a->twin_passes); ++k) {
         const auto pass = k == 0                    ? src
                           : k <= a->revisit_passes ? open_revisit_pass(src, k, *a)
                                                     : open_twin_pass(src, k - a->revisit_passes, *a);

@@ -1,6 +1,8 @@
 #pragma once
-// The descriptor file written by `dsc describe --out` and read back by evaluation: every
-// descriptor of one method over one sequence, in one little-endian binary file.
+// The descriptor file (".dscd") written by `dsc describe --out`: every descriptor of one method
+// over one sequence, in one little-endian binary file, for programs built on the library
+// (read_descriptor_file). The `dsc` tool does not read it back: `dsc eval` and `dsc loop`
+// describe scans themselves and keep their own cache (docs/io.md, file formats).
 //
 // Format, version 1 (all integers little-endian, no padding, no alignment):
 //
@@ -16,8 +18,9 @@
 //
 // The file is exactly 28 + L + count * (8 + 4 * rows * cols) bytes; the reader refuses a wrong
 // magic, an unknown version, a bad name length, zero rows/cols, a truncated file and trailing
-// bytes, each with a dsc::Error naming the file. Only Descriptor::values are stored: methods
-// whose retrieval key or aux data differ from their values recompute them from the values.
+// bytes, each with a dsc::Error naming the file. Only Descriptor::values are stored, which is the
+// whole descriptor of DSC (its retrieval key is its values); a method whose key or aux data
+// differ from its values would need them recomputed.
 // The writer goes through AtomicFile: a failed write never leaves a partial file.
 #include <cstddef>
 #include <cstdint>

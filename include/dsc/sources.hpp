@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dsc/frame_source.hpp"
@@ -100,6 +101,9 @@ struct SimSourceOptions {
   // defaults where NN has no profile); "none": sim::WorldConfig{} for every sequence; "random":
   // sim::randomized_world_profile(seed, NN) (domain randomisation for training worlds).
   std::string world_profile = "kitti";
+  // Knobs set on top of the profile (sim::set_world_knob names: variety, parked_occupancy, ...);
+  // they enter the id, so a changed knob never reuses another world's cached descriptors.
+  std::vector<std::pair<std::string, double>> world_changes;
 };
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options);
 

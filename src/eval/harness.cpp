@@ -18,7 +18,11 @@ namespace dsc::eval {
 
 namespace {
 
-constexpr char kMagic[4] = {'D', 'S', 'C', 'D'};
+// "DSCC": a descriptor cache entry (docs/io.md). Entries written before it had its own magic
+// carry "DSCD" with the same layout and are still read; `dsc describe`'s files (also "DSCD",
+// another layout) never sit in a cache folder.
+constexpr char kMagic[4] = {'D', 'S', 'C', 'C'};
+constexpr char kLegacyMagic[4] = {'D', 'S', 'C', 'D'};
 constexpr std::uint32_t kVersion = 1;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -64,7 +68,9 @@ std::optional<Descriptor> read_descriptor(const std::filesystem::path& path) {
     return std::nullopt;
   }
   constexpr std::size_t header = 4 + 3 * 4 + 3 * 8;
-  if (bytes.size() < header + 8 || std::memcmp(bytes.data(), kMagic, 4) != 0) return std::nullopt;
+  if (bytes.size() < header + 8 ||
+      (std::memcmp(bytes.data(), kMagic, 4) != 0 && std::memcmp(bytes.data(), kLegacyMagic, 4) != 0))
+    return std::nullopt;
   std::uint32_t version = 0;
   Descriptor d;
   std::uint64_t nv = 0, nk = 0, na = 0;

@@ -1,6 +1,7 @@
 #include "dsc/eval/sources.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <unordered_map>
 
 #include "dsc/error.hpp"
@@ -27,6 +28,41 @@ std::vector<std::uint32_t> subsample_frames(std::size_t size, std::size_t stride
   return f;
 }
 
+std::vector<Pair> to_original_pairs(const std::vector<Pair>& pairs, const std::vector<std::size_t>& original_index) {
+  if (original_index.empty()) return pairs;
+  std::vector<Pair> out;
+  out.reserve(pairs.size());
+  for (const auto& p : pairs) {
+    if (p.query >= original_index.size() || p.database >= original_index.size())
+      throw Error("pair " + std::to_string(p.query) + " " + std::to_string(p.database) + " is beyond the " +
+                  std::to_string(original_index.size()) + " frames of the source");
+    out.push_back({static_cast<std::uint32_t>(original_index[p.query]),
+                   static_cast<std::uint32_t>(original_index[p.database]), p.label});
+  }
+  return out;
+}
+
+namespace {
+
+// "00".."21": the KITTI odometry sequences SSC's lists are named after.
+bool is_kitti_sequence_id(const std::string& id) {
+  return id.size() == 2 && std::isdigit(static_cast<unsigned char>(id[0])) &&
+         std::isdigit(static_cast<unsigned char>(id[1])) && std::stoi(id) <= 21;
+}
+
+// A pair file in frame numbers -> local pairs of `source`, checked against its frames.
+std::vector<Pair> read_local_pairs(const std::filesystem::path& file, const OpenedSource& source) {
+  auto pairs = to_local_pairs(read_pairs(file), source.original_index);
+  const std::size_t n = source.source->size();
+  for (const auto& p : pairs)
+    if (p.query >= n || p.database >= n)
+      throw file_error(file.string(), "pair " + std::to_string(p.query) + " " + std::to_string(p.database) +
+                                          " is beyond the " + std::to_string(n) + " frames of " + source.label);
+  return pairs;
+}
+
+}  // namespace
+
 std::vector<Pair> build_pairs(const OpenedSource& source, const PairSpec& spec, PairSetInfo* info) {
   PairSetInfo inf;
   const Trajectory& traj = source.source->trajectory();
@@ -37,8 +73,12 @@ std::vector<Pair> build_pairs(const OpenedSource& source, const PairSpec& spec, 
   const auto frames = subsample_frames(traj.size(), spec.stride, spec.max_frames);
   GroundTruthConfig gt = spec.gt;
   std::vector<Pair> pairs;
-  bool generate = spec.kind == "generated";
-  if (!generate) {
+  bool generate = spec.file.empty() && spec.kind == "generated";
+  if (!spec.file.empty()) {
+    pairs = read_local_pairs(spec.file, source);
+    if (subsampled) pairs = restrict_pairs(pairs, frames);
+    inf.origin = "pair file " + spec.file.string();
+  } else if (!generate) {
     if (spec.kind.rfind("neg_", 0) != 0)
       throw Error("--pairs must be neg_K (an SSC list, e.g. neg_100) or generated, not '" + spec.kind + "'");
     try {
@@ -46,18 +86,21 @@ std::vector<Pair> build_pairs(const OpenedSource& source, const PairSpec& spec, 
     } catch (const std::exception&) {
       throw Error("--pairs " + spec.kind + ": K of neg_K must be a number");
     }
-    const auto file = spec.root / spec.kind / (source.label + ".txt");
+    const std::string id = spec.sequence_id.empty() ? source.label : spec.sequence_id;
+    const auto file = spec.root / spec.kind / (id + ".txt");
     if (std::filesystem::exists(file)) {
-      pairs = to_local_pairs(read_pairs(file), source.original_index);
-      for (const auto& p : pairs)
-        if (p.query >= traj.size() || p.database >= traj.size())
-          throw file_error(file.string(), "pair " + std::to_string(p.query) + " " + std::to_string(p.database) +
-                                              " is beyond the " + std::to_string(traj.size()) + " frames of " +
-                                              source.label);
+      pairs = read_local_pairs(file, source);
       if (subsampled) pairs = restrict_pairs(pairs, frames);
-      inf.origin = "SSC list " + file.string();
+      inf.origin = "SSC list " + file.string() + (spec.sequence_id.empty() ? "" : " (sequence id " + id + ")");
     } else {
       generate = true;
+      if (!is_kitti_sequence_id(id))
+        inf.notice = "'" + id + "' is not a KITTI sequence number and there is no " + file.string() +
+                     ": its pairs are GENERATED with SSC's rule. Give --sequence-id NN to use KITTI NN's list, "
+                     "--pairs-file FILE for your own, or --pairs generated to ask for this.";
+      else if (!std::filesystem::is_directory(spec.root / spec.kind))
+        inf.notice = "no SSC pair lists under " + (spec.root / spec.kind).string() + ": the pairs of " + id +
+                     " are GENERATED with SSC's rule (see --pairs-root).";
     }
   }
   if (generate) {

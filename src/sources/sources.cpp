@@ -3,6 +3,7 @@
 #include "dsc/sources.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 
 #include "dsc/error.hpp"
@@ -84,6 +85,7 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   sim::WorldProfile profile;  // none: no changes
   if (options.world_profile == "random") profile = sim::randomized_world_profile(options.seed, sequence);
   if (options.world_profile == "kitti") profile = sim::kitti_profile_of(sequence);
+  for (const auto& change : options.world_changes) profile.changes.push_back(change);
   Trajectory traj = io::read_trajectory(dir);
   // A folder without calib.txt (the shared data's 03) would give Tr = identity: camera poses
   // taken as LiDAR poses, the path running vertically through the world, the heading lost. Such

@@ -8,6 +8,7 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/harness.hpp"
+#include "dsc/fnv1a.hpp"
 #include "fakes.hpp"
 #include "test_data.hpp"
 
@@ -38,6 +39,30 @@ TEST(Harness, DescriptorFileRoundTripAndCorruption) {
   EXPECT_FALSE(read_descriptor(dir / "b.desc"));  // checksum
   dsc::write_file_atomic(dir / "c.desc", bytes.substr(0, 20));
   EXPECT_FALSE(read_descriptor(dir / "c.desc"));
+}
+
+TEST(Harness, CacheEntriesHaveTheirOwnMagicAndOlderEntriesAreRead) {
+  const auto dir = dsc::test::temp_dir("desc_magic");
+  dsc::Descriptor d;
+  d.rows = 1;
+  d.cols = 2;
+  d.values = {7, 8};
+  write_descriptor(dir / "new.desc", d);
+  const std::string bytes = dsc::read_file(dir / "new.desc");
+  EXPECT_EQ(bytes.substr(0, 4), "DSCC");  // not `dsc describe`'s "DSCD"
+  // An entry written before: magic "DSCD", the same layout, its checksum over its own bytes.
+  auto relabel = [&](const char* magic) {
+    std::string old = std::string(magic, 4) + bytes.substr(4, bytes.size() - 12);
+    const std::uint64_t check = dsc::fnv1a(old);
+    old.append(reinterpret_cast<const char*>(&check), 8);
+    return old;
+  };
+  dsc::write_file_atomic(dir / "old.desc", relabel("DSCD"));
+  const auto r = read_descriptor(dir / "old.desc");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->values, d.values);
+  dsc::write_file_atomic(dir / "other.desc", relabel("DSCX"));
+  EXPECT_FALSE(read_descriptor(dir / "other.desc"));
 }
 
 TEST(Harness, DescribesOnceAndHitsTheCacheOnTheSecondRun) {

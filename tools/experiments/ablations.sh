@@ -9,7 +9,10 @@ DSC="$BUILD/apps/dsc/dsc"
 mkdir -p "$OUT"
 base=(--train 09 --revisit-passes 1 --positive-min-time 30 --val 09 --val-seed 2 --epochs 2
       --tuples-per-epoch 256 --batch 4 --lr 2e-3 --final-lr 0.05 --yaw-prob 0 --occlusion-prob 0
-      --mining-pool 384 --seed 1 --threads "${THREADS:-1}" --cache cache/features)
+      --mining-pool 384 --train-seed 1 --threads "${THREADS:-1}" --cache cache/features
+      # the paper's network and the library's tuple defaults (dsc train's defaults are the shipped recipe)
+      --sim-seed 1 --randomized-seed '' --positive closest --near-negatives 0 --near-negative-max 50
+      --layout 0x0 --layout-width 16 --max-height-unit 0 --yaw-max 180 --time-budget 0)
 run() {  # name, extra options...
   local name=$1; shift
   rm -rf "${OUT:?}/$name"

@@ -58,7 +58,7 @@ def main():
             desc = []
             for lo, hi in ranges:
                 folder = os.path.join(tmp, f"{occupancy}-{lo}")
-                cmd = [a.dsc, "simulate", "--sequence", a.seq, "--frames", f"{lo}:{hi}", "--seed", a.seed,
+                cmd = [a.dsc, "simulate", "--sequence", a.seq, "--frames", f"{lo}:{hi}", "--sim-seed", a.seed,
                        "--threads", "2", "--out", folder]
                 if occupancy == "0":
                     cmd += ["--parked-occupancy", "0"]

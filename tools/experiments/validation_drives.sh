@@ -1,7 +1,7 @@
 #!/bin/bash
 # The six validation drives of docs/experiments.md ("Validation sets"), none used by any training, the
 # trainer's validation or the test, scored at stride 2:
-#   city11..13  procedural city drives (`dsc simulate --make-city-trajectory --seed 11/12/13`),
+#   city11..13  procedural city drives (`dsc simulate --make-city-trajectory --trajectory-seed 11/12/13`),
 #               each in a randomized world (`--world-profile random --sim-seed 21/22/23`);
 #               revisits half the same way, half reversed;
 #   loopA..C    two laps the same way of a 420 x 160, 300 x 220, 520 x 110 m rectangle
@@ -33,7 +33,7 @@ trajectories=$out/trajectories
 mkdir -p "$trajectories"
 for s in 11 12 13; do
   [ -f "$trajectories/city$s/poses.txt" ] ||
-    "$dsc" simulate --make-city-trajectory --seed "$s" --out "$trajectories/city$s" >/dev/null
+    "$dsc" simulate --make-city-trajectory --trajectory-seed "$s" --out "$trajectories/city$s" >/dev/null
 done
 loop() {  # name width height
   [ -f "$trajectories/$1/poses.txt" ] || python3 "$root/tools/experiments/make_loop_drive.py" "$trajectories/$1" "$2" "$3" >/dev/null

@@ -33,8 +33,9 @@ std::string fingerprint(const std::string& text);
 // FNV-1a 64 of a file's bytes (throws dsc::Error when unreadable).
 std::string file_fingerprint(const std::filesystem::path& path);
 
-// Binary descriptor files ("DSCD" v1: rows, cols, sizes, floats). read returns nullopt when the
-// file is absent, too short, or not a descriptor file of this version (a stale cache entry).
+// Descriptor cache entries (".desc", magic "DSCC" v1: rows, cols, sizes, values + key + aux,
+// checksum; docs/io.md). read returns nullopt when the file is absent, too short, or not an entry
+// of this version (a stale cache entry); entries written with the older magic "DSCD" are read.
 void write_descriptor(const std::filesystem::path& path, const Descriptor& d);  // atomic
 std::optional<Descriptor> read_descriptor(const std::filesystem::path& path);
 

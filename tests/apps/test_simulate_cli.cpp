@@ -1,0 +1,122 @@
+// `dsc simulate` renders exactly the frames `dsc eval --sim` scores: with no simulator option
+// given, the files it writes equal, byte for byte, the frames of eval::open_simulated with the
+// library's defaults (the defaults `dsc eval` shares: seed 0, HDL-64E, the KITTI world profile
+// of the sequence's name). The trajectory is the shipped demo drive under the name 07, so 07's
+// world profile applies and no shared data is needed.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "dsc/eval/sources.hpp"
+#include "dsc/io.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<char> bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+class SimulateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() / ("dsc-simulate-cli-" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    fs::create_directories(root_ / "07");
+    for (const char* f : {"poses.txt", "times.txt", "calib.txt"})
+      fs::copy_file(fs::path(DSC_SOURCE_DIR) / "data" / "demo" / f, root_ / "07" / f);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+
+  // Runs `dsc simulate ARGS --frames 200:203 --out root/OUT`; returns its exit code.
+  int simulate(const std::string& args, const std::string& out) const {
+    const std::string cmd = std::string("'") + DSC_BINARY + "' simulate " + args + " --frames " + kFrames +
+                            " --threads 2 --out '" + (root_ / out).string() + "' >/dev/null 2>&1";
+    return std::system(cmd.c_str());
+  }
+  std::vector<char> written(const std::string& out, int k) const {
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d.bin", k);
+    return bytes(root_ / out / "velodyne" / name);
+  }
+  // Frame `first + k` of eval's simulated source, through the same writer.
+  std::vector<char> eval_frame(const dsc::eval::SimSourceOptions& so, int k) const {
+    const auto opened = dsc::eval::open_simulated("07", so);
+    const fs::path p = root_ / ("eval-" + std::to_string(k) + ".bin");
+    dsc::io::write_kitti_bin(p, opened.source->frame(static_cast<std::size_t>(kFirst + k)));
+    return bytes(p);
+  }
+  dsc::eval::SimSourceOptions eval_defaults() const {
+    dsc::eval::SimSourceOptions so;  // what `dsc eval --sim 07 --sim-root ROOT` uses
+    so.root = root_;
+    return so;
+  }
+
+  static constexpr int kFirst = 200;
+  static constexpr const char* kFrames = "200:203";
+  fs::path root_;
+};
+
+TEST_F(SimulateCli, DefaultsRenderEvalsFramesByteForByte) {
+  ASSERT_EQ(simulate("--sim 07 --sim-root '" + root_.string() + "'", "by-name"), 0);
+  ASSERT_EQ(simulate("--sequence '" + (root_ / "07").string() + "'", "by-folder"), 0);
+  const auto so = eval_defaults();
+  for (int k = 0; k < 3; ++k) {
+    const auto expected = eval_frame(so, k);
+    ASSERT_GT(expected.size(), 50000u * 16u) << "frame " << kFirst + k;  // an HDL-64E scan
+    EXPECT_EQ(written("by-name", k), expected) << "frame " << kFirst + k;
+    EXPECT_EQ(written("by-folder", k), expected) << "frame " << kFirst + k;
+  }
+  EXPECT_FALSE(fs::exists(root_ / "by-name" / "velodyne" / "000003.bin"));
+}
+
+TEST_F(SimulateCli, SeedProfileAndSensorOptionsAreEvalsOptions) {
+  const std::string sim = "--sim 07 --sim-root '" + root_.string() + "'";
+  ASSERT_EQ(simulate(sim + " --sim-seed 1", "seed1"), 0);
+  ASSERT_EQ(simulate(sim + " --seed 1", "legacy-seed1"), 0);  // the older spelling
+  ASSERT_EQ(simulate(sim + " --world-profile none", "none"), 0);
+  ASSERT_EQ(simulate(sim + " --sensor vlp16", "vlp16"), 0);
+  auto so = eval_defaults();
+  const auto plain = eval_frame(so, 0);
+  so.seed = 1;
+  const auto seed1 = eval_frame(so, 0);
+  EXPECT_NE(seed1, plain);
+  EXPECT_EQ(written("seed1", 0), seed1);
+  EXPECT_EQ(written("legacy-seed1", 0), seed1);
+  so = eval_defaults();
+  so.world_profile = "none";
+  const auto none = eval_frame(so, 0);
+  EXPECT_NE(none, plain);  // 07's profile changes the world these frames see
+  EXPECT_EQ(written("none", 0), none);
+  so = eval_defaults();
+  so.sensor = "vlp16";
+  EXPECT_EQ(written("vlp16", 0), eval_frame(so, 0));
+}
+
+TEST_F(SimulateCli, WorldKnobsApplyOnTopOfTheProfile) {
+  ASSERT_EQ(simulate("--sim 07 --sim-root '" + root_.string() + "' --parked-occupancy 0", "empty-kerbs"), 0);
+  auto so = eval_defaults();
+  so.world_changes = {{"parked_occupancy", 0.0}};
+  const auto expected = eval_frame(so, 0);
+  EXPECT_NE(expected, eval_frame(eval_defaults(), 0));
+  EXPECT_EQ(written("empty-kerbs", 0), expected);
+}
+
+TEST_F(SimulateCli, BadInputExitsTwoWithoutOutput) {
+  EXPECT_EQ(WEXITSTATUS(simulate("--sim 99 --sim-root '" + root_.string() + "'", "missing")), 2);
+  EXPECT_FALSE(fs::exists(root_ / "missing" / "velodyne" / "000000.bin"));
+  EXPECT_EQ(WEXITSTATUS(simulate("--sim 07 --sim-root '" + root_.string() + "' --sensor nope", "bad-sensor")), 2);
+}
+
+}  // namespace
