@@ -34,6 +34,14 @@ grep -q "^poses:   none" "$T/info.txt" || fail "info poses"
 "$DSC" pairs --input "$FX/kitti" --min-index-gap 0 --time-rule none --out "$T/kitti_pairs.txt" >/dev/null || fail "pairs kitti"
 cmp -s "$T/bag_pairs.txt" "$T/kitti_pairs.txt" || fail "pairs from TUM poses differ from the KITTI folder's"
 [ -s "$T/bag_pairs.txt" ] || fail "no pairs"
+# dsc eval on the bag with that ground truth and pair file scores as on the KITTI folder.
+"$DSC" eval --input "$FX/bag_none.bag" --poses "$FX/kitti/poses.txt" --pairs-file "$T/bag_pairs.txt" \
+  --time-rule none --min-index-gap 0 --methods sc --no-cache --no-plots --out "$T/ev_bag" >/dev/null 2>&1 || fail "eval bag"
+"$DSC" eval --input "$FX/kitti" --pairs-file "$T/bag_pairs.txt" --time-rule none --min-index-gap 0 --methods sc \
+  --no-cache --no-plots --out "$T/ev_kitti" >/dev/null 2>&1 || fail "eval kitti"
+cut -d, -f1-3,5-15 "$T/ev_bag/results.csv" > "$T/ev_bag.csv"
+cut -d, -f1-3,5-15 "$T/ev_kitti/results.csv" > "$T/ev_kitti.csv"
+[ "$(wc -l < "$T/ev_bag.csv")" -ge 2 ] && cmp -s "$T/ev_bag.csv" "$T/ev_kitti.csv" || fail "eval of the bag differs from the KITTI folder's"
 
 # Bad input: exit 2, no output file.
 "$DSC" describe --random-init 1 --input "$FX/bag_noz.bag" --out "$T/bad1" 2>/dev/null
