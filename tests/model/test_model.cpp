@@ -21,6 +21,7 @@
 #include "graph.hpp"
 #include "method_impl.hpp"
 #include "network.hpp"
+#include "test_clouds.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -610,16 +611,6 @@ TEST(Method, RandomInitIsDeterministicFromTheSeed) {
   EXPECT_NE(a.values, c.values);
 }
 
-PointCloud turned(const PointCloud& cloud, double yaw) {
-  PointCloud r = cloud;
-  for (auto& p : r.points) {
-    const double x = p.x, y = p.y;
-    p.x = static_cast<float>(std::cos(yaw) * x - std::sin(yaw) * y);
-    p.y = static_cast<float>(std::sin(yaw) * x + std::cos(yaw) * y);
-  }
-  return r;
-}
-
 TEST(Method, RelativeYawOfATurnedScan) {
   // b's points are a's turned by +t about z, so b's sensor is turned by -t in a's frame.
   const auto m = DscMethod::random_init(3);
@@ -627,7 +618,7 @@ TEST(Method, RelativeYawOfATurnedScan) {
   const auto a = m.describe(cloud);
   ASSERT_EQ(a.aux.size(), 1200u);
   for (double deg : {0.0, 6.0, 37.0, -100.0, 180.0, 123.4}) {
-    const auto b = m.describe(turned(cloud, deg * M_PI / 180));
+    const auto b = m.describe(dsc::test::rotated_z(cloud, deg));
     const auto yaw = m.relative_yaw(a, b);
     ASSERT_TRUE(yaw.has_value()) << deg;
     double err = *yaw * 180 / M_PI + deg;
@@ -635,7 +626,7 @@ TEST(Method, RelativeYawOfATurnedScan) {
     EXPECT_LE(std::abs(err), 2.0) << deg << " deg turned, estimated " << *yaw * 180 / M_PI;
   }
   // Whole sectors (6 deg): the same image, shifted; the refinement stays within a quarter sector.
-  EXPECT_NEAR(*m.relative_yaw(a, m.describe(turned(cloud, 5 * 6.0 * M_PI / 180))), -30.0 * M_PI / 180,
+  EXPECT_NEAR(*m.relative_yaw(a, m.describe(dsc::test::rotated_z(cloud, 5 * 6.0))), -30.0 * M_PI / 180,
               1.5 * M_PI / 180);
   // The yaw signature is the max-height image of the segments.
   dsc::SegmentFeatures f;
@@ -654,7 +645,7 @@ TEST(Method, CanonicalHeadingTurnsWithTheScan) {
   const PointCloud cloud = synthetic_scene(7);
   const double h = DscMethod::canonical_heading(cloud);
   for (double deg : {13.0, 77.0, -40.0}) {
-    double d = DscMethod::canonical_heading(turned(cloud, deg * M_PI / 180)) - h - deg * M_PI / 180;
+    double d = DscMethod::canonical_heading(dsc::test::rotated_z(cloud, deg)) - h - deg * M_PI / 180;
     d -= M_PI * std::round(d / M_PI);  // an axis: defined mod pi
     EXPECT_NEAR(d, 0.0, 1e-5) << deg;
   }
@@ -684,7 +675,7 @@ TEST(Method, CanonicalHeadingTurnsWithTheScan) {
   const auto far = plain.describe(synthetic_scene(8));
   const double apart = -plain.similarity(plain.describe(cloud), far);
   for (double deg : {7.0, 33.3, -101.0}) {
-    const auto b = canon.describe(turned(cloud, deg * M_PI / 180));
+    const auto b = canon.describe(dsc::test::rotated_z(cloud, deg));
     EXPECT_LT(-canon.similarity(a, b), 1e-3 * apart) << deg;
     double err = *canon.relative_yaw(a, b) * 180 / M_PI + deg;
     err -= 360.0 * std::round(err / 360.0);

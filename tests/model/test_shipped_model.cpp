@@ -12,6 +12,7 @@
 
 #include "dsc/dsc_method.hpp"
 #include "dsc/io.hpp"
+#include "test_clouds.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -27,23 +28,6 @@ const DscMethod& shipped() {
                                            : dsc::test::source_dir() / "models/dsc-default.pt");
   }();
   return m;
-}
-
-PointCloud real(const std::string& seq, int frame) {
-  char name[32];
-  std::snprintf(name, sizeof name, "%06d.bin", frame);
-  return dsc::io::read_kitti_bin(dsc::test::shared_data() / "kitti/sequences" / seq / "velodyne" / name);
-}
-
-PointCloud turned(const PointCloud& cloud, double deg) {
-  const double a = deg * M_PI / 180, c = std::cos(a), s = std::sin(a);
-  PointCloud r = cloud;
-  for (auto& p : r.points) {
-    const double x = p.x, y = p.y;
-    p.x = static_cast<float>(c * x - s * y);
-    p.y = static_cast<float>(s * x + c * y);
-  }
-  return r;
 }
 
 // Every 4th of the HDL-64E's 64 beams (a 16-beam scan): a point's beam is the HDL-64E S2
@@ -70,9 +54,9 @@ double distance(const dsc::Descriptor& a, const dsc::Descriptor& b) { return -sh
 // 720 / 1500 (3.1 m apart, ~150 deg turned, 81 s later).
 std::vector<PointCloud> real_set() {
   std::vector<PointCloud> s;
-  for (int f : {0, 1, 2, 3, 4, 5, 15, 94, 95, 198, 199}) s.push_back(real("00", f));
-  s.push_back(real("08", 720));
-  s.push_back(real("08", 1500));
+  for (int f : {0, 1, 2, 3, 4, 5, 15, 94, 95, 198, 199}) s.push_back(dsc::test::kitti_scan("00", f));
+  s.push_back(dsc::test::kitti_scan("08", 720));
+  s.push_back(dsc::test::kitti_scan("08", 1500));
   return s;
 }
 
@@ -96,16 +80,18 @@ int negatives_above_the_revisit(const std::vector<dsc::Descriptor>& d) {
 
 TEST(ShippedModel, OneDescribeAtAnyHeadingOnARealScan) {
   DSC_REQUIRE_SHARED_DATA();
-  const PointCloud scan = real("00", 0);
+  const PointCloud scan = dsc::test::kitti_scan("00", 0);
   const auto base = shipped().describe(scan);
   // Scale: the same describe of another real place (00/94, > 58 m away).
-  const double apart = distance(base, shipped().describe(real("00", 94)));
+  const double apart = distance(base, shipped().describe(dsc::test::kitti_scan("00", 94)));
   double worst = 0;
   for (double deg : {7.0, 15.0, 37.0, 90.0, 101.5, 180.0, -63.3, -151.0}) {
-    const double d = distance(base, shipped().describe(turned(scan, deg)));
+    const double d = distance(base, shipped().describe(dsc::test::rotated_z(scan, deg)));
     // Turns by whole layout sectors (15 deg) that are also whole segmentation sectors (6 deg):
     // the same segments, the grid circularly shifted, so the same descriptor.
-    if (std::fmod(std::abs(deg), 30.0) == 0.0) EXPECT_LT(d, 1e-4) << deg << " deg";
+    if (std::fmod(std::abs(deg), 30.0) == 0.0) {
+      EXPECT_LT(d, 1e-4) << deg << " deg";
+    }
     worst = std::max(worst, d);
   }
   // Other turns re-segment the scan. Measured with the shipped model: worst 0.265 (-63.3 deg),
@@ -119,7 +105,7 @@ TEST(ShippedModel, RealReverseRevisitAboveAllRealNegatives) {
   std::vector<dsc::Descriptor> plain, rotated, beams16;
   for (std::size_t i = 0; i < scans.size(); ++i) {
     plain.push_back(shipped().describe(scans[i]));
-    rotated.push_back(shipped().describe(turned(scans[i], 17.0 + 41.0 * static_cast<double>(i))));
+    rotated.push_back(shipped().describe(dsc::test::rotated_z(scans[i], 17.0 + 41.0 * static_cast<double>(i))));
     beams16.push_back(shipped().describe(cut_to_16_beams(scans[i])));
   }
   // Measured with the shipped model: 2 real negatives rank above the revisit as recorded (F1max
