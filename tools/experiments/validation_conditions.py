@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Mean F1max of each method over the six validation drives,
 per condition, from runs of tools/experiments/validation_drives.sh made with EVAL_ARGS: OUT_H (HDL-64E with --rotate: as recorded and
-rotated), OUT_V (--sim-sensor vlp16), OUT_O (--sim-sensor os1-64).
+rotated), OUT_V (--sensor vlp16), OUT_O (--sensor os1-64).
 
     tools/experiments/validation_conditions.py OUT_H OUT_V OUT_O
 """

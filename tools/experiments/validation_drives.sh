@@ -11,7 +11,7 @@
 #
 #   tools/experiments/validation_drives.sh MODEL OUT [METHODS]     (METHODS default dsc,dsc-yaw12,sc)
 #
-# EVAL_ARGS adds options to every `dsc eval` (e.g. "--sim-sensor vlp16", or "--rotate", whose
+# EVAL_ARGS adds options to every `dsc eval` (e.g. "--sensor vlp16", or "--rotate", whose
 # F1max per drive eval_run.read_robustness_table reads; validation_conditions.py sums them up).
 #
 # OUT/trajectories holds the drives (written once), OUT/<drive> one `dsc eval` run each,
