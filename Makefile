@@ -1,12 +1,18 @@
 # dsc — top-level entry points. `make demo` and `make test` each do the whole set-up.
 BUILD ?= build
 JOBS  ?= $(shell nproc)
-CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
+CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release -DDSC_BUILD_PYTHON=ON
+# The torch-free library and CLI (describe, unverified loop, eval --input): no LibTorch, Embree,
+# cairo, FAISS, Open3D, Ceres. `make test` builds it too and checks that it gives the full
+# build's bytes.
+LIGHT_FLAGS ?= -DDSC_BUILD_TRAINING=OFF -DDSC_BUILD_SIMULATOR=OFF -DDSC_BUILD_PLOTS=OFF \
+               -DDSC_WITH_FAISS=OFF -DDSC_WITH_OPEN3D=OFF -DDSC_WITH_CERES=OFF \
+               -DDSC_BUILD_TESTS=OFF -DDSC_BUILD_BENCH=OFF -DDSC_BUILD_PYTHON=OFF
 
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 20
 
-.PHONY: setup configure build test demo bench fuzz fuzz-run clean
+.PHONY: setup configure build light test demo bench install fuzz fuzz-run clean
 
 setup:
 	./scripts/setup.sh
@@ -17,8 +23,17 @@ configure: setup
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-test: build
+light: setup
+	cmake -S . -B $(BUILD)/light $(CMAKE_FLAGS) $(LIGHT_FLAGS)
+	cmake --build $(BUILD)/light -j $(JOBS)
+
+test: build light
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# make install PREFIX=/opt/dsc
+PREFIX ?= /usr/local
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 demo: build
 	./scripts/demo.sh $(BUILD)

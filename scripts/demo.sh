@@ -6,7 +6,7 @@
 # Output goes to out/demo/. A few minutes on 2 cores.
 set -euo pipefail
 BUILD=${1:-build}
-DSC="$BUILD/apps/dsc/dsc"
+DSC="$BUILD/bin/dsc"
 OUT=out/demo
 mkdir -p "$OUT"
 

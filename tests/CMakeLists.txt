@@ -18,7 +18,10 @@ function(dsc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(c ${DSC_COMPONENTS} apps)
+# The light (torch-free) build compared with this one by tests/install (`make light` puts it here).
+set(DSC_LIGHT_BUILD_DIR "${CMAKE_BINARY_DIR}/light" CACHE PATH "Build folder of the torch-free configuration")
+
+foreach(c ${DSC_COMPONENTS} apps install python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${c}/CMakeLists.txt)
     add_subdirectory(${c})
   endif()

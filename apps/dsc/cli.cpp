@@ -49,7 +49,8 @@ void ProgressBar::finish() {
 }
 
 void add_sim_options(CLI::App& sub, SimArgs& a) {
-  sub.add_option("--sim-root", a.root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+  sub.add_option("--sim-root", a.root, "folder of NN/poses.txt,times.txt,calib.txt (default: $DSC_DATA/kitti/sequences, else the "
+                 "KITTI 00-10 ground truth shipped in share/dsc/data)");
   sub.add_option("--sim-seed", a.seed, "world + sensor noise seed of the simulator")->capture_default_str();
   add_sensor_option(sub, a.sensor);
   sub.add_option("--world-profile", a.world_profile,
@@ -102,7 +103,7 @@ std::vector<sources::OpenedSource> open_inputs(const InputArgs& a) {
 }
 
 void add_model_options(CLI::App& sub, ModelArgs& a) {
-  sub.add_option("--model", a.model, "DSC model file (default models/dsc-default.pt)");
+  sub.add_option("--model", a.model, "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.pt)");
   sub.add_option("--random-init", a.random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
 }
 

@@ -37,7 +37,7 @@ struct Registrar {
 // --sim-seed, --sensor, --world-profile. Their defaults are eval's, so `dsc simulate --sim NN`
 // renders exactly the frames `dsc eval --sim NN` scores.
 struct SimArgs {
-  std::string root;  // empty: <shared data>/kitti/sequences
+  std::string root;  // empty: dsc::data_dir() / kitti / sequences (dsc/resources.hpp)
   std::uint64_t seed = 0;
   std::string sensor = "hdl64e";
   std::string world_profile = "kitti";

@@ -7,8 +7,8 @@
 //   dsc describe --model my.pt --input scan.pcd --out scan.dscd
 //   dsc describe --random-init 1 --input scan.bin --out scan.dscd    # untrained network
 //
-// The model: --model FILE, else $DSC_MODEL, else models/dsc-default.pt (current directory, then
-// the source tree). Frames are described by --threads worker threads (each describe() runs on
+// The model: --model FILE, else $DSC_MODEL, else share/dsc/models/dsc-default.pt of the install
+// prefix or build tree (dsc/resources.hpp). Frames are described by --threads worker threads (each describe() runs on
 // one thread). Bad input: exit 2 and no output file; the output is written atomically at the end.
 #include <atomic>
 #include <chrono>
@@ -23,6 +23,7 @@
 #include "dsc/descriptor_file.hpp"
 #include "dsc/dsc_method.hpp"
 #include "dsc/error.hpp"
+#include "dsc/resources.hpp"
 #include "dsc/sources.hpp"
 
 namespace {
@@ -39,8 +40,9 @@ dsc::DscMethod open_method(const DescribeArgs& a) {
   if (a.random_init) return dsc::DscMethod::random_init(*a.random_init);
   const std::filesystem::path path = a.model.empty() ? dsc::DscMethod::default_model_path() : std::filesystem::path(a.model);
   if (!std::filesystem::exists(path))
-    throw dsc::file_error(path.string(), "DSC model not found (pass --model FILE, set DSC_MODEL, train one with "
-                                         "`dsc train`, or use --random-init SEED for an untrained network)");
+    throw dsc::file_error(path.string(), "DSC model not found (" + dsc::model_search_description() +
+                                             "; or train one with `dsc train`, or use --random-init SEED for an "
+                                             "untrained network)");
   return dsc::DscMethod::load(path);
 }
 
@@ -99,7 +101,7 @@ int run_describe(const DescribeArgs& a) {
 DSC_COMMAND("describe", "DSC descriptors of a scan file or of every frame of a recording", [](CLI::App& sub) {
   auto a = std::make_shared<DescribeArgs>();
   auto* model = sub.add_option("--model", a->model,
-                               "DSC model file (default: $DSC_MODEL, else models/dsc-default.pt)");
+                               "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.pt)");
   sub.add_option("--random-init", a->random_init, "Use an untrained network with random weights from SEED")
       ->excludes(model);
   dsc::cli::add_input_options(sub, a->input);

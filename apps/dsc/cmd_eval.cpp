@@ -305,7 +305,8 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               sub.add_option("--pairs-file", a->pairs_file,
                              "the pair list to score (SSC format: query database label, the folder's frame numbers); "
                              "one sequence");
-              sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: shared data)");
+              sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: $DSC_DATA/kitti/ssc_pairs, else "
+                             "the SSC lists shipped in share/dsc/data)");
               sub.add_option("--pair-seed", a->pair_seed, "seed of generated negatives")->capture_default_str();
               sub.add_option("--perturb-seed", a->perturb_seed, "seed of the random yaw / occlusion of each frame")
                   ->capture_default_str();

@@ -152,6 +152,13 @@ int run_loop(const LoopArgs& a) {
   std::optional<dsc::Database> map;
   if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
   const bool verify = !a.no_verify;
+  if (verify && !dsc::registration_available())
+    throw dsc::Error("loop: this dsc was built without Open3D (DSC_WITH_OPEN3D=OFF) and cannot verify loops; pass "
+                     "--no-verify for unverified loop closures");
+  if (a.optimize && !dsc::pose_graph_optimizer_available())
+    throw dsc::Error("loop: --optimize needs Ceres, and this dsc was built without it (DSC_WITH_CERES=OFF)");
+  if (!a.plot.empty() && !dsc::eval::plots_available())
+    throw dsc::Error("loop: --plot needs cairo, and this dsc was built without it (DSC_BUILD_PLOTS=OFF)");
   lc_config.verify = verify;
   lc_config.verify_candidates = a.verify_candidates;
   if (a.registration == "gicp") lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;

@@ -12,7 +12,7 @@ namespace {
 
 std::function<int()> setup_simcheck(CLI::App& sub) {
   struct Opts {
-    std::string sequence = "../shared/data/kitti/sequences/00";
+    std::string sequence;
     std::string frames;
     std::string png = "simcheck.png";
     std::uint64_t seed = 1;
@@ -20,7 +20,8 @@ std::function<int()> setup_simcheck(CLI::App& sub) {
     bool beams = false;
   };
   auto o = std::make_shared<Opts>();
-  sub.add_option("--sequence", o->sequence, "KITTI sequence folder with real velodyne/*.bin")->capture_default_str();
+  sub.add_option("--sequence", o->sequence, "KITTI sequence folder of 00 with real velodyne/*.bin and its poses")
+      ->required();
   sub.add_option("--frames", o->frames, "comma-separated frames (default: the real scans of KITTI 00)");
   sub.add_option("--sim-seed", o->seed, "world + sensor noise seed of the simulator (docs/simulator.md's realism "
                                        "numbers: 1)")

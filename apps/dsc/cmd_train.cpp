@@ -150,10 +150,11 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--val-stride", a->val_stride, "validation frames: every N-th frame")
       ->capture_default_str();
-  sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: shared data)");
+  sub.add_option("--sim-root", a->sim_root, "folder of NN/poses.txt,times.txt,calib.txt (default: $DSC_DATA/kitti/sequences, else "
+                 "the KITTI 00-10 ground truth shipped in share/dsc/data)");
   sub.add_option("--val-sim-root", a->val_sim_root,
-                 "--sim-root of the validation sequence (default: --sim-root, then the source tree's data/, which "
-                 "holds val-city and demo)");
+                 "--sim-root of the validation sequence (default: --sim-root, then the shipped share/dsc/data, "
+                 "which holds val-city and demo)");
   sub.add_option("--sim-seed", a->sim_seeds,
                  "simulator seed(s) of the training worlds (eval uses 0); a list (1,3) trains on each drive in "
                  "each of these worlds")

@@ -22,8 +22,8 @@ struct MethodOptions {
   std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
 };
 
-// DscMethod::default_model_path(): $DSC_MODEL, else models/dsc-default.pt (current directory,
-// then the source tree).
+// The shipped model: dsc::model_path("dsc-default.pt") ($DSC_MODEL, else share/dsc/models of the
+// install prefix or build tree; dsc/resources.hpp).
 std::filesystem::path default_model_path();
 
 // Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris"

@@ -48,7 +48,9 @@ struct PoseGraphSummary {
   bool converged = false;
 };
 
-// Optimises g.poses in place (vertex 0 fixed). Throws dsc::Error on an edge naming no vertex.
+// Optimises g.poses in place (vertex 0 fixed). Throws dsc::Error on an edge naming no vertex, and
+// in a build without Ceres (DSC_WITH_CERES=OFF), where pose_graph_optimizer_available() is false.
+bool pose_graph_optimizer_available() noexcept;
 PoseGraphSummary optimize_pose_graph(PoseGraph& g, const PoseGraphConfig& config = {});
 
 // g2o: "VERTEX_SE3:QUAT id x y z qx qy qz qw" per pose, "EDGE_SE3:QUAT from to x y z qx qy qz qw"

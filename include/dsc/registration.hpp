@@ -49,6 +49,10 @@ struct RegistrationConfig {
   double sigma_floor = 0.05;
 };
 
+// False in a build without Open3D (DSC_WITH_OPEN3D=OFF): prepare_scan and register_scans then
+// throw dsc::Error, and loop closure runs unverified only.
+bool registration_available() noexcept;
+
 // A scan as registration uses it: points (LiDAR frame, metres), one per column.
 using Scan = Eigen::Matrix3Xf;
 

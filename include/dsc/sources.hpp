@@ -29,9 +29,12 @@ namespace dsc::sources {
 
 namespace fs = std::filesystem;
 
-// The real-data folder: $DSC_SHARED_DATA, else <source tree>/../shared/data.
+// The data folder, dsc::data_dir(): $DSC_DATA, else share/dsc/data of the install prefix or build
+// tree (dsc/resources.hpp). Default --pairs-root is <it>/kitti/ssc_pairs, default --sim-root
+// <it>/kitti/sequences: the KITTI odometry ground truth and SSC's lists that ship with dsc.
 fs::path default_shared_data();
-// The source tree's data/: the built-in trajectories (demo, val-city) that ship with dsc.
+// The data that ships with dsc, dsc::shipped_data_dir() (whatever DSC_DATA says): the built-in
+// trajectories demo and val-city are found there.
 fs::path builtin_data();
 
 // A topic of a bag, for `dsc info`.

@@ -1,4 +1,4 @@
-add_library(dsc_core atomic_file.cpp distance.cpp)
-target_include_directories(dsc_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(dsc_core PUBLIC Eigen3::Eigen)
+add_library(dsc_core atomic_file.cpp distance.cpp resources.cpp)
+target_include_directories(dsc_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(dsc_core PUBLIC Eigen3::Eigen PRIVATE ${CMAKE_DL_LIBS})
 dsc_warnings(dsc_core)

@@ -10,11 +10,16 @@ add_library(dsc_eval_core
   perturb.cpp
   harness.cpp
   retrieval.cpp
-  plot.cpp
   eval.cpp
 )
+if(DSC_BUILD_PLOTS)
+  target_sources(dsc_eval_core PRIVATE plot.cpp)
+  target_link_libraries(dsc_eval_core PRIVATE PkgConfig::CAIRO)
+else()
+  target_sources(dsc_eval_core PRIVATE plot_none.cpp)
+endif()
 target_include_directories(dsc_eval_core PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE dsc_index faiss PkgConfig::CAIRO)
+target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE dsc_index)
 dsc_warnings(dsc_eval_core)
 
 add_library(dsc_eval methods.cpp pair_sets.cpp)

@@ -179,7 +179,7 @@ PairEvalResult run_pair_evaluation(const std::vector<EvalSequence>& sequences, c
         const auto dir = options.out_dir / "scores" / tag / methods[m].name;
         ensure_dir(dir);
         write_score_label(dir / (seq.label + ".txt"), cell.scores, labels);
-        if (options.plots) {
+        if (options.plots && plots_available()) {
           ensure_dir(options.out_dir / "plots");
           plot_loops(options.out_dir / "plots" / ("loops_" + tag + "_" + methods[m].name + "_" + seq.label + ".png"),
                      methods[m].name + " on " + seq.label + " (" + tag + "): loops at the F1max threshold",
@@ -189,7 +189,7 @@ PairEvalResult run_pair_evaluation(const std::vector<EvalSequence>& sequences, c
       series.push_back({methods[m].name + "  F1max " + f3(cell.metrics.f1_max) + "  EP " + f3(cell.metrics.ep),
                         cell.curve});
     }
-    if (!options.out_dir.empty() && options.plots) {
+    if (!options.out_dir.empty() && options.plots && plots_available()) {
       plot_pr_curves(options.out_dir / "plots" / ("pr_" + tag + "_" + seq.label + ".png"),
                      "Precision-recall on " + seq.label + " (" + tag + ")", series);
     }

@@ -13,6 +13,8 @@
 
 namespace dsc::eval {
 
+bool plots_available() { return true; }
+
 namespace {
 
 struct Rgb {

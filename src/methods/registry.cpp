@@ -7,16 +7,13 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
+#include "dsc/resources.hpp"
 #include "dsc/splitmix64.hpp"
 #ifdef DSC_HAVE_BASELINES
 #include "dsc/baselines.hpp"
 #endif
 #ifdef DSC_HAVE_MODEL
 #include "dsc/dsc_method.hpp"
-#endif
-
-#ifndef DSC_METHODS_SOURCE_DIR
-#define DSC_METHODS_SOURCE_DIR "."
 #endif
 
 namespace dsc {
@@ -55,7 +52,7 @@ std::filesystem::path default_model_path() {
 #ifdef DSC_HAVE_MODEL
   return DscMethod::default_model_path();
 #else
-  return std::filesystem::path(DSC_METHODS_SOURCE_DIR) / "models" / "dsc-default.pt";
+  return model_path("dsc-default.pt");
 #endif
 }
 
@@ -101,8 +98,9 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
           DscMethod::random_init(*options.random_init_seed).with_yaw_hypotheses(hypotheses));
     const auto path = options.model.empty() ? default_model_path() : options.model;
     if (!std::filesystem::exists(path))
-      throw file_error(path.string(), "DSC model not found (train one with `dsc train`, pass --model FILE, "
-                                      "or --random-init SEED for an untrained network)");
+      throw file_error(path.string(), "DSC model not found (" + model_search_description() +
+                                          "; or train one with `dsc train`, or use --random-init SEED for an "
+                                          "untrained network)");
     std::string base = name;
     const int canonical = dsc_canonical_override(base);
     DscMethod m = DscMethod::load(path).with_yaw_hypotheses(hypotheses);

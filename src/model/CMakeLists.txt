@@ -1,9 +1,16 @@
-# dsc_model: the Deep Scan Context network (LibTorch for training, a torch-free fast path for
-# inference) behind dsc::DscMethod.
-add_library(dsc_model graph.cpp network.cpp fast_net.cpp model_file.cpp dsc_method.cpp)
-target_include_directories(dsc_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${NANOFLANN_INCLUDE_DIR})
-target_link_libraries(dsc_model PUBLIC dsc_features dsc_core ${TORCH_LIBRARIES}
+# dsc_model: the Deep Scan Context network behind dsc::DscMethod. Inference always runs on the
+# torch-free fast path (FastNet: OpenBLAS sgemm + gather-max loops). With DSC_BUILD_TRAINING the
+# LibTorch network is built in too (training, random_init, the reference forward); without it a
+# model file is read straight into the fast path, giving the same descriptors bit for bit.
+if(DSC_BUILD_TRAINING)
+  add_library(dsc_model graph.cpp network.cpp fast_net.cpp model_file.cpp dsc_method.cpp)
+  target_link_libraries(dsc_model PUBLIC ${TORCH_LIBRARIES})
+  target_compile_options(dsc_model PRIVATE ${TORCH_CXX_FLAGS})
+  target_compile_definitions(dsc_model PRIVATE DSC_HAVE_TORCH=1)
+else()
+  add_library(dsc_model graph.cpp fast_net.cpp model_file.cpp dsc_method.cpp)
+endif()
+target_include_directories(dsc_model PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> PRIVATE ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(dsc_model PUBLIC dsc_features dsc_core
   PRIVATE nlohmann_json::nlohmann_json ${OPENBLAS_LIBRARY})
-target_compile_options(dsc_model PRIVATE ${TORCH_CXX_FLAGS})
-target_compile_definitions(dsc_model PRIVATE DSC_MODEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 dsc_warnings(dsc_model)

@@ -11,15 +11,21 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/distance.hpp"
 #include "dsc/error.hpp"
+#include "dsc/resources.hpp"
+#include "fast_method.hpp"
 #include "method_impl.hpp"
+#ifdef DSC_HAVE_TORCH
 #include "network.hpp"
+#endif
 
 namespace dsc {
 
 void set_num_threads(int n) {
   if (n < 1) throw Error("set_num_threads: need at least 1 thread");
   openblas_set_num_threads(1);
+#ifdef DSC_HAVE_TORCH
   torch::set_num_threads(n);
+#endif
 }
 
 void tune_malloc_for_tensors(std::size_t bytes) {
@@ -50,6 +56,7 @@ double DscMethod::canonical_heading(const PointCloud& cloud) {
   return c == 0.0 && s == 0.0 ? 0.0 : 0.5 * std::atan2(s, c);
 }
 
+#ifdef DSC_HAVE_TORCH
 DscMethod DscMethod::random_init(std::uint64_t seed, const NetworkConfig& config) {
   model::DscNet net(config);
   net->reset_parameters(seed);
@@ -60,17 +67,24 @@ DscMethod DscMethod::load(const std::filesystem::path& path) {
   auto net = model::load_network(path);
   return model::make_method(*net);
 }
+#else
+// Without LibTorch: no initialiser (its random weights are torch's parameter order and
+// generator), and model files go straight to the fast path (the weights the torch network
+// would hold, the same floats).
+DscMethod DscMethod::random_init(std::uint64_t, const NetworkConfig&) {
+  throw Error("DscMethod::random_init needs the LibTorch network: this dsc was built with DSC_BUILD_TRAINING=OFF");
+}
+
+DscMethod DscMethod::load(const std::filesystem::path& path) {
+  return model::method_from_blob(model::decode_model(read_file(path), path.string()), path.string());
+}
+#endif
 
 void DscMethod::save(const std::filesystem::path& path) const {
   write_file_atomic(path, model::encode_model(impl_->blob));
 }
 
-std::filesystem::path DscMethod::default_model_path() {
-  if (const char* env = std::getenv("DSC_MODEL"); env && *env) return env;
-  const std::filesystem::path rel = "models/dsc-default.pt";
-  if (std::filesystem::exists(rel)) return rel;
-  return std::filesystem::path(DSC_MODEL_SOURCE_DIR) / rel;
-}
+std::filesystem::path DscMethod::default_model_path() { return model_path("dsc-default.pt"); }
 
 const NetworkConfig& DscMethod::config() const { return impl_->blob.config; }
 

@@ -19,8 +19,11 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
+#include "fast_method.hpp"
 #include "method_impl.hpp"
+#ifdef DSC_HAVE_TORCH
 #include "network.hpp"
+#endif
 
 namespace dsc::model {
 
@@ -257,6 +260,23 @@ ModelBlob decode_model(const std::string& in, const std::string& source) {
   return blob;
 }
 
+DscMethod method_from_blob(ModelBlob blob, const std::string& source) {
+  auto impl = std::make_shared<DscMethod::Impl>();
+  impl->blob = std::move(blob);
+  NamedWeights w;
+  for (const auto& t : impl->blob.tensors) {
+    if (!w.emplace(t.name, t.data).second) throw file_error(source, "tensor '" + t.name + "' appears twice");
+  }
+  try {
+    impl->fast = std::make_unique<FastNet>(impl->blob.config, w);
+  } catch (const Error& e) {
+    if (source.empty()) throw;
+    throw file_error(source, e.what());
+  }
+  return DscMethod(std::move(impl));
+}
+
+#ifdef DSC_HAVE_TORCH
 namespace {
 
 ModelBlob blob_of(DscNetImpl& net) {
@@ -304,13 +324,7 @@ void save_network(const std::filesystem::path& path, DscNetImpl& net) {
 
 DscNet load_network(const std::filesystem::path& path) { return deserialize_network(read_file(path), path.string()); }
 
-DscMethod make_method(DscNetImpl& net) {
-  auto impl = std::make_shared<DscMethod::Impl>();
-  impl->blob = blob_of(net);
-  NamedWeights w;
-  for (const auto& t : impl->blob.tensors) w[t.name] = t.data;
-  impl->fast = std::make_unique<FastNet>(impl->blob.config, w);
-  return DscMethod(std::move(impl));
-}
+DscMethod make_method(DscNetImpl& net) { return method_from_blob(blob_of(net), ""); }
+#endif  // DSC_HAVE_TORCH
 
 }  // namespace dsc::model

@@ -3,13 +3,16 @@
 #include <memory>
 #include <string>
 
+#ifdef DSC_HAVE_CERES
 #include <ceres/ceres.h>
+#endif
 #include <Eigen/Geometry>
 
 #include "dsc/error.hpp"
 
 namespace dsc {
 
+#ifdef DSC_HAVE_CERES
 namespace {
 
 // The residual of Ceres' pose_graph_3d example: [p_ab - p_ab_measured, 2 vec(q_ab_measured *
@@ -36,6 +39,7 @@ struct RelativePoseError {
 };
 
 }  // namespace
+#endif
 
 Information6 odometry_information(double sigma_translation, double sigma_rotation) {
   Information6 I = Information6::Zero();
@@ -51,6 +55,16 @@ PoseGraph odometry_graph(const std::vector<Eigen::Matrix4d>& poses, const Inform
     g.edges.push_back({i - 1, i, poses[i - 1].inverse() * poses[i], information, false});
   return g;
 }
+
+#ifndef DSC_HAVE_CERES
+// A build without Ceres (DSC_WITH_CERES=OFF): graphs, files, drift and ATE, no optimiser.
+bool pose_graph_optimizer_available() noexcept { return false; }
+
+PoseGraphSummary optimize_pose_graph(PoseGraph&, const PoseGraphConfig&) {
+  throw Error("pose-graph optimisation needs Ceres: this dsc was built with DSC_WITH_CERES=OFF");
+}
+#else
+bool pose_graph_optimizer_available() noexcept { return true; }
 
 PoseGraphSummary optimize_pose_graph(PoseGraph& g, const PoseGraphConfig& config) {
   PoseGraphSummary out;
@@ -109,5 +123,7 @@ PoseGraphSummary optimize_pose_graph(PoseGraph& g, const PoseGraphConfig& config
   }
   return out;
 }
+
+#endif  // DSC_HAVE_CERES
 
 }  // namespace dsc

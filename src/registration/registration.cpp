@@ -4,12 +4,41 @@
 #include <memory>
 
 #include <Eigen/Eigenvalues>
+#ifdef DSC_HAVE_OPEN3D
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/GeneralizedICP.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/pipelines/registration/TransformationEstimation.h>
+#else
+#include "dsc/error.hpp"
+#endif
 
 namespace dsc {
+
+Eigen::Matrix4d yaw_pose(double yaw) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<2, 2>() << std::cos(yaw), -std::sin(yaw), std::sin(yaw), std::cos(yaw);
+  return T;
+}
+
+#ifndef DSC_HAVE_OPEN3D
+// A build without Open3D (DSC_WITH_OPEN3D=OFF): loops are found but not verified.
+bool registration_available() noexcept { return false; }
+
+namespace {
+[[noreturn]] void no_open3d() {
+  throw Error("loop verification needs Open3D: this dsc was built with DSC_WITH_OPEN3D=OFF (unverified loop "
+              "closure only: LoopClosureConfig::verify = false, dsc loop --no-verify)");
+}
+}  // namespace
+
+Scan prepare_scan(const dsc::PointCloud&, const RegistrationConfig&) { no_open3d(); }
+
+RegistrationResult register_scans(const Scan&, const Scan&, const Eigen::Matrix4d&, const RegistrationConfig&) {
+  no_open3d();
+}
+#else
+bool registration_available() noexcept { return true; }
 
 namespace {
 
@@ -27,12 +56,6 @@ std::shared_ptr<O3Cloud> to_open3d(const Scan& s, int neighbours) {
 
 
 }  // namespace
-
-Eigen::Matrix4d yaw_pose(double yaw) {
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<2, 2>() << std::cos(yaw), -std::sin(yaw), std::sin(yaw), std::cos(yaw);
-  return T;
-}
 
 Scan prepare_scan(const dsc::PointCloud& cloud, const RegistrationConfig& c) {
   O3Cloud pc;
@@ -105,5 +128,7 @@ RegistrationResult register_scans(const Scan& source, const Scan& target, const 
                  out.pose.topRightCorner<3, 1>().norm() <= c.max_translation;
   return out;
 }
+
+#endif  // DSC_HAVE_OPEN3D
 
 }  // namespace dsc

@@ -8,16 +8,13 @@
 
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
+#include "dsc/resources.hpp"
 #include "dsc/io.hpp"
 #include "recording.hpp"
 #ifdef DSC_HAVE_SIM
 #include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
-#endif
-
-#ifndef DSC_SOURCES_SOURCE_DIR
-#define DSC_SOURCES_SOURCE_DIR "."
 #endif
 
 namespace dsc::sources {
@@ -35,12 +32,9 @@ std::string hash_cloud(const PointCloud& c) {
 }  // namespace
 #endif
 
-std::filesystem::path default_shared_data() {
-  if (const char* env = std::getenv("DSC_SHARED_DATA")) return env;
-  return std::filesystem::path(DSC_SOURCES_SOURCE_DIR).parent_path() / "shared" / "data";
-}
+std::filesystem::path default_shared_data() { return data_dir(); }
 
-std::filesystem::path builtin_data() { return std::filesystem::path(DSC_SOURCES_SOURCE_DIR) / "data"; }
+std::filesystem::path builtin_data() { return shipped_data_dir(); }
 
 OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
   io::KittiSequenceOptions opt;

@@ -19,6 +19,10 @@
 
 namespace dsc::eval {
 
+// False in a build without cairo (DSC_BUILD_PLOTS=OFF): the plot functions then throw
+// dsc::Error, and the evaluation writes no PNGs.
+bool plots_available();
+
 struct PlotConfig {
   int width = 800;    // pixels
   int height = 800;

@@ -1,0 +1,85 @@
+# `cmake --install build --prefix P`: the dsc CLI (P/bin), the library a SLAM system links
+# (descriptor, baselines, database, loop closure, readers: P/lib, P/include/dsc), the shipped
+# models and data (P/share/dsc), a CMake package (find_package(dsc) -> dsc::dsc) and a
+# pkg-config file (P/lib/pkgconfig/dsc.pc). The CLI finds P/share/dsc from its own location, so
+# the tree may be moved anywhere (include/dsc/resources.hpp).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# The library: every part a SLAM system or a tool may link, in link order. The simulator goes in
+# where it is built because the sequence sources include its adapter (sources::open_simulated);
+# its headers stay with the tool.
+set(DSC_LIBRARY_PARTS)
+foreach(t dsc_methods dsc_model dsc_baselines dsc_sources dsc_sim dsc_index dsc_registration dsc_pose_graph
+          dsc_io dsc_features dsc_core)
+  if(TARGET ${t})
+    list(APPEND DSC_LIBRARY_PARTS ${t})
+  endif()
+endforeach()
+add_library(dsc_library INTERFACE)
+target_link_libraries(dsc_library INTERFACE ${DSC_LIBRARY_PARTS})
+set_target_properties(dsc_library PROPERTIES EXPORT_NAME dsc)
+add_library(dsc::dsc ALIAS dsc_library)
+foreach(t ${DSC_LIBRARY_PARTS})
+  string(REGEX REPLACE "^dsc_" "" short ${t})
+  set_target_properties(${t} PROPERTIES EXPORT_NAME ${short})
+endforeach()
+
+set(DSC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dsc)
+install(TARGETS ${DSC_LIBRARY_PARTS} dsc_library EXPORT dscTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT dscTargets NAMESPACE dsc:: DESTINATION ${DSC_CMAKE_DIR})
+
+# Public headers of the installed parts (the simulator, training and evaluation headers belong
+# to the tool, not to the library).
+file(GLOB DSC_PUBLIC_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/dsc/*.hpp)
+list(FILTER DSC_PUBLIC_HEADERS EXCLUDE REGEX "/(simulator|train)\\.hpp$")
+install(FILES ${DSC_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dsc)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/dsc/sources DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dsc)
+
+if(TARGET dsc)
+  # Keep the paths of external shared libraries (LibTorch lives outside the system folders).
+  set_target_properties(dsc PROPERTIES INSTALL_RPATH_USE_LINK_PATH TRUE)
+  install(TARGETS dsc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dsc/models
+  FILES_MATCHING PATTERN "*.pt" PATTERN "*.md" PATTERN "*.json")
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dsc/data)
+install(FILES ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/dsc OPTIONAL)
+
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/dscConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/dscConfig.cmake INSTALL_DESTINATION ${DSC_CMAKE_DIR}
+  PATH_VARS CMAKE_INSTALL_DATADIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dscConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dscConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/dscConfigVersion.cmake
+  DESTINATION ${DSC_CMAKE_DIR})
+
+# pkg-config: the same libraries in link order, with what they need after them (they are static
+# archives). The prefix is the .pc file's own location, so a moved tree still works.
+set(DSC_PC_LIBS)
+foreach(t ${DSC_LIBRARY_PARTS})
+  string(APPEND DSC_PC_LIBS " -l${t}")
+endforeach()
+set(DSC_PC_PRIVATE "-lbz2 -lsqlite3 -llz4 -lzstd")
+if(DSC_HAVE_FAISS)
+  string(APPEND DSC_PC_PRIVATE " -lfaiss")
+endif()
+if(DSC_WITH_OPEN3D)
+  string(APPEND DSC_PC_PRIVATE " -lOpen3D")
+endif()
+if(DSC_WITH_CERES)
+  string(APPEND DSC_PC_PRIVATE " -lceres -lglog")
+endif()
+if(TARGET dsc_sim)
+  string(APPEND DSC_PC_PRIVATE " -lembree3 -lcairo")
+endif()
+string(APPEND DSC_PC_PRIVATE " -lopenblas ${OpenMP_CXX_FLAGS} -lpthread -ldl")
+if(DSC_BUILD_TRAINING)
+  get_filename_component(DSC_TORCH_LIBDIR "${c10_LIBRARY}" DIRECTORY)
+  string(APPEND DSC_PC_PRIVATE " -L${DSC_TORCH_LIBDIR} -Wl,-rpath,${DSC_TORCH_LIBDIR} -ltorch -ltorch_cpu -lc10")
+endif()
+configure_file(${PROJECT_SOURCE_DIR}/cmake/dsc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/dsc.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dsc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

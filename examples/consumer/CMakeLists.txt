@@ -1,0 +1,11 @@
+# A program that uses dsc as an installed library:
+#   cmake -S examples/consumer -B build-consumer -DCMAKE_PREFIX_PATH=/path/to/prefix
+#   cmake --build build-consumer && build-consumer/dsc_consumer scan.bin
+cmake_minimum_required(VERSION 3.18)
+project(dsc_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+
+find_package(dsc 0.1 REQUIRED)
+add_executable(dsc_consumer main.cpp)
+target_link_libraries(dsc_consumer PRIVATE dsc::dsc)
+message(STATUS "dsc ${dsc_VERSION}: shipped models in ${dsc_MODEL_DIR}")

@@ -1,0 +1,85 @@
+#include "dsc/resources.hpp"
+
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <system_error>
+
+namespace dsc {
+
+namespace {
+
+std::filesystem::path env_path(const char* name) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::filesystem::path(v) : std::filesystem::path();
+}
+
+std::filesystem::path canonical_or_empty(const std::filesystem::path& p) {
+  std::error_code ec;
+  auto c = std::filesystem::canonical(p, ec);
+  return ec ? std::filesystem::path() : c;
+}
+
+// The file (shared library or executable) that holds this function.
+std::filesystem::path this_module() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&this_module), &info) && info.dli_fname && *info.dli_fname)
+    return canonical_or_empty(info.dli_fname);
+  return {};
+}
+
+void add_ancestors(std::vector<std::filesystem::path>& roots, const std::filesystem::path& file) {
+  if (file.empty()) return;
+  auto dir = file.parent_path();
+  for (int up = 0; up < 4 && !dir.empty(); ++up) {
+    bool seen = false;
+    for (const auto& r : roots) seen = seen || r == dir;
+    if (!seen) roots.push_back(dir);
+    if (dir == dir.root_path()) break;
+    dir = dir.parent_path();
+  }
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> resource_search_roots() {
+  std::vector<std::filesystem::path> roots;
+  add_ancestors(roots, this_module());
+  add_ancestors(roots, canonical_or_empty("/proc/self/exe"));
+  for (auto& r : roots) r = r / "share" / "dsc";
+  return roots;
+}
+
+std::filesystem::path shipped_resource_dir() {
+  for (const auto& r : resource_search_roots()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(r, ec)) return r;
+  }
+  return {};
+}
+
+std::filesystem::path shipped_data_dir() {
+  const auto r = shipped_resource_dir();
+  return r.empty() ? r : r / "data";
+}
+
+std::filesystem::path data_dir() {
+  if (auto e = env_path("DSC_DATA"); !e.empty()) return e;
+  return shipped_data_dir();
+}
+
+std::filesystem::path model_path(const std::string& name) {
+  if (auto e = env_path("DSC_MODEL"); !e.empty()) return e;
+  if (const auto r = shipped_resource_dir(); !r.empty()) return r / "models" / name;
+  const auto roots = resource_search_roots();  // nothing installed: name the first place looked
+  return roots.empty() ? std::filesystem::path(name) : roots.front() / "models" / name;
+}
+
+std::string model_search_description() {
+  std::string s = "pass --model FILE or set DSC_MODEL; the shipped models are looked for in";
+  const auto roots = resource_search_roots();
+  for (std::size_t i = 0; i < roots.size(); ++i) s += (i ? ", " : " ") + (roots[i] / "models").string();
+  return s;
+}
+
+}  // namespace dsc

@@ -1,0 +1,49 @@
+#!/bin/sh
+# BUILD=<build dir> SRC=<source dir> install_consumer.sh: install, move the prefix, use it.
+set -u
+T=$(mktemp -d) || exit 1
+trap 'rm -rf "$T"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+unset DSC_MODEL DSC_DATA
+
+cmake --install "$BUILD" --prefix "$T/first" > "$T/install.log" || { cat "$T/install.log"; fail "cmake --install"; }
+mv "$T/first" "$T/prefix"  # nothing may refer to where the tree was installed
+P="$T/prefix"
+for f in bin/dsc include/dsc/dsc_method.hpp include/dsc/resources.hpp lib/libdsc_model.a \
+         lib/cmake/dsc/dscConfig.cmake lib/pkgconfig/dsc.pc share/dsc/models/dsc-default.pt \
+         share/dsc/data/kitti/sequences/07/poses.txt share/dsc/data/kitti/ssc_pairs/neg_100/07.txt; do
+  [ -e "$P/$f" ] || fail "not installed: $f"
+done
+[ ! -e "$P/include/dsc/simulator.hpp" ] || fail "the simulator's header belongs to the tool, not the library"
+
+# A scan rendered by the installed tool along the shipped trajectory of 07 (no data beside it).
+mkdir "$T/run" && cd "$T/run" || exit 1
+"$P/bin/dsc" simulate --sequence "$P/share/dsc/data/kitti/sequences/07" --frames 0:2 --out "$T/sim" \
+  > /dev/null 2>&1 || fail "simulate"
+SCAN="$T/sim/velodyne/000000.bin"
+"$P/bin/dsc" describe --input "$SCAN" --out "$T/cli.dscd" > /dev/null || fail "describe with the shipped model"
+
+# The evaluation protocol from the installed data alone: SSC's list of 07 is found and used.
+"$P/bin/dsc" eval --sim 07 --methods sc --stride 25 --no-plots --no-cache --threads 1 --out "$T/eval" \
+  > "$T/eval.log" 2>&1 || { tail -5 "$T/eval.log"; fail "eval --sim 07"; }
+grep -q "SSC list $P/share/dsc/data/kitti/ssc_pairs/neg_100/07.txt" "$T/eval.log" ||
+  { grep "07:" "$T/eval.log"; fail "eval did not use the installed SSC list"; }
+
+# find_package(dsc) + dsc::dsc.
+cmake -S "$SRC/examples/consumer" -B "$T/consumer" -DCMAKE_BUILD_TYPE=Release \
+  "-DCMAKE_PREFIX_PATH=$P;$PREFIX_PATH" > "$T/consumer.log" 2>&1 || { cat "$T/consumer.log"; fail "consumer configure"; }
+cmake --build "$T/consumer" > "$T/consumer.log" 2>&1 || { tail -30 "$T/consumer.log"; fail "consumer build"; }
+"$T/consumer/dsc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.pt" "$T/lib.dscd" > "$T/out.txt" ||
+  fail "consumer run"
+grep -q "key norm 1.0000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: DSC key not unit length"; }
+grep -q "best match frame 7 at 0.000000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: database lookup"; }
+cmp "$T/cli.dscd" "$T/lib.dscd" || fail "library and CLI descriptors differ"
+
+# pkg-config.
+PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --exists dsc || fail "pkg-config does not know dsc"
+# shellcheck disable=SC2046
+c++ -std=c++17 -O1 "$SRC/examples/consumer/main.cpp" $(PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --cflags --libs dsc) \
+  -o "$T/pc_consumer" 2> "$T/pc.log" || { tail -20 "$T/pc.log"; fail "pkg-config build"; }
+"$T/pc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.pt" "$T/pc.dscd" > /dev/null || fail "pkg-config consumer run"
+cmp "$T/cli.dscd" "$T/pc.dscd" || fail "pkg-config consumer descriptors differ"
+echo "install_consumer: ok"
