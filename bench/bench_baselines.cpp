@@ -1,11 +1,14 @@
 // Time per scan of each baseline's describe() on KITTI 00 frame 0 (124 668 points) and of one
 // similarity() between frames 0 and 94 of KITTI 00 (a negative pair: every shift search runs in
-// full). Run single-threaded: build-*/bench/bench_baselines [--benchmark_filter=sc]
+// full). SSC needs labels: it runs on the labelled real reverse revisit of KITTI 08 (describe of
+// 001500, 126 458 points; similarity 001500 vs 000720, the full two-step ICP).
+// Run single-threaded: build-*/bench/bench_baselines [--benchmark_filter=sc]
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <string>
 
 #include "dsc/baselines.hpp"
 #include "dsc/io.hpp"
@@ -23,6 +26,31 @@ const dsc::PointCloud& scan(int frame) {
     it = cache.emplace(frame, dsc::io::read_kitti_bin(p)).first;
   }
   return it->second;
+}
+
+const dsc::PointCloud& labelled_08(const char* frame) {
+  static std::map<std::string, dsc::PointCloud> cache;
+  auto it = cache.find(frame);
+  if (it == cache.end()) {
+    const std::filesystem::path d = std::filesystem::path(DSC_SHARED_DATA) / "kitti/sequences/08";
+    it = cache.emplace(frame, dsc::io::read_labelled_kitti_bin(d / "velodyne" / (std::string(frame) + ".bin"),
+                                                               d / "labels" / (std::string(frame) + ".label")))
+             .first;
+  }
+  return it->second;
+}
+
+void ssc_describe(benchmark::State& state) {
+  const dsc::SemanticScanContext m;
+  const auto& cloud = labelled_08("001500");
+  for (auto _ : state) benchmark::DoNotOptimize(m.describe(cloud));
+  state.counters["points"] = double(cloud.size());
+}
+
+void ssc_similarity(benchmark::State& state) {
+  const dsc::SemanticScanContext m;
+  const dsc::Descriptor a = m.describe(labelled_08("001500")), b = m.describe(labelled_08("000720"));
+  for (auto _ : state) benchmark::DoNotOptimize(m.similarity(a, b));
 }
 
 void describe(benchmark::State& state, const char* method) {
@@ -60,9 +88,11 @@ BENCHMARK(sc_reference_arithmetic)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(describe, isc, "isc")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(describe, m2dp, "m2dp")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(describe, iris, "iris")->Unit(benchmark::kMillisecond);
+BENCHMARK(ssc_describe)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(similarity, sc, "sc")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(similarity, isc, "isc")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(similarity, m2dp, "m2dp")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(similarity, iris, "iris")->Unit(benchmark::kMicrosecond);
+BENCHMARK(ssc_similarity)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

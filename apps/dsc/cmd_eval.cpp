@@ -33,6 +33,7 @@ struct EvalArgs {
   double positive_distance = 3.0, negative_distance = 20.0, min_time_gap = 30.0;
   int min_index_gap = 50;
   bool rotate = false, occlude = false, skip_plain = false;
+  double label_noise = 0.0, label_confusion = 0.0;
   std::string side = "both";
   std::uint64_t pair_seed = 0, perturb_seed = 0, timing_seed = 0;
   std::optional<std::uint64_t> legacy_seed;  // --seed: all three
@@ -44,6 +45,28 @@ struct EvalArgs {
   bool no_cache = false, no_plots = false;
   int threads = 2;
 };
+
+// The perturbed runs asked for, in table order, with their column prefixes: random yaw,
+// occlusion, noisy labels (one run holding both label options).
+std::vector<std::pair<ev::PerturbConfig, std::string>> perturbed_runs(const EvalArgs& a) {
+  std::vector<std::pair<ev::PerturbConfig, std::string>> runs;
+  ev::PerturbConfig p;
+  p.seed = a.perturb_seed;
+  if (a.rotate) {
+    runs.emplace_back(p, "Rot");
+    runs.back().first.rotate = true;
+  }
+  if (a.occlude) {
+    runs.emplace_back(p, "Occ");
+    runs.back().first.occlude = true;
+  }
+  if (a.label_noise > 0 || a.label_confusion > 0) {
+    runs.emplace_back(p, "Lab");
+    runs.back().first.label_noise = a.label_noise;
+    runs.back().first.label_confusion = a.label_confusion;
+  }
+  return runs;
+}
 
 // One progress bar per phase, each finished before the next starts.
 struct Bars {
@@ -85,6 +108,8 @@ int run_eval(EvalArgs a) {
                      "), without --concat");
   if (a.recall && a.stride > 1)
     throw dsc::Error("--recall needs every frame (no --stride; --max-frames is fine): its exclusion window counts frames");
+  for (const double f : {a.label_noise, a.label_confusion})
+    if (!(f >= 0.0 && f <= 1.0)) throw dsc::Error("--label-noise and --label-confusion are fractions in [0, 1]");
   const auto shared = ev::default_shared_data();
   std::vector<ev::OpenedSource> sources;
   for (auto& s : dsc::cli::open_inputs(a.input)) sources.push_back(std::move(s));
@@ -168,14 +193,7 @@ int run_eval(EvalArgs a) {
   if (!po.describe.cache_dir.empty()) {
     std::vector<ev::PerturbConfig> perturbations;
     if (!a.skip_plain) perturbations.push_back({});
-    for (int k = 0; k < 2; ++k) {
-      if (!(k == 0 ? a.rotate : a.occlude)) continue;
-      ev::PerturbConfig p;
-      p.rotate = k == 0;
-      p.occlude = k == 1;
-      p.seed = a.perturb_seed;
-      perturbations.push_back(p);
-    }
+    for (const auto& run : perturbed_runs(a)) perturbations.push_back(run.first);
     for (const auto& s : seqs) {
       std::vector<ev::DescribeStats> st;
       if (!perturbations.empty()) {
@@ -205,16 +223,13 @@ int run_eval(EvalArgs a) {
       tables += "### Relative yaw error on the positives (degrees, median / 95th percentile)\n\n" + yaw + "\n";
   }
   std::vector<std::size_t> robust;
-  for (int k = 0; k < 2; ++k) {
-    if (!(k == 0 ? a.rotate : a.occlude)) continue;
+  for (const auto& [perturbation, prefix] : perturbed_runs(a)) {
     ev::PairEvalOptions pp = po;
-    pp.describe.perturbation.rotate = k == 0;
-    pp.describe.perturbation.occlude = k == 1;
-    pp.describe.perturbation.seed = a.perturb_seed;
+    pp.describe.perturbation = perturbation;
     results.push_back(ev::run_pair_evaluation(seqs, methods, pp, bars.factory()));
     bars.finish();
     robust.push_back(results.size() - 1);
-    robust_prefix.push_back(k == 0 ? "Rot" : "Occ");
+    robust_prefix.push_back(prefix);
   }
   if (!robust.empty()) {
     std::vector<const ev::PairEvalResult*> rr;
@@ -292,7 +307,7 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
                            "KITTI folders: accept a folder holding only some of the scans");
               sub.add_flag("--concat", a->concat,
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
-              sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris or all; dsc-yawN: DSC with N yaw hypotheses (docs/model.md)")->capture_default_str();
+              sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris,ssc or all (ssc needs labelled scans); dsc-yawN: DSC with N yaw hypotheses (docs/model.md)")->capture_default_str();
               dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--pairs", a->pairs,
                              "neg_K: SSC's list of the sequence (its name, or --sequence-id), generated with SSC's "
@@ -308,7 +323,7 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               sub.add_option("--pairs-root", a->pairs_root, "folder holding neg_K/NN.txt (default: $DSC_DATA/kitti/ssc_pairs, else "
                              "the SSC lists shipped in share/dsc/data)");
               sub.add_option("--pair-seed", a->pair_seed, "seed of generated negatives")->capture_default_str();
-              sub.add_option("--perturb-seed", a->perturb_seed, "seed of the random yaw / occlusion of each frame")
+              sub.add_option("--perturb-seed", a->perturb_seed, "seed of the random yaw / occlusion / label noise of each frame")
                   ->capture_default_str();
               sub.add_option("--timing-seed", a->timing_seed, "seed of the timing table's random queries")
                   ->capture_default_str();
@@ -321,6 +336,11 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               sub.add_option("--min-index-gap", a->min_index_gap, "frames (positives of generated pairs)")->capture_default_str();
               sub.add_flag("--rotate", a->rotate, "also evaluate with random yaw per frame (robust table)");
               sub.add_flag("--occlude", a->occlude, "also evaluate with a random 30-degree sector removed per frame");
+              sub.add_option("--label-noise", a->label_noise,
+                             "also evaluate with noisy labels: this fraction of points given a random other class");
+              sub.add_option("--label-confusion", a->label_confusion,
+                             "noisy-label run: this fraction of points of a confusable class given its partner "
+                             "(road/sidewalk, building/fence, vegetation/terrain, pole/trunk, ...; docs/baselines.md)");
               sub.add_option("--perturb-side", a->side, "both (SSC) | query: which frames of a pair are perturbed")
                   ->capture_default_str();
               sub.add_flag("--skip-plain", a->skip_plain, "only the perturbed runs");

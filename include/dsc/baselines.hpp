@@ -4,6 +4,9 @@
 //   IntensityScanContext "isc"   Wang, Wang & Xie, ICRA 2020
 //   M2DP                 "m2dp"  He, Wang & Zhang, IROS 2016
 //   LidarIris            "iris"  Wang et al., "LiDAR Iris for Loop-Closure Detection", IROS 2020
+// and the semantic one, which needs a SemanticKITTI label per point (PointCloud::labels):
+//   SemanticScanContext  "ssc"   Li et al., "SSC: Semantic Scan Context for Large-Scale Place
+//                                Recognition", IROS 2021 (+ the defaults of its public code)
 // Design choices, defaults and measured numbers: docs/baselines.md.
 //
 // Common behaviour:
@@ -199,7 +202,76 @@ class LidarIris : public Method {
   std::vector<double> filters_;  // Log-Gabor transfer functions, num_scales x num_angular
 };
 
-// The baselines by name ("sc", "isc", "m2dp", "iris") with default configurations; throws
+// ---------------------------------------------------------------------------------------------
+// Semantic Scan Context: a rings x sectors polar bird's-eye image whose bin holds the class of
+// highest priority among its points (SemanticKITTI evaluation classes; the dynamic ones - car,
+// person, ... - never count). Matching aligns b onto a first with the two-step global ICP on a
+// per-sector range signature of the structure classes (building, fence, trunk, pole,
+// traffic-sign): (1) the yaw is the sector shift minimising the L1 difference of the two range
+// signatures, (2) the translation is found by ICP between the signature points of a and the
+// yaw-rotated ones of b, each matched to its nearest neighbour within +-icp_window sectors. b's
+// points are then moved by that pose and binned again; the score is the fraction of bins,
+// among those non-empty in either image, whose classes agree.
+struct SemanticScanContextConfig {
+  int num_rings = 50;              // rings of max_radius / num_rings metres (1 m)
+  int num_sectors = 360;           // sectors of 1 degree from -180 degrees (SSC: pi + atan2)
+  double max_radius = 50.0;        // metres; points at or beyond are not binned
+  int icp_iterations = 100;        // translation ICP: at most this many steps ...
+  double icp_tolerance = 1e-5;     // ... stopping when both components of a step are below (m)
+  int icp_window = 10;             // sectors searched on either side for a nearest neighbour
+  double icp_max_offset = 3.0;     // a match counts when |dx| and |dy| are below this (m)
+  double max_translation = 5.0;    // a translation with |x| or |y| above this is dropped (m)
+  // Our additions. Points are kept for the re-binning at similarity time; point_cell > 0 merges
+  // them on a square grid of that size (m), keeping the highest-priority point of each cell
+  // (0: every point). key: fraction of bins of each class per group of key_ring_group rings.
+  double point_cell = 0.1;
+  int key_ring_group = 5;
+  int candidates = 10;             // key candidates re-ranked by similarity()
+};
+
+// Descriptor layout: rows = num_rings, cols = num_sectors, values = class image (evaluation
+// class 0..19 per bin, 0 empty; row-major, ring r sector c at r * num_sectors + c), key = class
+// fractions (num_rings / key_ring_group groups x 11 static classes road .. traffic-sign),
+// aux = range signature (num_sectors x {range, x, y}; 0 where a sector has no structure point)
+// followed by the kept points ({x, y, class} each, within max_radius + sqrt(2) * max_translation).
+// The pose that moves b's points onto a's: p_a = R(yaw) p_b + (x, y).
+struct SscAlignment {
+  int shift = 0;       // sector i: a's sector j is matched with b's sector j + i
+  double yaw = 0.0;    // radians, -shift sectors wrapped to (-pi, pi]
+  double x = 0.0;      // metres (0 when the ICP result exceeded max_translation)
+  double y = 0.0;
+  int iterations = 0;  // ICP steps taken
+};
+
+class SemanticScanContext : public Method {
+ public:
+  explicit SemanticScanContext(SemanticScanContextConfig config = {});
+
+  std::string name() const override { return "ssc"; }
+  // Throws dsc::Error (BadInput) for a non-empty cloud without one label per point.
+  Descriptor describe(const PointCloud& cloud) const override;
+  // The score in [0, 1] (0 where no bin is non-empty in either image).
+  double similarity(const Descriptor& a, const Descriptor& b) const override;
+  RetrievalTraits retrieval() const override { return {false, config_.candidates}; }
+  std::optional<double> relative_yaw(const Descriptor& a, const Descriptor& b) const override;
+
+  using Alignment = SscAlignment;
+  Alignment align(const Descriptor& a, const Descriptor& b) const;
+  // The score of a against b moved by `pose` (no search).
+  double score_at(const Descriptor& a, const Descriptor& b, const Alignment& pose) const;
+
+  // Evaluation class (0..19, dsc/semantic.hpp) of each bin of `cloud` moved by `pose`.
+  std::vector<std::uint8_t> class_image(const PointCloud& cloud, const Alignment& pose = {}) const;
+  // SSC's priority of an evaluation class when a bin holds several (0: never shown).
+  static int priority(std::uint8_t train_class);
+
+  const SemanticScanContextConfig& config() const noexcept { return config_; }
+
+ private:
+  SemanticScanContextConfig config_;
+};
+
+// The baselines by name ("sc", "isc", "m2dp", "iris", "ssc") with default configurations; throws
 // dsc::Error (BadInput) naming the unknown name.
 MethodPtr make_baseline(const std::string& name);
 

@@ -42,6 +42,12 @@ PointCloud read_cloud(const fs::path& path);
 
 // SemanticKITTI .label: uint32 per point (low 16 bits class, high 16 bits instance).
 std::vector<std::uint32_t> read_labels(const fs::path& path);
+// Writes `labels` (raw classes, PointCloud::labels) as a .label file with instance 0 (atomic).
+void write_labels(const fs::path& path, const std::vector<std::uint16_t>& labels);
+// A KITTI .bin scan with its .label file: PointCloud::labels = the low 16 bits of each record.
+// The label count must equal the scan's record count (an error naming the label file and both
+// counts otherwise); non-finite points are dropped together with their labels.
+PointCloud read_labelled_kitti_bin(const fs::path& bin, const fs::path& label);
 
 // KITTI ground truth.
 std::vector<Eigen::Matrix4d> read_poses(const fs::path& path);  // 12 values a line
@@ -66,7 +72,8 @@ struct KittiSequenceOptions {
   bool allow_sparse = false;
 };
 
-// A KITTI-layout sequence: DIR/velodyne/%06d.bin, DIR/poses.txt, DIR/times.txt, DIR/calib.txt.
+// A KITTI-layout sequence: DIR/velodyne/%06d.bin, DIR/poses.txt, DIR/times.txt, DIR/calib.txt,
+// and DIR/labels/%06d.label where present (SemanticKITTI; frame() then fills PointCloud::labels).
 // Accepts DIR or DIR/velodyne (a folder holding the .bin files directly is taken as its own
 // scan folder). Frame files are named by their index in decimal digits (KITTI: %06d.bin); other
 // files are ignored. Frames must be 000000.bin .. contiguous; their count must match poses.txt
@@ -79,7 +86,9 @@ class KittiSequence : public FrameSource {
 
   std::string name() const override { return name_; }
   std::size_t size() const override { return frames_.size(); }
-  PointCloud frame(std::size_t i) const override;  // read_kitti_bin(frame_path(i))
+  // read_kitti_bin(frame_path(i)), or read_labelled_kitti_bin with DIR/labels/<same stem>.label
+  // where that file exists.
+  PointCloud frame(std::size_t i) const override;
   const Trajectory& trajectory() const override { return trajectory_; }
 
   const fs::path& frame_path(std::size_t i) const { return frames_.at(i); }

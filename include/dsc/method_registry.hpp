@@ -26,7 +26,8 @@ struct MethodOptions {
 // install prefix or build tree; dsc/resources.hpp).
 std::filesystem::path default_model_path();
 
-// Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris"
+// Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris",
+// "ssc"
 // (when the baselines are built).
 std::vector<std::string> available_methods();
 

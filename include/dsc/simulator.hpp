@@ -3,6 +3,7 @@
 // SimulatedSequence frame source. See docs/simulator.md.
 #include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
+#include "dsc/sim/labels.hpp"
 #include "dsc/sim/raycaster.hpp"
 #include "dsc/sim/realism.hpp"
 #include "dsc/sim/revisit_pass.hpp"

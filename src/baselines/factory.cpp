@@ -12,7 +12,8 @@ MethodPtr make_baseline(const std::string& name) {
   if (name == "isc") return std::make_shared<IntensityScanContext>();
   if (name == "m2dp") return std::make_shared<M2dp>();
   if (name == "iris") return std::make_shared<LidarIris>();
-  throw Error("unknown baseline method '" + name + "' (known: sc, isc, m2dp, iris)");
+  if (name == "ssc") return std::make_shared<SemanticScanContext>();
+  throw Error("unknown baseline method '" + name + "' (known: sc, isc, m2dp, iris, ssc)");
 }
 
 }  // namespace dsc

@@ -19,6 +19,36 @@ PointCloud read_kitti_bin(const fs::path& path) {
   return cloud;
 }
 
+PointCloud read_labelled_kitti_bin(const fs::path& bin, const fs::path& label) {
+  detail::InputFile f(bin);
+  PointCloud cloud;
+  cloud.points.resize(f.record_count(sizeof(Point)));
+  f.read(cloud.points.data(), cloud.points.size() * sizeof(Point));
+  const std::vector<std::uint32_t> raw = read_labels(label);
+  if (raw.size() != cloud.points.size()) {
+    throw file_error(label.string(), std::to_string(raw.size()) + " labels but the scan " + bin.string() + " has " +
+                                         std::to_string(cloud.points.size()) + " points");
+  }
+  cloud.labels.resize(raw.size());
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    if (!detail::finite_point(cloud.points[k])) continue;
+    cloud.points[kept] = cloud.points[k];
+    cloud.labels[kept] = static_cast<std::uint16_t>(raw[k] & 0xffffu);
+    ++kept;
+  }
+  cloud.points.resize(kept);
+  cloud.labels.resize(kept);
+  return cloud;
+}
+
+void write_labels(const fs::path& path, const std::vector<std::uint16_t>& labels) {
+  const std::vector<std::uint32_t> raw(labels.begin(), labels.end());
+  AtomicFile out(path);
+  out.write(raw.data(), raw.size() * sizeof(std::uint32_t));
+  out.commit();
+}
+
 void write_kitti_bin(const fs::path& path, const PointCloud& cloud) {
   AtomicFile out(path);
   out.write(cloud.points.data(), cloud.points.size() * sizeof(Point));
@@ -134,6 +164,12 @@ KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& op
   }
 }
 
-PointCloud KittiSequence::frame(std::size_t i) const { return read_kitti_bin(frames_.at(i)); }
+PointCloud KittiSequence::frame(std::size_t i) const {
+  const fs::path& bin = frames_.at(i);
+  const fs::path label = dir_ / "labels" / (bin.stem().string() + ".label");
+  std::error_code ec;
+  if (fs::is_regular_file(label, ec)) return read_labelled_kitti_bin(bin, label);
+  return read_kitti_bin(bin);
+}
 
 }  // namespace dsc::io

@@ -8,6 +8,7 @@
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
 #include "dsc/resources.hpp"
+#include "dsc/semantic.hpp"
 #include "dsc/splitmix64.hpp"
 #ifdef DSC_HAVE_BASELINES
 #include "dsc/baselines.hpp"
@@ -20,7 +21,8 @@ namespace dsc {
 
 namespace {
 
-// A fixed synthetic scan: ground ring, walls of a street canyon, a few poles, seeded jitter.
+// A fixed synthetic scan: ground ring, walls of a street canyon, a few poles, seeded jitter; each
+// point labelled with its SemanticKITTI class (road, building, pole) for the semantic methods.
 PointCloud probe_cloud() {
   PointCloud c;
   SplitMix64 rng(12345);
@@ -43,6 +45,9 @@ PointCloud probe_cloud() {
     c.points.push_back({static_cast<float>(12 + 6 * rng.uniform()), -12.f + jitter(),
                         static_cast<float>(-1.73 + 9 * rng.uniform()), 0.3f});
   }
+  c.labels.assign(c.points.size(), semantic::kBuilding);
+  std::fill(c.labels.begin(), c.labels.begin() + 3000, semantic::kRoad);
+  std::fill(c.labels.begin() + 6000, c.labels.begin() + 6480, semantic::kPole);
   return c;
 }
 
@@ -62,7 +67,7 @@ std::vector<std::string> available_methods() {
   names.push_back("dsc");
 #endif
 #ifdef DSC_HAVE_BASELINES
-  for (const char* n : {"sc", "isc", "m2dp", "iris"}) names.push_back(n);
+  for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc"}) names.push_back(n);
 #endif
   return names;
 }

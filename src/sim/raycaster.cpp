@@ -19,6 +19,7 @@
 #endif
 
 #include "dsc/error.hpp"
+#include "dsc/sim/labels.hpp"
 #include "hash.hpp"
 #include "sensor_model.hpp"
 
@@ -423,6 +424,7 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
   // Sensor model, in firing order (azimuth columns, beams within a column).
   RenderedScan out;
   out.cloud.points.reserve(hits.size());
+  out.cloud.labels.reserve(hits.size());
   out.ring.reserve(hits.size());
   out.material.reserve(hits.size());
   out.dynamic.reserve(hits.size());
@@ -439,6 +441,7 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
           p.z > S.ego_box_min[2] && p.z < S.ego_box_max[2])
         continue;
       out.cloud.points.push_back(p);
+      out.cloud.labels.push_back(semantic_label(hits[idx].material));
       out.ring.push_back(static_cast<std::uint8_t>(b));
       out.material.push_back(hits[idx].material);
       out.dynamic.push_back(hits[idx].dynamic ? 1 : 0);

@@ -71,8 +71,10 @@ std::size_t write_kitti_sequence(const SimulatedSequence& seq, std::size_t first
     throw Error("simulate: frame range " + std::to_string(first) + ":" + std::to_string(last) + " is not within 0:" +
                 std::to_string(seq.size()));
   std::error_code ec;
-  std::filesystem::create_directories(dir / "velodyne", ec);
-  if (ec) throw file_error((dir / "velodyne").string(), "cannot create folder: " + ec.message());
+  for (const char* sub : {"velodyne", "labels"}) {
+    std::filesystem::create_directories(dir / sub, ec);
+    if (ec) throw file_error((dir / sub).string(), "cannot create folder: " + ec.message());
+  }
   const auto& traj = seq.trajectory();
   io::write_poses(dir / "poses.txt", {traj.camera_poses.begin() + static_cast<std::ptrdiff_t>(first),
                                       traj.camera_poses.begin() + static_cast<std::ptrdiff_t>(last)});
@@ -91,8 +93,9 @@ std::size_t write_kitti_sequence(const SimulatedSequence& seq, std::size_t first
       try {
         const PointCloud cloud = seq.frame(i);
         char name[32];
-        std::snprintf(name, sizeof(name), "%06zu.bin", i - first);
-        io::write_kitti_bin(dir / "velodyne" / name, cloud);
+        std::snprintf(name, sizeof(name), "%06zu", i - first);
+        io::write_kitti_bin(dir / "velodyne" / (std::string(name) + ".bin"), cloud);
+        io::write_labels(dir / "labels" / (std::string(name) + ".label"), cloud.labels);
         points += cloud.size();
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);

@@ -83,3 +83,65 @@ TEST(Perturb, OcclusionDropsThirtyDegrees) {
   EXPECT_EQ(both.tag(), "rot-occ-s3");
   EXPECT_EQ(perturb(in, PerturbConfig{}, 4).size(), in.size());
 }
+
+TEST(Perturb, OcclusionKeepsLabelsParallel) {
+  dsc::PointCloud c = ring(3600);
+  for (std::size_t k = 0; k < c.size(); ++k) c.labels.push_back(static_cast<std::uint16_t>(k % 3 ? 40 : 50));
+  PerturbConfig cfg;
+  cfg.occlude = true;
+  cfg.rotate = true;
+  cfg.seed = 4;
+  const auto out = perturb(c, cfg, 11);
+  ASSERT_TRUE(out.labelled());
+  ASSERT_LT(out.size(), c.size());
+  // Each kept point still carries its own label: find it by its (rotated) position's index.
+  const double yaw = perturbation_yaw(cfg, 11);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    double a = std::atan2(out.points[k].y, out.points[k].x) - yaw;
+    a = std::remainder(a + kPi, 2 * kPi);  // ring(): angle -pi + (i + 0.25) * 2pi / n
+    const auto i = static_cast<std::size_t>(std::lround(((a < 0 ? a + 2 * kPi : a) * 3600 / (2 * kPi)) - 0.25)) % 3600;
+    ASSERT_EQ(out.labels[k], i % 3 ? 40 : 50) << k;
+  }
+}
+
+TEST(Perturb, LabelNoiseAndConfusionAtTheirRates) {
+  dsc::PointCloud c = ring(20000);
+  c.labels.assign(c.size(), 50);  // building
+  for (std::size_t k = 0; k < c.size(); k += 2) c.labels[k] = 72;  // terrain
+  PerturbConfig cfg;
+  cfg.label_confusion = 0.3;
+  EXPECT_TRUE(cfg.active());
+  EXPECT_EQ(cfg.tag(), "lab-n0-c0.3-s0");
+  const auto out = perturb(c, cfg, 3);
+  EXPECT_EQ(out.size(), c.size());
+  EXPECT_EQ(out.points[7].x, c.points[7].x);  // geometry untouched
+  std::size_t fence = 0, vegetation = 0, other = 0;
+  for (auto l : out.labels) {
+    fence += l == 51;
+    vegetation += l == 70;
+    other += l != 50 && l != 51 && l != 70 && l != 72;
+  }
+  EXPECT_NEAR(fence / 10000.0, 0.3, 0.02);       // building -> fence
+  EXPECT_NEAR(vegetation / 10000.0, 0.3, 0.02);  // terrain -> vegetation
+  EXPECT_EQ(other, 0u);
+  EXPECT_EQ(perturb(c, cfg, 3).labels, out.labels);  // seeded per frame
+  EXPECT_NE(perturb(c, cfg, 4).labels, out.labels);
+
+  PerturbConfig noise;
+  noise.label_noise = 0.2;
+  EXPECT_EQ(noise.tag(), "lab-n0.2-c0-s0");
+  const auto n = perturb(c, noise, 3);
+  std::size_t changed = 0;
+  std::set<std::uint16_t> classes;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (n.labels[k] != c.labels[k]) ++changed;
+    classes.insert(n.labels[k]);
+  }
+  EXPECT_NEAR(changed / 20000.0, 0.2, 0.01);  // always another class
+  EXPECT_EQ(classes.size(), 19u);              // every evaluation class is drawn
+  EXPECT_EQ(confusion_partner(40), 48);
+  EXPECT_EQ(confusion_partner(10), 0);
+  // Unlabelled scans are left alone.
+  const auto plain = perturb(ring(10), noise, 1);
+  EXPECT_TRUE(plain.labels.empty());
+}

@@ -120,7 +120,17 @@ TEST(CloudsReal, SemanticKittiLabelsMatchTheScan) {
     std::size_t car = 0;  // SemanticKITTI class 10 "car": a street scene has some
     for (auto l : labels) car += (l & 0xFFFFu) == 10;
     EXPECT_GT(car, 100u);
+    // The labelled reader: the same points, the low 16 bits as PointCloud::labels.
+    const auto cloud = dsc::io::read_labelled_kitti_bin(scan, seq / "labels" / (std::string(f) + ".label"));
+    ASSERT_EQ(cloud.labels.size(), labels.size());
+    EXPECT_TRUE(cloud.labelled());
+    for (std::size_t k = 0; k < labels.size(); ++k) ASSERT_EQ(cloud.labels[k], labels[k] & 0xFFFFu) << k;
   }
+  // The sparse 08 folder hands its labels to the frame source.
+  const dsc::io::KittiSequence s08(seq, {true});
+  ASSERT_EQ(s08.size(), 2u);
+  EXPECT_TRUE(s08.frame(0).labelled());
+  EXPECT_EQ(s08.frame(1).size(), dsc::io::read_kitti_bin(s08.frame_path(1)).size());
 }
 
 // ---- PCD on hand-made files --------------------------------------------------------------------
@@ -306,6 +316,22 @@ TEST(Labels, SizeMustBeAMultipleOf4) {
   EXPECT_EQ(dsc::io::read_labels(dir / "a.label"), (std::vector<std::uint32_t>{10, (7u << 16) | 40u, 0}));
   dsc::write_file_atomic(dir / "b.label", "abcdef");
   expect_file_error([&] { dsc::io::read_labels(dir / "b.label"); }, dir / "b.label", "size 6 is not a multiple of 4-byte records");
+}
+
+TEST(Labels, LabelledScanDropsNonFinitePointsWithTheirLabels) {
+  const auto dir = temp_dir("labelled");
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<dsc::Point> pts = {{1, 2, 3, 4}, {nan, 0, 0, 0}, {5, 6, 7, 8}};
+  dsc::write_file_atomic(dir / "a.bin", std::string(reinterpret_cast<const char*>(pts.data()), pts.size() * 16));
+  dsc::io::write_labels(dir / "a.label", {40, 10, 50});
+  const auto c = dsc::io::read_labelled_kitti_bin(dir / "a.bin", dir / "a.label");
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.labels, (std::vector<std::uint16_t>{40, 50}));
+  EXPECT_EQ(c.points[1].x, 5.f);
+  EXPECT_EQ(dsc::io::read_labels(dir / "a.label"), (std::vector<std::uint32_t>{40, 10, 50}));
+  dsc::io::write_labels(dir / "b.label", {40, 10});
+  expect_file_error([&] { dsc::io::read_labelled_kitti_bin(dir / "a.bin", dir / "b.label"); }, dir / "b.label",
+                    "2 labels but the scan");
 }
 
 TEST(ReadCloud, DispatchesByExtension) {

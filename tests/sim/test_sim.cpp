@@ -2,11 +2,14 @@
 
 #include <cmath>
 #include <cstring>
+#include <iterator>
+#include <map>
 #include <thread>
 #include <unordered_map>
 
 #include "dsc/error.hpp"
 #include "dsc/io.hpp"
+#include "dsc/semantic.hpp"
 #include "dsc/simulator.hpp"
 #include "test_data.hpp"
 
@@ -394,10 +397,50 @@ TEST(Simulator, WrittenSequenceReadsBackAsKitti) {
   ASSERT_EQ(back.size(), 6u);
   for (std::size_t i = 0; i < 6; ++i) {
     EXPECT_TRUE(same_bytes(back.frame(i), seq.frame(4 + i))) << i;
+    EXPECT_EQ(back.frame(i).labels, seq.frame(4 + i).labels) << i;  // labels/%06d.label
     EXPECT_TRUE(back.trajectory().camera_poses[i].isApprox(seq.trajectory().camera_poses[4 + i], 1e-9));
     EXPECT_NEAR(back.trajectory().times[i], seq.trajectory().times[4 + i], 1e-9);
   }
   EXPECT_THROW(dsc::sim::write_kitti_sequence(seq, 5, 13, dir, 1), dsc::Error);
+}
+
+TEST(SimulatorLabels, EveryMaterialHasItsSemanticKittiClass) {
+  using dsc::sim::Material;
+  namespace sem = dsc::semantic;
+  const std::pair<Material, std::uint16_t> expected[] = {
+      {Material::Road, sem::kRoad},         {Material::Sidewalk, sem::kSidewalk}, {Material::Kerb, sem::kSidewalk},
+      {Material::Grass, sem::kTerrain},     {Material::Facade, sem::kBuilding},   {Material::Wall, sem::kBuilding},
+      {Material::Fence, sem::kFence},       {Material::Vegetation, sem::kVegetation},
+      {Material::Hedge, sem::kVegetation},  {Material::Trunk, sem::kTrunk},       {Material::Metal, sem::kPole},
+      {Material::Sign, sem::kTrafficSign},  {Material::Car, sem::kCar},           {Material::Pedestrian, sem::kPerson}};
+  EXPECT_EQ(std::size(expected), static_cast<std::size_t>(Material::Count));
+  for (const auto& [m, label] : expected) {
+    EXPECT_EQ(dsc::sim::semantic_label(m), label) << dsc::sim::material_name(m);
+    EXPECT_NE(sem::train_class(label), sem::kIgnored) << dsc::sim::material_name(m);
+  }
+}
+
+TEST(SimulatorLabels, EveryPointCarriesTheClassOfWhatItsRayHit) {
+  namespace sem = dsc::semantic;
+  const SimulatedSequence seq(straight(), small_world(), small_sensor(), 5);
+  const auto scan = seq.render(50);
+  ASSERT_TRUE(scan.cloud.labelled());
+  std::map<std::uint16_t, std::size_t> count;
+  for (std::size_t k = 0; k < scan.cloud.size(); ++k) {
+    const auto& p = scan.cloud.points[k];
+    const auto label = scan.cloud.labels[k];
+    ASSERT_EQ(label, dsc::sim::semantic_label(scan.material[k])) << k;
+    ++count[label];
+    // Under the car, within 3 m (nothing is placed there): the road.
+    if (std::hypot(p.x, p.y) < 3.0f && p.z < -1.4f) EXPECT_EQ(label, sem::kRoad) << p.x << " " << p.y;
+    // Dynamic hits are cars and people, static ones never are.
+    EXPECT_EQ(scan.dynamic[k] == 1, label == sem::kCar || label == sem::kPerson) << k;
+  }
+  EXPECT_GT(count[sem::kRoad], 1000u);
+  for (auto c : {sem::kSidewalk, sem::kBuilding, sem::kVegetation, sem::kTrunk}) EXPECT_GT(count[c], 0u) << c;
+  EXPECT_EQ(count[sem::kUnlabeled], 0u);
+  // The frame source gives the same labels (the same render).
+  EXPECT_EQ(seq.frame(50).labels, scan.cloud.labels);
 }
 
 TEST(DemoTrajectory, HasARevisitAfterMoreThan30Seconds) {

@@ -68,7 +68,8 @@ std::vector<Eigen::Vector3d> lidar_positions(const Trajectory& trajectory);
 namespace dsc::sim {
 
 // Renders frames [first, last) of `seq` with `threads` worker threads and writes them in the
-// KITTI layout: DIR/velodyne/%06d.bin (renumbered from 0), DIR/poses.txt, DIR/times.txt,
+// KITTI layout: DIR/velodyne/%06d.bin (renumbered from 0), DIR/labels/%06d.label (SemanticKITTI
+// class of every point, instance 0), DIR/poses.txt, DIR/times.txt,
 // DIR/calib.txt of those frames, so every tool reads the folder like real KITTI. Every file is
 // written atomically. Returns the number of points written.
 std::size_t write_kitti_sequence(const SimulatedSequence& seq, std::size_t first, std::size_t last,
