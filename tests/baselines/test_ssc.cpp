@@ -222,11 +222,12 @@ TEST(SemanticScanContext, RealReverseRevisitOfKitti08) {
   const Descriptor dq = ssc.describe(q), ddb = ssc.describe(db);
   const auto al = ssc.align(dq, ddb);
   const double s = ssc.similarity(dq, ddb);
-  // Ground truth: 720's sensor in 1500's frame is turned by about 148.5 degrees (docs/baselines.md:
-  // relative_yaw of 720 -> 1500 is -148.5), 3.09 m away. Measured: 149 degrees, (-2.26, -0.47) m,
-  // score 0.674 (0.676 with every point kept, point_cell 0).
-  EXPECT_NEAR(al.yaw * 180.0 / M_PI, 148.5, 2.0);
-  EXPECT_GT(std::hypot(al.x, al.y), 1.5);
+  // Ground truth (poses.txt, Tr): 720's sensor in 1500's frame at (-2.85, -0.61) m, turned by
+  // 148.54 degrees. Measured: 149 degrees, (-2.26, -0.47) m, score 0.674 (0.676 with every
+  // point kept, point_cell 0).
+  EXPECT_NEAR(al.yaw * 180.0 / M_PI, 148.54, 2.0);
+  EXPECT_NEAR(al.x, -2.85, 0.8);
+  EXPECT_NEAR(al.y, -0.61, 0.4);
   EXPECT_GT(s, 0.6);
   EXPECT_DOUBLE_EQ(ssc.similarity(dq, dq), 1.0);
   // No other scan of the shared data has labels: the negatives are the two real scans moved
