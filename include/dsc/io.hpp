@@ -92,6 +92,8 @@ class KittiSequence : public FrameSource {
   const Trajectory& trajectory() const override { return trajectory_; }
 
   const fs::path& frame_path(std::size_t i) const { return frames_.at(i); }
+  // DIR/labels/<stem of frame_path(i)>.label, whether or not it exists.
+  fs::path label_path(std::size_t i) const;
   // Original KITTI index of local frame i (the number in its file name); equals i unless sparse.
   std::size_t frame_index(std::size_t i) const { return indices_.at(i); }
   bool sparse() const noexcept { return sparse_; }

@@ -88,7 +88,9 @@ struct InputOptions {
 OpenedSource open_input(const fs::path& path, const InputOptions& options = {});
 
 // KITTI layout DIR (or DIR/velodyne). Label: the folder name ("00"). allow_sparse: accept a
-// folder holding only some of the scans (see io::KittiSequenceOptions).
+// folder holding only some of the scans (see io::KittiSequenceOptions). Where DIR/labels/ holds
+// SemanticKITTI .label files, frames carry PointCloud::labels, info.fields ends in
+// "label:uint32" and the id differs from the unlabelled folder's.
 OpenedSource open_kitti(const fs::path& dir, bool allow_sparse = false);
 
 // The simulator along the real trajectory SIM_ROOT/NN (poses.txt, times.txt, calib.txt; a folder

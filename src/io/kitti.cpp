@@ -164,9 +164,13 @@ KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& op
   }
 }
 
+fs::path KittiSequence::label_path(std::size_t i) const {
+  return dir_ / "labels" / (frames_.at(i).stem().string() + ".label");
+}
+
 PointCloud KittiSequence::frame(std::size_t i) const {
   const fs::path& bin = frames_.at(i);
-  const fs::path label = dir_ / "labels" / (bin.stem().string() + ".label");
+  const fs::path label = label_path(i);
   std::error_code ec;
   if (fs::is_regular_file(label, ec)) return read_labelled_kitti_bin(bin, label);
   return read_kitti_bin(bin);

@@ -26,8 +26,12 @@ using detail::id_hash;
 
 #ifdef DSC_HAVE_SIM
 namespace {
+// The points and, where the scan has them, its labels (the simulator's classes), so a change of
+// either changes the source id that keys descriptor caches.
 std::string hash_cloud(const PointCloud& c) {
-  return id_hash(std::string(reinterpret_cast<const char*>(c.points.data()), c.points.size() * sizeof(Point)));
+  std::string bytes(reinterpret_cast<const char*>(c.points.data()), c.points.size() * sizeof(Point));
+  bytes.append(reinterpret_cast<const char*>(c.labels.data()), c.labels.size() * sizeof(std::uint16_t));
+  return id_hash(bytes);
 }
 }  // namespace
 #endif
@@ -47,6 +51,12 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
     std::error_code ec;
     identity += "|" + std::to_string(std::filesystem::file_size(seq->frame_path(0), ec));
   }
+  // SemanticKITTI labels next to the scans (KittiSequence::frame reads them) are part of what
+  // the source yields: a folder that gains labels/ is another source for a semantic method.
+  const auto first_label = seq->size() > 0 ? seq->label_path(0) : std::filesystem::path();
+  std::error_code label_ec;
+  const bool labelled = !first_label.empty() && std::filesystem::is_regular_file(first_label, label_ec);
+  if (labelled) identity += "|labels " + std::to_string(std::filesystem::file_size(first_label, label_ec));
   if (seq->sparse()) {
     for (std::size_t i = 0; i < seq->size(); ++i) {
       o.original_index.push_back(seq->frame_index(i));
@@ -57,6 +67,7 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
   o.info.kind = "kitti";
   o.info.path = dir;
   o.info.fields = {"x:float32", "y:float32", "z:float32", "intensity:float32"};
+  if (labelled) o.info.fields.push_back("label:uint32");
   if (seq->trajectory().size() > 0) o.info.poses = (seq->dir() / "poses.txt").string();
   if (seq->trajectory().has_times() && seq->trajectory().size() > 0) o.info.times = (seq->dir() / "times.txt").string();
   o.source = std::move(seq);

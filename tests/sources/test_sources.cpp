@@ -314,4 +314,34 @@ TEST(Sources, NcltFolderWithItsGroundTruth) {
   EXPECT_EQ(s.info.kind, "nclt");
 }
 
+// A KITTI folder that gains SemanticKITTI labels: frames carry them, the fields say so, and the
+// id (which keys descriptor caches) changes, so a semantic method never reuses descriptors made
+// without them.
+TEST(Sources, KittiLabelsAreReadAndChangeTheId) {
+  const fs::path dir = fs::path(testing::TempDir()) / "labelled_kitti";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "velodyne");
+  dsc::PointCloud c;
+  c.points = {{1, 2, 3, 0}, {4, 5, 6, 0}, {7, 8, 9, 0}};
+  for (const char* f : {"000000.bin", "000001.bin"}) dsc::io::write_kitti_bin(dir / "velodyne" / f, c);
+  dsc::io::write_poses(dir / "poses.txt", {Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Identity()});
+  const OpenedSource plain = dsc::sources::open_kitti(dir);
+  EXPECT_FALSE(plain.source->frame(0).labelled());
+  EXPECT_EQ(plain.info.fields.size(), 4u);
+
+  fs::create_directories(dir / "labels");
+  for (const char* f : {"000000.label", "000001.label"}) dsc::io::write_labels(dir / "labels" / f, {40, 50, 80});
+  const OpenedSource labelled = dsc::sources::open_kitti(dir);
+  const dsc::PointCloud f0 = labelled.source->frame(0);
+  EXPECT_EQ(f0.labels, (std::vector<std::uint16_t>{40, 50, 80}));
+  ASSERT_EQ(labelled.info.fields.size(), 5u);
+  EXPECT_EQ(labelled.info.fields.back(), "label:uint32");
+  EXPECT_NE(labelled.id, plain.id);
+  // A label file that does not match its scan is an error naming it.
+  dsc::io::write_labels(dir / "labels" / "000001.label", {40, 50});
+  dsc::test::expect_file_error([&] { labelled.source->frame(1); }, dir / "labels" / "000001.label",
+                               "2 labels but the scan");
+  fs::remove_all(dir);
+}
+
 }  // namespace
