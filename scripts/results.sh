@@ -59,6 +59,16 @@ done
 run oneworld --sim "$sims" --methods sc --stride 2 --world-profile none --no-plots
 keep oneworld sim-oneworld-sc
 
+# 3b. Semantic Scan Context on the simulator's labels, every 8th frame (docs/baselines.md): with
+# DSC and SC, then with noisy labels (both kinds, each kind alone)
+run ssc-stride8 --sim "$sims" --methods dsc,sc,ssc --model "$model" --stride 8 --rotate --occlude \
+    --label-noise 0.1 --label-confusion 0.2 --no-plots
+keep ssc-stride8 sim-stride8-ssc
+run ssc-stride8-confusion --sim "$sims" --methods ssc --stride 8 --skip-plain --label-confusion 0.2 --no-plots
+keep ssc-stride8-confusion sim-stride8-ssc-confusion
+run ssc-stride8-noise --sim "$sims" --methods ssc --stride 8 --skip-plain --label-noise 0.1 --no-plots
+keep ssc-stride8-noise sim-stride8-ssc-noise
+
 # 4. the 13 real scans (11 of KITTI 00, the real 08 reverse revisit 720/1500)
 S="$root/../shared/data/kitti/sequences"
 if [ -f "$S/08/velodyne/001500.bin" ] || [ -n "${DRY:-}" ]; then
