@@ -2,7 +2,9 @@
 // descriptor of its own shape with finite values, whose similarity to itself is finite) or
 // refuses the scan with dsc::Error (BadInput). Nothing crashes (the CI also runs this under the
 // sanitizers of the fuzz build). The scans are those a broken driver, a bad PCD or a hand-made
-// file can hand the library: readers drop NaN points, a library caller may not.
+// file can hand the library: readers drop NaN points, a library caller may not. Every scan is
+// labelled (labels cycling over road, building, pole, vegetation, fence, traffic-sign; methods
+// without semantics ignore them), so the semantic method meets the same points.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,6 +17,7 @@
 
 #include "dsc/error.hpp"
 #include "dsc/eval/methods.hpp"
+#include "dsc/semantic.hpp"
 
 namespace {
 
@@ -99,6 +102,15 @@ std::vector<std::pair<std::string, PointCloud>> adversarial_scans() {
   return s;
 }
 
+PointCloud labelled(PointCloud c) {
+  namespace sem = dsc::semantic;
+  const std::uint16_t classes[] = {sem::kRoad, sem::kBuilding, sem::kPole, sem::kVegetation, sem::kFence,
+                                   sem::kTrafficSign};
+  c.labels.resize(c.points.size());
+  for (std::size_t i = 0; i < c.labels.size(); ++i) c.labels[i] = classes[i % 6];
+  return c;
+}
+
 bool all_finite(const std::vector<float>& v) {
   for (float x : v)
     if (!std::isfinite(x)) return false;
@@ -119,10 +131,11 @@ TEST(MethodInputs, EveryMethodDescribesOrRefusesAdversarialScans) {
   ASSERT_GE(names.size(), 4u);
   for (const auto& name : names) {
     const dsc::MethodPtr m = dsc::eval::make_method(name, options);
-    const dsc::Descriptor reference = m->describe(street(7));
+    const dsc::Descriptor reference = m->describe(labelled(street(7)));
     ASSERT_FALSE(reference.empty()) << name;
-    for (const auto& [what, cloud] : scans) {
+    for (const auto& [what, raw] : scans) {
       SCOPED_TRACE(name + ": " + what);
+      const PointCloud cloud = labelled(raw);
       dsc::Descriptor d;
       try {
         d = m->describe(cloud);

@@ -325,6 +325,7 @@ TEST(Sources, KittiLabelsAreReadAndChangeTheId) {
   c.points = {{1, 2, 3, 0}, {4, 5, 6, 0}, {7, 8, 9, 0}};
   for (const char* f : {"000000.bin", "000001.bin"}) dsc::io::write_kitti_bin(dir / "velodyne" / f, c);
   dsc::io::write_poses(dir / "poses.txt", {Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Identity()});
+  dsc::io::write_times(dir / "times.txt", {0.0, 0.1});
   const OpenedSource plain = dsc::sources::open_kitti(dir);
   EXPECT_FALSE(plain.source->frame(0).labelled());
   EXPECT_EQ(plain.info.fields.size(), 4u);
