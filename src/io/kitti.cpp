@@ -100,7 +100,20 @@ KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& op
   const fs::path poses = dir_ / "poses.txt";
   const bool have_poses = fs::exists(poses, ec);
   Trajectory full;
-  if (have_poses) full = read_trajectory(dir_);
+  if (have_poses) {
+    full = read_trajectory(dir_);
+  } else {
+    // Scans without ground truth keep their calibration and, one per frame, their times (a later
+    // session relocalised against a map turns the map's camera poses into LiDAR poses with Tr).
+    const fs::path calib = dir_ / "calib.txt", times = dir_ / "times.txt";
+    if (fs::exists(calib, ec)) full.Tr = read_calib_tr(calib);
+    if (!options.allow_sparse && fs::exists(times, ec)) {
+      full.times = read_times(times);
+      if (full.times.size() != frames_.size())
+        throw file_error(times.string(), std::to_string(full.times.size()) + " times for " +
+                                             std::to_string(frames_.size()) + " scans in " + scans.string());
+    }
+  }
 
   if (!options.allow_sparse) {
     if (have_poses && frames_.size() != full.size()) {
@@ -120,7 +133,10 @@ KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& op
     return;
   }
 
-  if (!have_poses) return;
+  if (!have_poses) {
+    trajectory_.Tr = full.Tr;
+    return;
+  }
   if (indices_.back() >= full.size()) {
     throw file_error(frames_.back().string(), "frame " + std::to_string(indices_.back()) + " has no pose: " +
                                                   poses.string() + " has " + std::to_string(full.size()) + " poses");
