@@ -36,7 +36,8 @@ constexpr float kSectioned = -1.0f;  // first float of a payload with geometry (
 std::vector<float> pack_entry(const Descriptor* d, const FrameGeometry* g) {
   if (!g) return d ? pack_descriptor(*d) : std::vector<float>{};
   const std::vector<float> dp = d ? pack_descriptor(*d) : std::vector<float>{};
-  const std::vector<float> yp = g->yaw.empty() ? std::vector<float>{} : pack_descriptor(g->yaw);
+  const bool has_yaw = !g->yaw.empty() || !g->yaw.aux.empty();
+  const std::vector<float> yp = has_yaw ? pack_descriptor(g->yaw) : std::vector<float>{};
   std::vector<float> p{kSectioned, float(dp.size())};
   p.reserve(6 + g->yaw.key.size() + dp.size() + std::size_t(g->scan.size()) + yp.size());
   p.insert(p.end(), dp.begin(), dp.end());
@@ -185,6 +186,12 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     return m;
   };
   if (!ranked.empty()) out = match_of(ranked[0]);
+  // A method with its own yaw whose descriptors the map does not keep (DSC: its key is final)
+  // keeps the descriptor's yaw part (aux: DSC's yaw signature) with the frame's geometry, so a
+  // later frame's registration starts from the descriptor's yaw (reverse revisits need it).
+  if (geometry && traits_.key_is_final && !yaw_method_ && geometry->yaw.empty() && geometry->yaw.aux.empty() &&
+      !d.aux.empty() && method_->relative_yaw(d, d).has_value())
+    geometry->yaw.aux = d.aux;
   if (config_.verify && out) {
     out->reported = false;
     std::optional<LoopMatch> first;  // the best-ranked registered candidate
@@ -199,8 +206,9 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       // a's frame, so the match's descriptor goes first.
       std::optional<double> yaw0;
       if (m.match_index < stored_.size()) yaw0 = method_->relative_yaw(stored_[m.match_index], d);
-      if (!yaw0 && yaw_method_ && !g->yaw.empty() && !geometry->yaw.empty()) {
-        yaw0 = yaw_method_->relative_yaw(g->yaw, geometry->yaw);
+      const bool yaws = (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty());
+      if (!yaw0 && yaws) {
+        yaw0 = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(g->yaw, geometry->yaw);
         if (yaw0) m.yaw = -*yaw0;
       }
       const auto t0 = std::chrono::steady_clock::now();

@@ -48,6 +48,20 @@ class TwoKeyMethod : public dsc::Method {
   std::vector<std::vector<float>> query_keys(const dsc::Descriptor& d) const override { return {d.key, d.values}; }
 };
 
+// As DSC: final keys, and the yaw from the descriptor's aux (here aux[0] is the heading).
+class AuxYawMethod : public dsc::Method {
+ public:
+  std::string name() const override { return "fake-aux-yaw"; }
+  dsc::Descriptor describe(const dsc::PointCloud&) const override { return {}; }
+  double similarity(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    return -std::sqrt(dsc::l2_squared(a.key.data(), b.key.data(), a.key.size()));
+  }
+  std::optional<double> relative_yaw(const dsc::Descriptor& a, const dsc::Descriptor& b) const override {
+    if (a.aux.empty() || b.aux.empty()) return std::nullopt;
+    return double(b.aux[0] - a.aux[0]);
+  }
+};
+
 dsc::Descriptor desc(std::vector<float> key, std::vector<float> values = {}) {
   dsc::Descriptor d;
   d.rows = 1;
@@ -239,6 +253,49 @@ TEST(LoopClosure, VerificationRejectsTheLookAlikeAndGivesThePose) {
   ASSERT_TRUE(m);
   EXPECT_FALSE(m->reported);
   EXPECT_EQ(m->registrations, 0);
+  std::filesystem::remove_all(path.parent_path());
+}
+
+// A reverse revisit: street A seen again 170 degrees turned and 1 m aside. The map keeps no
+// descriptor of a final-key method, so the yaw part of the descriptor (aux) travels with the
+// frame's geometry; registration starts from it and recovers the pose (from yaw 0 it cannot),
+// also against a saved and loaded map.
+TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
+  const auto a = dsc::test::scene_points(1);
+  const double heading = 170.0 * M_PI / 180.0;
+  const Eigen::Matrix4d query_pose = dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, heading);
+  auto method = std::make_shared<AuxYawMethod>();
+  dsc::LoopClosureConfig cfg;
+  cfg.verify = true;
+  auto with_yaw = [](float key, double yaw) {
+    dsc::Descriptor d = desc({key});
+    d.aux = {float(yaw)};
+    return d;
+  };
+  const auto path = dsc::test::temp_dir("loop_aux_yaw") / "map.dscdb";
+  auto check = [&](const std::optional<dsc::LoopMatch>& m) {
+    ASSERT_TRUE(m);
+    ASSERT_TRUE(m->reported);
+    ASSERT_TRUE(m->yaw);
+    EXPECT_NEAR(*m->yaw, -heading, 1e-5);  // the match's yaw in the query's frame
+    const Eigen::Matrix4d E = query_pose.inverse() * m->registration->pose;
+    EXPECT_LT((E.topRightCorner<3, 1>().norm()), 0.05);
+  };
+  {
+    dsc::LoopClosure lc(method, cfg);
+    EXPECT_FALSE(lc.process(with_yaw(0.0f, 0.0), 0, 0.0, at(0, 0),
+                            lc.prepare(dsc::test::scan_from(a, Eigen::Matrix4d::Identity(), 0.01, 1))));
+    lc.database().save(path);
+    check(lc.process(with_yaw(0.1f, heading), 1, 80.0, at(1, 0), lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3))));
+  }
+  dsc::LoopClosure loaded(method, cfg, dsc::Database::load(path));
+  check(loaded.process(with_yaw(0.1f, heading), 1, 80.0, at(1, 0),
+                       loaded.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3))));
+  // The same frame without the descriptor's yaw starts from 0 and is not accepted.
+  dsc::LoopClosure blind(method, cfg, dsc::Database::load(path));
+  const auto m = blind.process(desc({0.1f}), 1, 80.0, at(1, 0), blind.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
+  ASSERT_TRUE(m);
+  EXPECT_FALSE(m->reported);
   std::filesystem::remove_all(path.parent_path());
 }
 
