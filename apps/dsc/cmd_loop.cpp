@@ -546,8 +546,8 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--out-trajectory", a->out_trajectory, "the optimised trajectory, in the odometry's convention");
               sub.add_option("--out-odometry", a->out_odometry, "the odometry used (e.g. the drifted one), same convention");
               sub.add_option("--plot", a->plot, "PNG: trajectory before and after the optimisation with the loops");
-              sub.add_option("--min-fitness", a->min_fitness, "accept a registration from this fitness (default 0.6)");
-              sub.add_option("--max-rmse", a->max_rmse, "accept a registration up to this inlier RMSE, metres (0.45)");
+              sub.add_option("--min-fitness", a->min_fitness, "accept a registration from this fitness (default 0.85)");
+              sub.add_option("--max-rmse", a->max_rmse, "accept a registration up to this inlier RMSE, metres (0.55)");
               sub.add_option("--min-constraint", a->min_constraint,
                              "accept a registration from this weakest-direction constraint (0.02)");
               sub.add_option("--registrations-out", a->registrations_out,

@@ -37,8 +37,8 @@ struct RegistrationConfig {
   // walls, poles, vehicles; not the ground, which matches ground anywhere) that have a match
   // point within fine_distance after the alignment.
   double max_normal_z = 0.7;
-  double min_fitness = 0.6;
-  double max_rmse = 0.45;            // metres, RMSE of those correspondences
+  double min_fitness = 0.85;
+  double max_rmse = 0.55;            // metres, RMSE of those correspondences
   double max_translation = 2.75;     // metres: the estimated offset; a loop is a revisit within 3 m
   // Weakest direction: the smallest eigenvalue of the translation block of the information
   // matrix divided by the inlier count (1 = every inlier constrains every direction fully).
