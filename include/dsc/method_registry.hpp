@@ -49,7 +49,8 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 // Where the DSC method came from, for printing next to tables: "model FILE" / "random-init SEED".
 std::string method_origin(const std::string& name, const MethodOptions& options);
 
-// Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods().
+// Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods() less
+// "ssc", which needs labelled scans.
 std::vector<std::string> parse_method_list(const std::string& list);
 
 }  // namespace dsc

@@ -152,7 +152,11 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 }
 
 std::vector<std::string> parse_method_list(const std::string& list) {
-  if (list == "all") return available_methods();
+  if (list == "all") {  // every method that reads points alone: SSC needs per-point labels
+    auto names = available_methods();
+    names.erase(std::remove(names.begin(), names.end(), std::string("ssc")), names.end());
+    return names;
+  }
   std::vector<std::string> names;
   std::stringstream ss(list);
   std::string item;
