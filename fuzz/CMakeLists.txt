@@ -4,9 +4,19 @@
 #  - Otherwise (the normal build): replay_<name>, the same harness with a plain main(), and the
 #    tests fuzz_replay_<name>, which run the generated seed corpus and every input a fuzzer ever
 #    found (fuzz/regressions/<name>/) through it.
-set(DSC_FUZZ_HARNESSES scan_bin pcd ground_truth eval_text descriptor_file model_file database cache_entry method_points)
+# Seeds: make_seeds (the product's own writers) and make_source_seeds.py (recordings and pose
+# files by the independent writers of the dsc_sources fixtures). Each harness links only the
+# libraries it reads with; the fuzz build builds nothing else (dsc_sources without the simulator).
+set(DSC_FUZZ_HARNESSES scan_bin pcd ply ground_truth stamped_poses eval_text descriptor_file model_file database
+  cache_entry method_points pointcloud2 rosbag ros2_db3 mcap)
 set(DSC_FUZZ_LIBS_scan_bin dsc_io)
 set(DSC_FUZZ_LIBS_pcd dsc_io)
+set(DSC_FUZZ_LIBS_ply dsc_io)
+set(DSC_FUZZ_LIBS_stamped_poses dsc_sources)
+set(DSC_FUZZ_LIBS_pointcloud2 dsc_sources)
+set(DSC_FUZZ_LIBS_rosbag dsc_sources)
+set(DSC_FUZZ_LIBS_ros2_db3 dsc_sources)
+set(DSC_FUZZ_LIBS_mcap dsc_sources)
 set(DSC_FUZZ_LIBS_ground_truth dsc_io)
 set(DSC_FUZZ_LIBS_eval_text dsc_eval_core)
 set(DSC_FUZZ_LIBS_descriptor_file dsc_io)
@@ -15,7 +25,7 @@ set(DSC_FUZZ_LIBS_database dsc_index)
 set(DSC_FUZZ_LIBS_cache_entry dsc_eval_core)
 set(DSC_FUZZ_LIBS_method_points dsc_baselines)
 
-foreach(lib dsc_io dsc_index dsc_eval_core dsc_model dsc_baselines)
+foreach(lib dsc_io dsc_index dsc_eval_core dsc_model dsc_baselines dsc_sources)
   if(NOT TARGET ${lib})
     message(STATUS "fuzz: ${lib} is not built; no fuzz harnesses")
     return()
@@ -56,5 +66,7 @@ endforeach()
 if(NOT DSC_FUZZ AND DSC_BUILD_TESTS)
   get_filename_component(DSC_FUZZ_SHARED "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
   add_test(NAME fuzz_seeds COMMAND make_seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds ${DSC_FUZZ_SHARED})
-  set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
+  add_test(NAME fuzz_source_seeds COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_source_seeds.py
+    ${CMAKE_CURRENT_BINARY_DIR}/seeds)
+  set_tests_properties(fuzz_seeds fuzz_source_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
 endif()

@@ -9,8 +9,10 @@ void PolarGrid::fast_codes(const Point* p, int m, int* code) const {
   for (int i = 0; i < m; ++i) {  // branch-free: vectorised
     const float x = p[i].x, y = p[i].y;
     const float r = std::sqrt(x * x + y * y);
-    const float tr = std::min(r * ring_scale_, limit_r);  // keeps the int casts defined
-    const float ts = std::min(fast_azimuth(x, y) * sector_scale_, limit_s);
+    // Clamped so that the int casts are defined: limit first, so a NaN (a NaN or infinite point)
+    // becomes the limit too (std::min returns its first argument unless the second is less).
+    const float tr = std::min(limit_r, r * ring_scale_);
+    const float ts = std::min(limit_s, fast_azimuth(x, y) * sector_scale_);
     const int ir = static_cast<int>(tr), is = static_cast<int>(ts);
     const float fr = tr - static_cast<float>(ir), fs = ts - static_cast<float>(is);
     const int near = (fr < kEdge) | (fr > 1.f - kEdge) | (fs < kEdge) | (fs > 1.f - kEdge);

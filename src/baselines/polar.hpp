@@ -69,7 +69,7 @@ class PolarGrid {
   // Bin index ring * sectors + sector, -1 when out of range. Exact reference arithmetic.
   int exact_bin(float x, float y) const {
     const float r = std::sqrt(x * x + y * y);
-    if (static_cast<double>(r) > max_radius_) return -1;
+    if (!(static_cast<double>(r) <= max_radius_)) return -1;  // NaN too
     const float az = reference_azimuth_deg(x, y);
     const int ring = clampi(static_cast<int>(std::ceil((r / max_radius_) * rings_)), 1, rings_);
     const int sector = clampi(static_cast<int>(std::ceil((az / 360.0) * sectors_)), 1, sectors_);

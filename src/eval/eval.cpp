@@ -311,7 +311,7 @@ std::string recall_table(const std::vector<RecallRow>& rows) {
       b += it->result.recall_at_percent();
       k += 1;
     }
-    out += " " + f3(k ? a / k : 0) + "/" + f3(k ? b / k : 0) + " |\n";
+    out += " " + f3(k > 0 ? a / k : 0) + "/" + f3(k > 0 ? b / k : 0) + " |\n";
   }
   return out;
 }

@@ -9,6 +9,7 @@
 #include <unistd.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -48,6 +49,39 @@ std::string PositionalFile::read(std::uint64_t offset, std::uint64_t n, const ch
   return out;
 }
 
+namespace {
+
+// The output of a decoder, grown as the decoder fills it (doubling, from a guess of a few times the
+// compressed size) up to one byte more than `size`, the uncompressed size the chunk's header
+// states: a header claiming gigabytes costs only what the data really decompresses to, and a
+// chunk that decompresses to more than its header says is caught by the spare byte.
+class Output {
+ public:
+  Output(std::uint64_t size, std::size_t compressed)
+      : cap_(size + 1), out_(static_cast<std::size_t>(std::min<std::uint64_t>(cap_, std::uint64_t{compressed} * 4 + 4096)), '\0') {}
+  char* next() { return out_.data() + used_; }
+  std::size_t room() const { return out_.size() - used_; }
+  void produced(std::size_t n) { used_ += n; }
+  std::size_t used() const { return used_; }
+  // Room for more output; false when the buffer has reached size + 1 bytes.
+  bool grow() {
+    if (out_.size() >= cap_) return false;
+    out_.resize(static_cast<std::size_t>(std::min<std::uint64_t>(cap_, std::uint64_t{out_.size()} * 2)));
+    return true;
+  }
+  std::string take() {
+    out_.resize(used_);
+    return std::move(out_);
+  }
+
+ private:
+  std::uint64_t cap_;
+  std::string out_;
+  std::size_t used_ = 0;
+};
+
+}  // namespace
+
 std::string decompress(const std::string& codec, std::string compressed, std::uint64_t size, const std::string& name) {
   if (codec == "none" || codec.empty()) {
     if (compressed.size() != size)
@@ -56,45 +90,75 @@ std::string decompress(const std::string& codec, std::string compressed, std::ui
   }
   constexpr std::uint64_t kMaxChunk = std::uint64_t{1} << 32;
   if (size > kMaxChunk) throw file_error(name, "chunk of " + std::to_string(size) + " bytes: corrupt header");
-  std::string out(static_cast<std::size_t>(size), '\0');
+  Output out(size, compressed.size());
   if (codec == "bz2") {
-    unsigned int len = static_cast<unsigned int>(size);
-    const int rc = BZ2_bzBuffToBuffDecompress(out.data(), &len, compressed.data(),
-                                              static_cast<unsigned int>(compressed.size()), 0, 0);
-    if (rc != BZ_OK || len != size)
-      throw file_error(name, "bz2 chunk does not decompress (bzlib error " + std::to_string(rc) + ", " + std::to_string(len) +
-                                 " of " + std::to_string(size) + " bytes)");
-    return out;
+    constexpr std::size_t kMaxStep = 1u << 30;  // bzlib counts in unsigned int
+    bz_stream s{};
+    if (BZ2_bzDecompressInit(&s, 0, 0) != BZ_OK) throw Error("bz2: no decompression stream", Error::Kind::Internal);
+    std::size_t in_pos = 0;
+    int rc = BZ_OK;
+    while (rc == BZ_OK) {
+      if (out.room() == 0 && !out.grow()) break;
+      const std::size_t in_step = std::min(compressed.size() - in_pos, kMaxStep);
+      const std::size_t out_step = std::min(out.room(), kMaxStep);
+      s.next_in = compressed.data() + in_pos;
+      s.avail_in = static_cast<unsigned int>(in_step);
+      s.next_out = out.next();
+      s.avail_out = static_cast<unsigned int>(out_step);
+      rc = BZ2_bzDecompress(&s);
+      in_pos += in_step - s.avail_in;
+      out.produced(out_step - s.avail_out);
+      if (rc == BZ_OK && s.avail_in == in_step && s.avail_out == out_step) break;  // no progress: the data ends early
+    }
+    BZ2_bzDecompressEnd(&s);
+    if (rc != BZ_STREAM_END || out.used() != size)
+      throw file_error(name, "bz2 chunk does not decompress (bzlib error " + std::to_string(rc) + ", " + std::to_string(out.used()) +
+                                 (out.used() > size ? "+" : "") + " of " + std::to_string(size) + " bytes)");
+    return out.take();
   }
   if (codec == "lz4") {
     LZ4F_dctx* ctx = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) throw Error("lz4: no context", Error::Kind::Internal);
-    std::size_t in_pos = 0, out_pos = 0;
+    std::size_t in_pos = 0;
     std::size_t ret = 1;
-    while (in_pos < compressed.size() && ret != 0) {
-      std::size_t src = compressed.size() - in_pos, dst = out.size() - out_pos;
-      ret = LZ4F_decompress(ctx, out.data() + out_pos, &dst, compressed.data() + in_pos, &src, nullptr);
+    while (ret != 0) {
+      if (out.room() == 0 && !out.grow()) break;
+      std::size_t src = compressed.size() - in_pos, dst = out.room();
+      ret = LZ4F_decompress(ctx, out.next(), &dst, compressed.data() + in_pos, &src, nullptr);
       if (LZ4F_isError(ret)) {
         const std::string e = LZ4F_getErrorName(ret);
         LZ4F_freeDecompressionContext(ctx);
         throw file_error(name, "lz4 chunk does not decompress: " + e);
       }
       in_pos += src;
-      out_pos += dst;
+      out.produced(dst);
       if (src == 0 && dst == 0) break;
     }
     LZ4F_freeDecompressionContext(ctx);
-    if (out_pos != size)
-      throw file_error(name, "lz4 chunk decompresses to " + std::to_string(out_pos) + " bytes, its header says " +
-                                 std::to_string(size));
-    return out;
+    if (out.used() != size)
+      throw file_error(name, "lz4 chunk decompresses to " + std::to_string(out.used()) + (out.used() > size ? " or more" : "") +
+                                 " bytes, its header says " + std::to_string(size));
+    return out.take();
   }
   if (codec == "zstd") {
-    const std::size_t n = ZSTD_decompress(out.data(), out.size(), compressed.data(), compressed.size());
-    if (ZSTD_isError(n) || n != size)
+    ZSTD_DCtx* ctx = ZSTD_createDCtx();
+    if (!ctx) throw Error("zstd: no context", Error::Kind::Internal);
+    ZSTD_inBuffer in{compressed.data(), compressed.size(), 0};
+    std::size_t ret = 1;
+    while (!(ret == 0 && in.pos == in.size)) {  // every frame, as ZSTD_decompress
+      if (out.room() == 0 && !out.grow()) break;
+      ZSTD_outBuffer o{out.next(), out.room(), 0};
+      const std::size_t in_before = in.pos;
+      ret = ZSTD_decompressStream(ctx, &o, &in);
+      if (ZSTD_isError(ret)) break;
+      out.produced(o.pos);
+      if (o.pos == 0 && in.pos == in_before) break;  // no progress: the data ends early
+    }
+    ZSTD_freeDCtx(ctx);
+    if (ZSTD_isError(ret) || ret != 0 || in.pos != in.size || out.used() != size)
       throw file_error(name, std::string("zstd chunk does not decompress: ") +
-                                 (ZSTD_isError(n) ? ZSTD_getErrorName(n) : "wrong size"));
-    return out;
+                                 (ZSTD_isError(ret) ? ZSTD_getErrorName(ret) : "wrong size"));
+    return out.take();
   }
   throw file_error(name, "chunk compression '" + codec + "' is not supported (none, bz2, lz4, zstd)");
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <system_error>
 
@@ -35,12 +36,15 @@ class Db3 {
   // Runs `sql` (with an optional integer parameter), calling row(stmt) per result row.
   template <typename Row>
   void query(const char* sql, Row&& row, const sqlite3_int64* param = nullptr) const {
-    sqlite3_stmt* st = nullptr;
-    if (sqlite3_prepare_v2(db_, sql, -1, &st, nullptr) != SQLITE_OK) fail("cannot query");
-    if (param) sqlite3_bind_int64(st, 1, *param);
+    sqlite3_stmt* raw = nullptr;
+    if (sqlite3_prepare_v2(db_, sql, -1, &raw, nullptr) != SQLITE_OK) {
+      sqlite3_finalize(raw);
+      fail("cannot query");
+    }
+    const std::unique_ptr<sqlite3_stmt, int (*)(sqlite3_stmt*)> st(raw, sqlite3_finalize);  // also when row() throws
+    if (param) sqlite3_bind_int64(st.get(), 1, *param);
     int rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) row(st);
-    sqlite3_finalize(st);
+    while ((rc = sqlite3_step(st.get())) == SQLITE_ROW) row(st.get());
     if (rc != SQLITE_DONE) fail("cannot read");
   }
   [[noreturn]] void fail(const std::string& what) const {
@@ -87,17 +91,27 @@ class Ros2Bag : public Recording {
     info.topic = choose_topic(info.topics, topic, files.front().string());
     if (formats_.count(info.topic))
       throw file_error(files.front().string(), "topic " + info.topic + " is serialised as '" + formats_[info.topic] + "', not cdr");
+    // Every file's messages of the topic, in time order across the files (as the other readers:
+    // splits of one recording may overlap). A timestamp that is not an integer (a damaged row)
+    // is an error, not a time of 0.
+    std::vector<std::pair<sqlite3_int64, Row>> stamped;
     for (std::size_t k = 0; k < dbs_.size(); ++k) {
       const auto it = ids[k].find(info.topic);
       if (it == ids[k].end()) continue;
       dbs_[k]->query(
           "SELECT id, timestamp FROM messages WHERE topic_id = ? ORDER BY timestamp, id",
           [&](sqlite3_stmt* st) {
-            const auto ns = sqlite3_column_int64(st, 1);
-            rows_.push_back({k, sqlite3_column_int64(st, 0)});
-            trajectory_.times.push_back(static_cast<double>(ns / 1000000000) + 1e-9 * static_cast<double>(ns % 1000000000));
+            if (sqlite3_column_type(st, 1) != SQLITE_INTEGER)
+              throw file_error(dbs_[k]->path(), "message row " + std::to_string(sqlite3_column_int64(st, 0)) +
+                                                    " has a timestamp that is not an integer (a damaged .db3?)");
+            stamped.push_back({sqlite3_column_int64(st, 1), Row{k, sqlite3_column_int64(st, 0)}});
           },
           &it->second);
+    }
+    std::stable_sort(stamped.begin(), stamped.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [ns, row] : stamped) {
+      rows_.push_back(row);
+      trajectory_.times.push_back(static_cast<double>(ns / 1000000000) + 1e-9 * static_cast<double>(ns % 1000000000));
     }
     if (!rows_.empty()) {
       const std::string bytes = message(0);
