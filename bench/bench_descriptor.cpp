@@ -147,15 +147,15 @@ void BM_DescribeLayout(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(m.describe(fixture().cloud));
 }
 
-// The whole descriptor with the shipped model, models/dsc-default.pt (polar frame + capped height
+// The whole descriptor with the shipped model, models/dsc-default.dscm (polar frame + capped height
 // + 24 x 12 x 8 layout read out as Fourier magnitudes): arg 0 as shipped, 1 with the canonical
 // turn (dsc-canon).
 void BM_DescribeShipped(benchmark::State& state) {
   if (skip(state)) return;
   const char* env = std::getenv("DSC_MODEL");  // another model file to time
-  const auto path = env && *env ? std::filesystem::path(env) : std::filesystem::path(DSC_SOURCE_DIR) / "models/dsc-default.pt";
+  const auto path = env && *env ? std::filesystem::path(env) : std::filesystem::path(DSC_SOURCE_DIR) / "models/dsc-default.dscm";
   if (!std::filesystem::exists(path)) {
-    state.SkipWithError("models/dsc-default.pt absent");
+    state.SkipWithError("models/dsc-default.dscm absent");
     return;
   }
   const auto m = dsc::DscMethod::load(path).with_canonical_heading(state.range(0) == 1);

@@ -1,7 +1,7 @@
 // Python bindings of the dsc library (pybind11): `import dsc`.
 //
 //   import numpy as np, dsc
-//   net = dsc.DSC()                        # the shipped model (or DSC(model="file.pt"))
+//   net = dsc.DSC()                        # the shipped model (or DSC(model="file.dscm"))
 //   d = net.describe(points)               # (N, 3) / (N, 4) float32 or float64 -> (256,) float32
 //   db = dsc.Database(256); db.add(d, frame=0, time=0.0); db.search(d, k=5)
 //
@@ -489,7 +489,7 @@ PYBIND11_MODULE(dsc, m) {
 
   m.def("registration_available", &dsc::registration_available,
         "Whether this build verifies loops by registration (Open3D): LoopClosure(..., verify=True).");
-  m.def("model_path", &dsc::model_path, "name"_a = "dsc-default.pt",
+  m.def("model_path", &dsc::model_path, "name"_a = "dsc-default.dscm",
         "The shipped model file: $DSC_MODEL, else share/dsc/models of the install prefix.");
   m.def("data_dir", &dsc::data_dir, "The data folder: $DSC_DATA, else share/dsc/data of the install prefix.");
 }

@@ -11,10 +11,10 @@ OUT=out/demo
 mkdir -p "$OUT"
 
 MODEL_ARGS=()
-if [ -f models/dsc-default.pt ]; then
-  MODEL_ARGS=(--model models/dsc-default.pt)
+if [ -f models/dsc-default.dscm ]; then
+  MODEL_ARGS=(--model models/dsc-default.dscm)
 else
-  echo "demo: models/dsc-default.pt not found: DSC runs UNTRAINED (random weights, seed 1)" >&2
+  echo "demo: models/dsc-default.dscm not found: DSC runs UNTRAINED (random weights, seed 1)" >&2
   MODEL_ARGS=(--random-init 1)
 fi
 

@@ -3,11 +3,11 @@
 # runs each `dsc eval` command into out/results/<name>, then copies tables.md, results.csv and
 # the plots the README shows into docs/results/. About two hours on 2 cores; the real-scan check runs only where ../shared/data holds the real scans.
 #
-#   scripts/results.sh [MODEL] [BUILD]          (MODEL default models/dsc-default.pt, BUILD build)
+#   scripts/results.sh [MODEL] [BUILD]          (MODEL default models/dsc-default.dscm, BUILD build)
 #   DRY=1 scripts/results.sh                    (print the commands, run nothing)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-model=${1:-$root/models/dsc-default.pt}
+model=${1:-$root/models/dsc-default.dscm}
 build=${2:-$root/build}
 dsc="$build/apps/dsc/dsc"
 out="$root/out/results"
@@ -38,7 +38,7 @@ if [ -z "${DRY:-}" ]; then
   for m in dsc sc; do cp "$out/stride2/plots/loops_none_${m}_08.png" "$res"/; done
 fi
 # the heading-bound model at 12 headings, for comparison
-run heading --sim "$sims" --methods dsc,dsc-yaw2,dsc-yaw12 --model "$root/models/dsc-heading.pt" \
+run heading --sim "$sims" --methods dsc,dsc-yaw2,dsc-yaw12 --model "$root/models/dsc-heading.dscm" \
     --stride 2 --rotate --occlude --no-plots
 keep heading sim-stride2-heading
 

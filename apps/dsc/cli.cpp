@@ -103,7 +103,7 @@ std::vector<sources::OpenedSource> open_inputs(const InputArgs& a) {
 }
 
 void add_model_options(CLI::App& sub, ModelArgs& a) {
-  sub.add_option("--model", a.model, "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.pt)");
+  sub.add_option("--model", a.model, "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.dscm)");
   sub.add_option("--random-init", a.random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
 }
 

@@ -4,10 +4,10 @@
 //
 //   dsc describe --input ../shared/data/kitti/sequences/00 --allow-sparse --out 00.dscd
 //   dsc describe --input drive.bag --topic /velodyne_points --out drive.dscd
-//   dsc describe --model my.pt --input scan.pcd --out scan.dscd
+//   dsc describe --model my.dscm --input scan.pcd --out scan.dscd
 //   dsc describe --random-init 1 --input scan.bin --out scan.dscd    # untrained network
 //
-// The model: --model FILE, else $DSC_MODEL, else share/dsc/models/dsc-default.pt of the install
+// The model: --model FILE, else $DSC_MODEL, else share/dsc/models/dsc-default.dscm of the install
 // prefix or build tree (dsc/resources.hpp). Frames are described by --threads worker threads (each describe() runs on
 // one thread). Bad input: exit 2 and no output file; the output is written atomically at the end.
 #include <atomic>
@@ -101,7 +101,7 @@ int run_describe(const DescribeArgs& a) {
 DSC_COMMAND("describe", "DSC descriptors of a scan file or of every frame of a recording", [](CLI::App& sub) {
   auto a = std::make_shared<DescribeArgs>();
   auto* model = sub.add_option("--model", a->model,
-                               "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.pt)");
+                               "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.dscm)");
   sub.add_option("--random-init", a->random_init, "Use an untrained network with random weights from SEED")
       ->excludes(model);
   dsc::cli::add_input_options(sub, a->input);

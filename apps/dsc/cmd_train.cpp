@@ -168,7 +168,7 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--cache", a->cache, "segment feature cache folder")->capture_default_str();
   sub.add_option("--out", a->out,
-                 "output folder (checkpoint/, best.pt, last.pt, train_log.csv, train_curve.png); "
+                 "output folder (checkpoint/, best.dscm, last.dscm, train_log.csv, train_curve.png); "
                  "required unless --epochs 0 or --validate-only");
   sub.add_flag("--resume", c.resume, "continue from OUT/checkpoint");
   sub.add_option("--epochs", c.epochs, "epochs (0: fill the feature cache, print the tuple counts and stop)")
@@ -257,7 +257,7 @@ std::function<int()> setup_train(CLI::App& sub) {
   sub.add_option("--near-negative-max", c.tuples.near_negative_max, "outer radius of the near negatives (m)")
       ->capture_default_str();
   sub.add_option("--average-last", c.average_last,
-                 "also write average.pt: the mean of the weights at the end of the last N epochs (0: off)")
+                 "also write average.dscm: the mean of the weights at the end of the last N epochs (0: off)")
       ->capture_default_str();
   sub.add_option("--time-budget", c.time_budget_s, "stop before an epoch that would pass this many seconds")
       ->capture_default_str();

@@ -3,7 +3,7 @@
 // the network lives in src/model (LibTorch); this header only names the configuration and the
 // method object.
 //
-//   auto dsc = dsc::DscMethod::load("models/dsc-default.pt");   // or random_init(seed)
+//   auto dsc = dsc::DscMethod::load("models/dsc-default.dscm");   // or random_init(seed)
 //   dsc::Descriptor d = dsc.describe(cloud);                     // 1 x 256, unit L2 norm
 //
 // Pipeline of describe(): segmentation -> segment features -> graph (valid segments are the
@@ -173,8 +173,8 @@ class DscMethod : public Method {
   static DscMethod load(const std::filesystem::path& path);
   // Writes weights + configuration atomically.
   void save(const std::filesystem::path& path) const;
-  // Where the shipped model is looked for: $DSC_MODEL when set, else models/dsc-default.pt
-  // under the current directory when it exists, else models/dsc-default.pt in the source tree
+  // Where the shipped model is looked for: $DSC_MODEL when set, else models/dsc-default.dscm
+  // under the current directory when it exists, else models/dsc-default.dscm in the source tree
   // this library was built from. (The file may not exist: callers report that.)
   static std::filesystem::path default_model_path();
 

@@ -3,7 +3,7 @@
 // fingerprint that keys descriptor caches. Lives beside the Method interface (dsc/method.hpp) in
 // dsc_methods, which links the DSC model and the baselines and nothing of the evaluation.
 //
-//   dsc::MethodOptions opt;  opt.model = "models/dsc-default.pt";
+//   dsc::MethodOptions opt;  opt.model = "models/dsc-default.dscm";
 //   dsc::MethodPtr m = dsc::make_method("sc", opt);
 #include <cstdint>
 #include <filesystem>
@@ -22,7 +22,7 @@ struct MethodOptions {
   std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
 };
 
-// The shipped model: dsc::model_path("dsc-default.pt") ($DSC_MODEL, else share/dsc/models of the
+// The shipped model: dsc::model_path("dsc-default.dscm") ($DSC_MODEL, else share/dsc/models of the
 // install prefix or build tree; dsc/resources.hpp).
 std::filesystem::path default_model_path();
 

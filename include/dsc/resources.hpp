@@ -31,7 +31,7 @@ std::filesystem::path data_dir();
 // A shipped model file: $DSC_MODEL when set and not empty, else
 // shipped_resource_dir() / "models" / name (the first search root's when none exists). The file
 // may not exist: callers say so, naming model_search_description().
-std::filesystem::path model_path(const std::string& name = "dsc-default.pt");
+std::filesystem::path model_path(const std::string& name = "dsc-default.dscm");
 
 // One line naming where models are looked for, for error messages.
 std::string model_search_description();

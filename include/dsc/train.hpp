@@ -267,11 +267,11 @@ struct TrainConfig {
   // Not part of the run's identity, so an interrupted run resumes to the same result.
   int stop_after_epochs = 0;
   // Weight averaging (Polyak; SWA at epoch granularity): > 0 keeps the mean of the weights at the
-  // end of each of the last N epochs (epochs - N + 1 .. epochs) in out_dir/average.pt, validated
+  // end of each of the last N epochs (epochs - N + 1 .. epochs) in out_dir/average.dscm, validated
   // every epoch it changes (EpochStats::average_val_f1). 0: off. A run stopped early by the time
   // budget averages the epochs of the window it reached.
   int average_last = 0;
-  fs::path out_dir;             // checkpoint/, best.pt, last.pt, [average.pt,] train_log.csv, train_curve.png
+  fs::path out_dir;             // checkpoint/, best.dscm, last.dscm, [average.dscm,] train_log.csv, train_curve.png
   bool resume = false;          // continue from out_dir/checkpoint when present
 };
 
@@ -299,9 +299,9 @@ struct TrainResult {
   std::vector<EpochStats> epochs;  // every epoch so far (resumed runs include earlier ones)
   int best_epoch = 0;              // by validation F1max (last epoch when no validation)
   double best_val_f1 = -1;
-  fs::path best_model;             // out_dir/best.pt
-  fs::path last_model;             // out_dir/last.pt
-  fs::path average_model;          // out_dir/average.pt (empty when average_last == 0)
+  fs::path best_model;             // out_dir/best.dscm
+  fs::path last_model;             // out_dir/last.dscm
+  fs::path average_model;          // out_dir/average.dscm (empty when average_last == 0)
 };
 
 // Trains from scratch (or resumes), writing checkpoints every epoch. `validation` may be null.

@@ -57,7 +57,7 @@ std::filesystem::path default_model_path() {
 #ifdef DSC_HAVE_MODEL
   return DscMethod::default_model_path();
 #else
-  return model_path("dsc-default.pt");
+  return model_path("dsc-default.dscm");
 #endif
 }
 

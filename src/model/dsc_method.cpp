@@ -84,7 +84,7 @@ void DscMethod::save(const std::filesystem::path& path) const {
   write_file_atomic(path, model::encode_model(impl_->blob));
 }
 
-std::filesystem::path DscMethod::default_model_path() { return model_path("dsc-default.pt"); }
+std::filesystem::path DscMethod::default_model_path() { return model_path("dsc-default.dscm"); }
 
 const NetworkConfig& DscMethod::config() const { return impl_->blob.config; }
 

@@ -7,7 +7,7 @@
 //   auto batch = dsc::model::collate(graphs);          // graphs: std::vector<GraphInput>
 //   torch::Tensor d = net->forward(batch);             // [B, output_dim], unit rows, with grad
 //   ... optimiser over net->parameters() ...
-//   dsc::model::save_network("model.pt", *net);       // atomic; DscMethod::load reads it
+//   dsc::model::save_network("model.dscm", *net);       // atomic; DscMethod::load reads it
 //   dsc::DscMethod m = dsc::model::make_method(*net);  // snapshot for evaluation via Method
 //
 // There is no BatchNorm / dropout, so train() and eval() modes compute the same function (the

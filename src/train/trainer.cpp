@@ -259,9 +259,9 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
   }
 
   TrainResult result;
-  result.best_model = config.out_dir / "best.pt";
-  result.last_model = config.out_dir / "last.pt";
-  if (config.average_last > 0) result.average_model = config.out_dir / "average.pt";
+  result.best_model = config.out_dir / "best.dscm";
+  result.last_model = config.out_dir / "last.dscm";
+  if (config.average_last > 0) result.average_model = config.out_dir / "average.dscm";
   const auto run_start = Clock::now();
   double last_epoch_seconds = 0;
 

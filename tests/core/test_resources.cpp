@@ -43,7 +43,7 @@ TEST(Resources, BuildTreeIsLaidOutLikeAnInstall) {
   ASSERT_FALSE(root.empty());
   EXPECT_EQ(root.filename(), "dsc");
   EXPECT_EQ(root.parent_path().filename(), "share");
-  EXPECT_TRUE(std::filesystem::exists(root / "models" / "dsc-default.pt"));
+  EXPECT_TRUE(std::filesystem::exists(root / "models" / "dsc-default.dscm"));
   EXPECT_TRUE(std::filesystem::exists(root / "data" / "val-city" / "poses.txt"));
   EXPECT_EQ(dsc::shipped_data_dir(), root / "data");
 }
@@ -52,7 +52,7 @@ TEST(Resources, EnvironmentComesBeforeThePrefix) {
   {
     ScopedEnv data("DSC_DATA", nullptr), model("DSC_MODEL", nullptr);
     EXPECT_EQ(dsc::data_dir(), dsc::shipped_data_dir());
-    EXPECT_EQ(dsc::model_path(), dsc::shipped_resource_dir() / "models" / "dsc-default.pt");
+    EXPECT_EQ(dsc::model_path(), dsc::shipped_resource_dir() / "models" / "dsc-default.dscm");
     EXPECT_EQ(dsc::model_path("other.pt"), dsc::shipped_resource_dir() / "models" / "other.pt");
   }
   {
@@ -64,7 +64,7 @@ TEST(Resources, EnvironmentComesBeforeThePrefix) {
   {
     ScopedEnv data("DSC_DATA", ""), model("DSC_MODEL", "");  // empty = unset
     EXPECT_EQ(dsc::data_dir(), dsc::shipped_data_dir());
-    EXPECT_EQ(dsc::model_path(), dsc::shipped_resource_dir() / "models" / "dsc-default.pt");
+    EXPECT_EQ(dsc::model_path(), dsc::shipped_resource_dir() / "models" / "dsc-default.dscm");
   }
 }
 

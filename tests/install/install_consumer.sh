@@ -10,7 +10,7 @@ cmake --install "$BUILD" --prefix "$T/first" > "$T/install.log" || { cat "$T/ins
 mv "$T/first" "$T/prefix"  # nothing may refer to where the tree was installed
 P="$T/prefix"
 for f in bin/dsc include/dsc/dsc_method.hpp include/dsc/resources.hpp lib/libdsc_model.a \
-         lib/cmake/dsc/dscConfig.cmake lib/pkgconfig/dsc.pc share/dsc/models/dsc-default.pt \
+         lib/cmake/dsc/dscConfig.cmake lib/pkgconfig/dsc.pc share/dsc/models/dsc-default.dscm \
          share/dsc/data/kitti/sequences/07/poses.txt share/dsc/data/kitti/ssc_pairs/neg_100/07.txt; do
   [ -e "$P/$f" ] || fail "not installed: $f"
 done
@@ -33,7 +33,7 @@ grep -q "SSC list $P/share/dsc/data/kitti/ssc_pairs/neg_100/07.txt" "$T/eval.log
 cmake -S "$SRC/examples/consumer" -B "$T/consumer" -DCMAKE_BUILD_TYPE=Release \
   "-DCMAKE_PREFIX_PATH=$P;$PREFIX_PATH" > "$T/consumer.log" 2>&1 || { cat "$T/consumer.log"; fail "consumer configure"; }
 cmake --build "$T/consumer" > "$T/consumer.log" 2>&1 || { tail -30 "$T/consumer.log"; fail "consumer build"; }
-"$T/consumer/dsc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.pt" "$T/lib.dscd" > "$T/out.txt" ||
+"$T/consumer/dsc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.dscm" "$T/lib.dscd" > "$T/out.txt" ||
   fail "consumer run"
 grep -q "key norm 1.0000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: DSC key not unit length"; }
 grep -q "best match frame 7 at 0.000000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: database lookup"; }
@@ -44,6 +44,6 @@ PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --exists dsc || fail "pkg-config d
 # shellcheck disable=SC2046
 c++ -std=c++17 -O1 "$SRC/examples/consumer/main.cpp" $(PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --cflags --libs dsc) \
   -o "$T/pc_consumer" 2> "$T/pc.log" || { tail -20 "$T/pc.log"; fail "pkg-config build"; }
-"$T/pc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.pt" "$T/pc.dscd" > /dev/null || fail "pkg-config consumer run"
+"$T/pc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.dscm" "$T/pc.dscd" > /dev/null || fail "pkg-config consumer run"
 cmp "$T/cli.dscd" "$T/pc.dscd" || fail "pkg-config consumer descriptors differ"
 echo "install_consumer: ok"

@@ -53,7 +53,7 @@ done
 cmake -S "$SRC/examples/consumer" -B "$T/consumer" -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=$T/light-prefix" \
   > "$T/consumer.log" 2>&1 || { cat "$T/consumer.log"; fail "consumer configure (light)"; }
 cmake --build "$T/consumer" > "$T/consumer.log" 2>&1 || { tail -30 "$T/consumer.log"; fail "consumer build (light)"; }
-"$T/consumer/dsc_consumer" "$T/sim/velodyne/000003.bin" "$T/light-prefix/share/dsc/models/dsc-default.pt" \
+"$T/consumer/dsc_consumer" "$T/sim/velodyne/000003.bin" "$T/light-prefix/share/dsc/models/dsc-default.dscm" \
   "$T/lib.one.dscd" > /dev/null || fail "consumer run (light)"
 cmp "$T/full.one.dscd" "$T/lib.one.dscd" || fail "light library and full CLI descriptors differ"
 echo "light_build_identical: ok"

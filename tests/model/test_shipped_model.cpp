@@ -1,4 +1,4 @@
-// The shipped model (models/dsc-default.pt) on real KITTI scans: one describe at any heading,
+// The shipped model (models/dsc-default.dscm) on real KITTI scans: one describe at any heading,
 // and the real reverse revisit of KITTI 08 found among the 13 real scans, as recorded, turned,
 // and cut to 16 beams. Skipped without ../shared/data.
 #include <gtest/gtest.h>
@@ -25,7 +25,7 @@ const DscMethod& shipped() {
   static const DscMethod m = [] {
     const char* other = std::getenv("DSC_TEST_MODEL");
     return DscMethod::load(other && *other ? std::filesystem::path(other)
-                                           : dsc::test::source_dir() / "models/dsc-default.pt");
+                                           : dsc::test::source_dir() / "models/dsc-default.dscm");
   }();
   return m;
 }

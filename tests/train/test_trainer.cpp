@@ -144,7 +144,7 @@ TEST(Trainer, TrainingLowersTheLossOnFixedTuples) {
   EXPECT_LT(after, 0.7 * before) << "before " << before << " after " << after;
   EXPECT_TRUE(std::filesystem::exists(out / "train_log.csv"));
   EXPECT_TRUE(std::filesystem::exists(out / "train_curve.png"));
-  EXPECT_TRUE(std::filesystem::exists(out / "best.pt"));
+  EXPECT_TRUE(std::filesystem::exists(out / "best.dscm"));
   for (const auto& e : r.epochs) {
     EXPECT_GT(e.tuples_per_s, 0);
     EXPECT_TRUE(std::isfinite(e.loss));
@@ -187,8 +187,8 @@ TEST(Trainer, ResumeIsBitIdentical) {
   b.resume = true;
   const TrainResult rb = train(b, data, &val);
   ASSERT_EQ(rb.epochs.size(), 3u);
-  EXPECT_EQ(dsc::read_file(out_a / "last.pt"), dsc::read_file(out_b / "last.pt"));
-  EXPECT_EQ(dsc::read_file(out_a / "best.pt"), dsc::read_file(out_b / "best.pt"));
+  EXPECT_EQ(dsc::read_file(out_a / "last.dscm"), dsc::read_file(out_b / "last.dscm"));
+  EXPECT_EQ(dsc::read_file(out_a / "best.dscm"), dsc::read_file(out_b / "best.dscm"));
   for (std::size_t e = 0; e < 3; ++e) {
     EXPECT_EQ(ra.epochs[e].loss, rb.epochs[e].loss);
     EXPECT_EQ(ra.epochs[e].val_f1, rb.epochs[e].val_f1);
@@ -216,20 +216,20 @@ TEST(Trainer, WeightAverageIsTheMeanOfTheLastEpochsAndResumes) {
   ASSERT_EQ(rb1.epochs.size(), 2u);
   EXPECT_EQ(rb1.epochs[0].averaged, 0);
   EXPECT_EQ(rb1.epochs[1].averaged, 1);
-  const dsc::model::DscNet w2 = dsc::model::load_network(out_b / "last.pt");
+  const dsc::model::DscNet w2 = dsc::model::load_network(out_b / "last.dscm");
   // One epoch averaged: the average is that epoch's weights.
-  EXPECT_EQ(dsc::read_file(out_b / "average.pt"), dsc::read_file(out_b / "last.pt"));
+  EXPECT_EQ(dsc::read_file(out_b / "average.dscm"), dsc::read_file(out_b / "last.dscm"));
   b.stop_after_epochs = 0;
   b.resume = true;
   const TrainResult rb = train(b, data, nullptr);
   const TrainResult ra = train(a, data, nullptr);
   ASSERT_EQ(ra.epochs.size(), 3u);
   EXPECT_EQ(ra.epochs.back().averaged, 2);
-  EXPECT_EQ(ra.average_model, out_a / "average.pt");
-  EXPECT_EQ(dsc::read_file(out_a / "average.pt"), dsc::read_file(out_b / "average.pt"));
+  EXPECT_EQ(ra.average_model, out_a / "average.dscm");
+  EXPECT_EQ(dsc::read_file(out_a / "average.dscm"), dsc::read_file(out_b / "average.dscm"));
   // The average is (w2 + w3) / 2, parameter by parameter.
-  const dsc::model::DscNet w3 = dsc::model::load_network(out_a / "last.pt");
-  const dsc::model::DscNet avg = dsc::model::load_network(out_a / "average.pt");
+  const dsc::model::DscNet w3 = dsc::model::load_network(out_a / "last.dscm");
+  const dsc::model::DscNet avg = dsc::model::load_network(out_a / "average.dscm");
   auto p2 = w2->named_parameters(), p3 = w3->named_parameters();
   double max_diff = 0, max_step = 0;
   for (const auto& p : avg->named_parameters()) {

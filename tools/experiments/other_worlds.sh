@@ -6,7 +6,7 @@
 # other worlds"); it simulates a test trajectory, so it must not choose models.
 #
 #   tools/experiments/other_worlds.sh SEQ OUT MODEL... [-- WORLDS]     (WORLDS default: 0 9 10 11 12)
-#   tools/experiments/other_worlds.sh 06 out/worlds06 models/dsc-default.pt out/train-AA/best.pt
+#   tools/experiments/other_worlds.sh 06 out/worlds06 models/dsc-default.dscm out/train-AA/best.dscm
 #
 # OUT/<model#>-<W> holds one `dsc eval` run each, OUT/cache-<W> the descriptor caches (the
 # key names the model). About 40 s a model and world for 06 on 2 threads.

@@ -2,7 +2,7 @@
 // The method registry (dsc/method_registry.hpp) as the evaluation uses it: a method by name with
 // the fingerprint that keys the descriptor cache.
 //
-//   dsc::eval::MethodOptions opt;  opt.model = "models/dsc-default.pt";
+//   dsc::eval::MethodOptions opt;  opt.model = "models/dsc-default.dscm";
 //   auto e = dsc::eval::make_method_entry("dsc", opt);   // name + method + fingerprint
 #include <string>
 
