@@ -93,7 +93,7 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
 }
 
-// An accepted loop within this session (both frames streamed now): local indices.
+// An accepted loop between two frames of this run (both streamed now): local indices.
 struct SessionLoop {
   std::size_t query = 0, match = 0;
   Eigen::Matrix4d pose;
