@@ -424,9 +424,12 @@ int run_loop(const LoopArgs& a) {
   std::fprintf(stderr, "%zu frames in %.1f s (%.1f frames/s), %zu loop closures reported\n", n, secs,
                double(n) / std::max(secs, 1e-9), loops);
   if (verify)
-    std::fprintf(stderr, "verification: %zu frames had candidates registered, %zu registrations, %.1f ms each (wall)\n",
+    std::fprintf(stderr,
+                 "verification: %zu frames had candidates registered, %zu registrations, %.1f ms each (wall), %.1f ms "
+                 "CPU (one thread)\n",
                  proposed, lc.registrations(),
-                 1e3 * lc.registration_seconds() / double(std::max<std::size_t>(1, lc.registrations())));
+                 1e3 * lc.registration_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
+                 1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, lc.registrations())));
   if (have_poses && !lc.outcomes().empty()) {
     const dsc::LoopSummary s = lc.summary();
     std::fprintf(stderr,

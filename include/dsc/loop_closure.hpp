@@ -11,6 +11,7 @@
 //   lc.summary();                                          // precision / recall where poses exist
 #include <cstddef>
 #include <limits>
+#include <list>
 #include <optional>
 #include <unordered_map>
 #include <vector>
@@ -42,6 +43,11 @@ struct LoopClosureConfig {
   bool verify = false;
   int verify_candidates = 3;
   RegistrationConfig registration;
+  // A query's scan is made ready for registration (normals, dsc/registration.hpp) once for all
+  // its candidates, and the prepared scans of this many map frames are kept between queries,
+  // the most recently used ones: a frame that is a candidate of several queries is prepared
+  // once. About 70 kB a KITTI-size frame; 0 keeps none. Results do not depend on it.
+  std::size_t prepared_cache = 256;
 };
 
 struct LoopMatch {
@@ -119,9 +125,12 @@ class LoopClosure {
   const Database& database() const;  // throws before the first frame of an empty start
   const std::vector<LoopOutcome>& outcomes() const noexcept { return outcomes_; }
   LoopSummary summary() const { return summarise_loops(outcomes_, config_.threshold); }
-  // Registrations run and the seconds they took (wall clock), over all frames.
+  // Registrations run and the seconds they took (wall clock, and CPU time of the calling thread:
+  // with RegistrationConfig::threads = 1 the work itself, whatever else loads the machine), over
+  // all frames, the candidates' scan preparation included.
   std::size_t registrations() const noexcept { return registrations_; }
   double registration_seconds() const noexcept { return registration_seconds_; }
+  double registration_cpu_seconds() const noexcept { return registration_cpu_seconds_; }
 
   // Largest frame id / time in the map (for continuing ids and times); nullopt when empty.
   std::optional<FrameId> last_frame() const;
@@ -129,6 +138,9 @@ class LoopClosure {
 
  private:
   std::optional<FrameGeometry> stored_geometry(std::size_t index) const;
+  // The prepared scan of map entry `index` (from the cache, else made from its stored geometry
+  // and cached); empty where the entry has no geometry.
+  PreparedScan prepared_entry(std::size_t index);
 
   MethodPtr method_;
   MethodPtr yaw_method_;
@@ -142,7 +154,10 @@ class LoopClosure {
   std::vector<bool> has_pose_;
   std::vector<LoopOutcome> outcomes_;
   std::size_t registrations_ = 0;
-  double registration_seconds_ = 0.0;
+  double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;
+  // Least recently used first.
+  std::list<std::size_t> cache_order_;
+  std::unordered_map<std::size_t, std::pair<PreparedScan, std::list<std::size_t>::iterator>> cache_;
 };
 
 // A descriptor as database payload and back (rows, cols, |values|, |aux|, values, aux).

@@ -8,6 +8,13 @@
 //   const auto q = dsc::prepare_scan(query_cloud, cfg), m = dsc::prepare_scan(match_cloud, cfg);
 //   const auto r = dsc::register_scans(q, m, dsc::yaw_pose(yaw), cfg);
 //   if (r.accepted) ... r.pose (the query scan's pose in the match scan's LiDAR frame) ...
+//
+// A scan that takes part in several registrations (a query tried against several candidates, a
+// map frame that is a candidate of several queries) is made ready once: its normals are
+// estimated once (prepare_registration), not in every register_scans call. The results are the
+// same bit for bit.
+#include <memory>
+
 #include <Eigen/Core>
 
 #include "dsc/point_cloud.hpp"
@@ -24,6 +31,12 @@ struct RegistrationConfig {
   double max_range = 50.0;
   double voxel_size = 1.0;
   int neighbours = 15;               // k of the covariance / normal estimates
+  // OpenMP threads Open3D may use inside one prepare / register call (set on the calling thread
+  // for the call's duration, then restored). 1: a registration costs one core, so the calls
+  // can run beside dsc loop's describe() workers and other work without oversubscribing the
+  // machine, and Open3D's parallel sums are in one fixed order (results do not depend on the
+  // machine's core count).
+  int threads = 1;
 
   // Two stages: a coarse one (wide correspondences: absorbs the initial yaw's 6-degree steps and
   // a few metres of offset) and a fine one, where fitness and RMSE are measured.
@@ -69,10 +82,33 @@ struct RegistrationResult {
   bool accepted = false;
 };
 
+// A scan ready for registration: its points with their normals (neighbours of
+// RegistrationConfig), estimated once. Immutable, cheap to copy (shared), thread-safe to use.
+class PreparedScan {
+ public:
+  PreparedScan() = default;  // empty: registers as a rejected result
+  std::size_t size() const noexcept;
+  bool empty() const noexcept { return size() == 0; }
+  int neighbours() const noexcept { return neighbours_; }
+  struct Impl;
+  const Impl* impl() const noexcept { return impl_.get(); }
+
+ private:
+  friend PreparedScan prepare_registration(const Scan&, const RegistrationConfig&);
+  std::shared_ptr<const Impl> impl_;
+  int neighbours_ = 0;
+};
+
+PreparedScan prepare_registration(const Scan& scan, const RegistrationConfig& config = {});
+
 // Registers `source` onto `target` from `initial` (source in target's frame) and judges it.
 // Empty or tiny scans give a rejected result, not an error.
 RegistrationResult register_scans(const Scan& source, const Scan& target, const Eigen::Matrix4d& initial,
                                   const RegistrationConfig& config = {});
+// The same on scans made ready once (the same result as from their Scans). Scans prepared with
+// another `neighbours` than config's are an error.
+RegistrationResult register_scans(const PreparedScan& source, const PreparedScan& target,
+                                  const Eigen::Matrix4d& initial, const RegistrationConfig& config = {});
 
 // A pure rotation about z (radians) as a 4x4 pose: the initial guess from a descriptor's yaw.
 Eigen::Matrix4d yaw_pose(double yaw);

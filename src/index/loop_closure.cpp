@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <string>
 
 #include "dsc/error.hpp"
@@ -76,6 +77,15 @@ UnpackedEntry unpack_entry(const std::vector<float>& p, const float* key, std::s
   return u;
 }
 
+namespace {
+// CPU seconds of the calling thread.
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+}  // namespace
+
 LoopSummary summarise_loops(const std::vector<LoopOutcome>& o, double threshold) {
   LoopSummary s;
   std::vector<const LoopOutcome*> ranked;
@@ -139,6 +149,24 @@ std::optional<FrameGeometry> LoopClosure::stored_geometry(std::size_t index) con
   return unpack_entry(db_->payload(index), db_->key(index), db_->dim()).geometry;
 }
 
+PreparedScan LoopClosure::prepared_entry(std::size_t index) {
+  if (const auto it = cache_.find(index); it != cache_.end()) {
+    cache_order_.splice(cache_order_.end(), cache_order_, it->second.second);
+    return it->second.first;
+  }
+  const auto g = stored_geometry(index);
+  if (!g) return {};
+  PreparedScan p = prepare_registration(g->scan, config_.registration);
+  if (config_.prepared_cache == 0) return p;
+  if (cache_.size() >= config_.prepared_cache) {
+    cache_.erase(cache_order_.front());
+    cache_order_.pop_front();
+  }
+  cache_order_.push_back(index);
+  cache_.emplace(index, std::make_pair(p, std::prev(cache_order_.end())));
+  return p;
+}
+
 const Database& LoopClosure::database() const {
   if (!db_) throw Error("loop closure: the map is empty (no frame processed yet)", Error::Kind::BadInput);
   return *db_;
@@ -194,6 +222,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     geometry->yaw.aux = d.aux;
   if (config_.verify && out) {
     out->reported = false;
+    PreparedScan query_scan;  // made at the first candidate, for all of them
     std::optional<LoopMatch> first;  // the best-ranked registered candidate
     int count = 0;
     std::vector<LoopMatch::Tried> tried;
@@ -212,7 +241,11 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         if (yaw0) m.yaw = -*yaw0;
       }
       const auto t0 = std::chrono::steady_clock::now();
-      m.registration = register_scans(geometry->scan, g->scan, yaw_pose(yaw0.value_or(0.0)), config_.registration);
+      const double c0 = thread_cpu_seconds();
+      if (query_scan.empty()) query_scan = prepare_registration(geometry->scan, config_.registration);
+      m.registration = register_scans(query_scan, prepared_entry(r.index), yaw_pose(yaw0.value_or(0.0)),
+                                      config_.registration);
+      registration_cpu_seconds_ += thread_cpu_seconds() - c0;
       registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       ++registrations_;
       ++count;

@@ -3,7 +3,7 @@
 add_library(dsc_registration registration.cpp)
 target_link_libraries(dsc_registration PUBLIC dsc_core)
 if(DSC_WITH_OPEN3D)
-  target_link_libraries(dsc_registration PRIVATE Open3D::Open3D)
+  target_link_libraries(dsc_registration PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
   target_compile_definitions(dsc_registration PRIVATE DSC_HAVE_OPEN3D=1)
 endif()
 dsc_warnings(dsc_registration)

@@ -2,15 +2,18 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 
 #include <Eigen/Eigenvalues>
+
+#include "dsc/error.hpp"
 #ifdef DSC_HAVE_OPEN3D
+#include <omp.h>
+
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/GeneralizedICP.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/pipelines/registration/TransformationEstimation.h>
-#else
-#include "dsc/error.hpp"
 #endif
 
 namespace dsc {
@@ -34,7 +37,15 @@ namespace {
 
 Scan prepare_scan(const dsc::PointCloud&, const RegistrationConfig&) { no_open3d(); }
 
+struct PreparedScan::Impl {};
+std::size_t PreparedScan::size() const noexcept { return 0; }
+PreparedScan prepare_registration(const Scan&, const RegistrationConfig&) { no_open3d(); }
+
 RegistrationResult register_scans(const Scan&, const Scan&, const Eigen::Matrix4d&, const RegistrationConfig&) {
+  no_open3d();
+}
+RegistrationResult register_scans(const PreparedScan&, const PreparedScan&, const Eigen::Matrix4d&,
+                                  const RegistrationConfig&) {
   no_open3d();
 }
 #else
@@ -45,19 +56,43 @@ namespace {
 namespace o3r = open3d::pipelines::registration;
 using O3Cloud = open3d::geometry::PointCloud;
 
-std::shared_ptr<O3Cloud> to_open3d(const Scan& s, int neighbours) {
-  auto pc = std::make_shared<O3Cloud>();
-  pc->points_.resize(std::size_t(s.cols()));
-  for (Eigen::Index i = 0; i < s.cols(); ++i) pc->points_[std::size_t(i)] = s.col(i).cast<double>();
-  if (pc->points_.size() > std::size_t(neighbours))
-    pc->EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(neighbours), /*fast_normal_computation=*/true);
-  return pc;
-}
+// Open3D's OpenMP team size on the calling thread for one call, restored after it.
+class OmpThreads {
+ public:
+  explicit OmpThreads(int n) : old_(omp_get_max_threads()) { omp_set_num_threads(std::max(1, n)); }
+  ~OmpThreads() { omp_set_num_threads(old_); }
+  OmpThreads(const OmpThreads&) = delete;
+  OmpThreads& operator=(const OmpThreads&) = delete;
+
+ private:
+  int old_;
+};
 
 
 }  // namespace
 
+struct PreparedScan::Impl {
+  O3Cloud cloud;
+};
+
+std::size_t PreparedScan::size() const noexcept { return impl_ ? impl_->cloud.points_.size() : 0; }
+
+PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
+  const OmpThreads threads(c.threads);
+  auto impl = std::make_shared<PreparedScan::Impl>();
+  O3Cloud& pc = impl->cloud;
+  pc.points_.resize(std::size_t(s.cols()));
+  for (Eigen::Index i = 0; i < s.cols(); ++i) pc.points_[std::size_t(i)] = s.col(i).cast<double>();
+  if (pc.points_.size() > std::size_t(c.neighbours))
+    pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(c.neighbours), /*fast_normal_computation=*/true);
+  PreparedScan out;
+  out.impl_ = std::move(impl);
+  out.neighbours_ = c.neighbours;
+  return out;
+}
+
 Scan prepare_scan(const dsc::PointCloud& cloud, const RegistrationConfig& c) {
+  const OmpThreads threads(c.threads);
   O3Cloud pc;
   pc.points_.reserve(cloud.size());
   const double r0 = c.min_range * c.min_range, r1 = c.max_range * c.max_range;
@@ -75,11 +110,29 @@ Scan prepare_scan(const dsc::PointCloud& cloud, const RegistrationConfig& c) {
 
 RegistrationResult register_scans(const Scan& source, const Scan& target, const Eigen::Matrix4d& initial,
                                   const RegistrationConfig& c) {
+  const Eigen::Index min_points = std::max<Eigen::Index>(c.neighbours + 1, 10);
+  if (source.cols() < min_points || target.cols() < min_points) {
+    RegistrationResult out;
+    out.pose = initial;
+    return out;
+  }
+  return register_scans(prepare_registration(source, c), prepare_registration(target, c), initial, c);
+}
+
+RegistrationResult register_scans(const PreparedScan& source, const PreparedScan& target,
+                                  const Eigen::Matrix4d& initial, const RegistrationConfig& c) {
   RegistrationResult out;
   out.pose = initial;
-  const Eigen::Index min_points = std::max<Eigen::Index>(c.neighbours + 1, 10);
-  if (source.cols() < min_points || target.cols() < min_points) return out;
-  const auto src = to_open3d(source, c.neighbours), tgt = to_open3d(target, c.neighbours);
+  const std::size_t min_points = std::size_t(std::max(c.neighbours + 1, 10));
+  if (source.size() < min_points || target.size() < min_points) return out;
+  if (source.neighbours() != c.neighbours || target.neighbours() != c.neighbours)
+    throw Error("register_scans: a scan was prepared with " +
+                    std::to_string(source.neighbours() != c.neighbours ? source.neighbours() : target.neighbours()) +
+                    " neighbours, the configuration has " + std::to_string(c.neighbours),
+                Error::Kind::BadInput);
+  const OmpThreads threads(c.threads);
+  const O3Cloud* const src = &source.impl()->cloud;
+  const O3Cloud* const tgt = &target.impl()->cloud;
 
   auto run = [&](double distance, int iterations, const Eigen::Matrix4d& init) {
     const o3r::ICPConvergenceCriteria crit(1e-6, 1e-6, iterations);

@@ -299,6 +299,50 @@ TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
   std::filesystem::remove_all(path.parent_path());
 }
 
+// The cache of prepared map scans changes no result: a drive past streets A and B and back,
+// with candidates registered against map frames again and again, gives the same loops, poses
+// and fitness bit for bit with the cache off, with one slot (evicting all the time) and with
+// the default.
+TEST(LoopClosure, PreparedScanCacheChangesNothing) {
+  const std::vector<std::vector<Eigen::Vector3d>> streets{dsc::test::scene_points(1), dsc::test::scene_points(2)};
+  auto method = std::make_shared<FakeMethod>(true);
+  std::vector<std::size_t> registrations;
+  auto run = [&](std::size_t cache) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    cfg.verify_candidates = 3;
+    cfg.prepared_cache = cache;
+    dsc::LoopClosure lc(method, cfg);
+    std::vector<dsc::LoopMatch> out;
+    for (int i = 0; i < 6; ++i) {
+      // Frames 0, 1: streets A and B; then A, B, A, B again, each 40 s later, shifted a little.
+      const Eigen::Matrix4d pose = dsc::test::pose_xyz_yaw(0.3 * i, 0.1 * i, 0.0, 0.02 * i);
+      const dsc::PointCloud cloud = dsc::test::scan_from(streets[std::size_t(i % 2)], pose, 0.01, std::uint64_t(i + 1));
+      // One key for all: the descriptor cannot tell the streets apart, registration must.
+      if (auto m = lc.process(desc({0.0f}), i, 40.0 * i, at(500.0 * (i % 2), 0), lc.prepare(cloud)))
+        out.push_back(*m);
+    }
+    registrations.push_back(lc.registrations());
+    return out;
+  };
+  const auto ref = run(256);
+  ASSERT_EQ(ref.size(), 5u);  // frames 1..5 have candidates
+  for (std::size_t k = 1; k < ref.size(); ++k) EXPECT_TRUE(ref[k].reported) << "frame " << ref[k].query;
+  EXPECT_EQ(registrations[0], 7u);  // frame 1 against A (rejected); 2..5: a wrong street first twice
+  for (std::size_t cache : {std::size_t(0), std::size_t(1)}) {
+    const auto other = run(cache);
+    ASSERT_EQ(other.size(), ref.size());
+    for (std::size_t k = 0; k < ref.size(); ++k) {
+      EXPECT_EQ(other[k].match, ref[k].match);
+      EXPECT_EQ(other[k].reported, ref[k].reported);
+      EXPECT_EQ(other[k].registration->pose, ref[k].registration->pose);
+      EXPECT_EQ(other[k].registration->fitness, ref[k].registration->fitness);
+      EXPECT_EQ(other[k].registration->information, ref[k].registration->information);
+    }
+  }
+  EXPECT_EQ(registrations, std::vector<std::size_t>(3, registrations[0]));
+}
+
 // The map payload: descriptor and geometry round trip; a damaged sectioned payload is an error.
 TEST(LoopClosure, EntryPayloadRoundTrip) {
   dsc::FrameGeometry g;

@@ -4,7 +4,9 @@
 #include <Eigen/Eigenvalues>
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
+#include "dsc/error.hpp"
 #include "dsc/registration.hpp"
 #include "synthetic_scene.hpp"
 
@@ -101,4 +103,52 @@ TEST(Registration, EmptyAndBadScans) {
 TEST(Registration, YawPose) {
   const Eigen::Matrix4d T = dsc::yaw_pose(M_PI / 2);
   EXPECT_NEAR((T.topLeftCorner<3, 3>() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-12);
+}
+
+// A scan made ready once (prepare_registration) registers exactly as the plain scans do: the
+// same pose, fitness, RMSE, constraint and information bit for bit, for both algorithms, and the
+// prepared scans can be reused. The calling thread's OpenMP setting is restored after each call.
+TEST(Registration, PreparedScansGiveTheSameResultBitForBit) {
+  const auto world = dsc::test::scene_points(1);
+  const Eigen::Matrix4d query_pose = pose_xyz_yaw(1.6, -0.9, 0.05, 20.0 * M_PI / 180.0);
+  omp_set_num_threads(3);
+  for (auto alg : {dsc::RegistrationConfig::Algorithm::GeneralizedIcp, dsc::RegistrationConfig::Algorithm::PointToPlane}) {
+    dsc::RegistrationConfig cfg;
+    cfg.algorithm = alg;
+    const auto q = dsc::prepare_scan(dsc::test::scan_from(world, query_pose, 0.01, 1), cfg);
+    const auto m = dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity(), 0.01, 2), cfg);
+    const auto pq = dsc::prepare_registration(q, cfg), pm = dsc::prepare_registration(m, cfg);
+    EXPECT_EQ(pq.size(), std::size_t(q.cols()));
+    EXPECT_EQ(pq.neighbours(), cfg.neighbours);
+    const auto a = dsc::register_scans(q, m, dsc::yaw_pose(0.3), cfg);
+    for (int again = 0; again < 2; ++again) {
+      const auto b = dsc::register_scans(pq, pm, dsc::yaw_pose(0.3), cfg);
+      EXPECT_EQ(a.pose, b.pose) << "algorithm " << int(alg);
+      EXPECT_EQ(a.fitness, b.fitness);
+      EXPECT_EQ(a.rmse, b.rmse);
+      EXPECT_EQ(a.constraint, b.constraint);
+      EXPECT_EQ(a.information, b.information);
+      EXPECT_EQ(a.accepted, b.accepted);
+    }
+    EXPECT_EQ(omp_get_max_threads(), 3);
+  }
+  omp_set_num_threads(1);
+}
+
+// Prepared scans: empty ones give a rejected result at the initial pose; scans prepared with
+// another neighbour count than the configuration's are an error.
+TEST(Registration, PreparedScanChecks) {
+  const auto s = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(3), Eigen::Matrix4d::Identity()));
+  const auto p = dsc::prepare_registration(s);
+  const dsc::PreparedScan none;
+  EXPECT_TRUE(none.empty());
+  const auto r = dsc::register_scans(none, p, dsc::yaw_pose(0.5));
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.pose, dsc::yaw_pose(0.5));
+  dsc::RegistrationConfig other;
+  other.neighbours = 10;
+  EXPECT_THROW(dsc::register_scans(p, p, Eigen::Matrix4d::Identity(), other), dsc::Error);
+  EXPECT_TRUE(dsc::register_scans(dsc::prepare_registration(s, other), dsc::prepare_registration(s, other),
+                                  Eigen::Matrix4d::Identity(), other)
+                  .accepted);
 }
