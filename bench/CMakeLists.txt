@@ -15,16 +15,17 @@ foreach(src ${DSC_BENCH_SOURCES})
   dsc_warnings(${name})
 endforeach()
 
-# PCL is optional (libpcl-dev, ~1.5 GB, not in scripts/setup.sh): with -DDSC_BENCH_PCL=ON,
+# PCL is optional (libpcl-dev, ~1.3 GB, not in scripts/setup.sh): with -DDSC_BENCH_PCL=ON,
 # bench_registration also measures PCL's GICP, for the comparison in docs/loop_closure.md. Off by
-# default: Debian 12's PCLConfig.cmake pulls in VTK's, whose MPI targets fail the generate step.
+# default. PCL is found through pkg-config (pcl_registration.pc), not find_package(PCL): Debian
+# 12's PCLConfig.cmake pulls in VTK's, whose MPI targets fail CMake's generate step.
 option(DSC_BENCH_PCL "bench_registration also measures PCL's GICP (needs libpcl-dev)" OFF)
 if(TARGET bench_registration)
   target_link_libraries(bench_registration PRIVATE OpenMP::OpenMP_CXX)
   if(DSC_BENCH_PCL)
-    find_package(PCL 1.12 REQUIRED COMPONENTS common registration)
-    target_include_directories(bench_registration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-    target_link_libraries(bench_registration PRIVATE ${PCL_LIBRARIES})
+    find_package(PkgConfig REQUIRED)
+    pkg_check_modules(DSC_PCL REQUIRED IMPORTED_TARGET pcl_registration>=1.12 pcl_common>=1.12)
+    target_link_libraries(bench_registration PRIVATE PkgConfig::DSC_PCL)
     target_compile_definitions(bench_registration PRIVATE DSC_HAVE_PCL=1)
   endif()
 endif()

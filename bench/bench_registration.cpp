@@ -1,10 +1,15 @@
 // Loop verification speed and accuracy on simulated revisits: pairs of frames of the validation
 // drive val-city (data/val-city, default simulator world) that are < 3 m apart and >= 30 s
 // apart in time, registered query onto match from Scan Context's yaw (6-degree steps) as
-// `dsc loop` does. One thread (OpenMP set to 1). Counters: accepted share and the median
-// translation / rotation error against the simulator's ground truth.
+// `dsc loop` does. One thread (OpenMP set to 1). Counters: ms/registration (CPU time of the one
+// thread, so a loaded machine does not inflate it), accepted share and the median translation /
+// rotation error against the simulator's ground truth.
 //   build/bench/bench_registration [--benchmark_filter=...]   (DSC_BENCH_PAIRS=N, default 24)
-// PCL's GICP is measured on the same pairs where PCL was found at configure time.
+// BM_Register starts from the prepared points (normals estimated in every call, as a single
+// register_scans(Scan, Scan) does), BM_RegisterPrepared from scans made ready once
+// (prepare_registration, what LoopClosure keeps). PCL's GICP (BM_PclGicp, -DDSC_BENCH_PCL=ON)
+// runs on the same points with the same two stages; its final pose is judged by dsc's
+// acceptance rule (fitness, RMSE, constraint and offset measured at that pose, no iteration).
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -96,13 +101,17 @@ void BM_Prepare(benchmark::State& state) {
 }
 BENCHMARK(BM_Prepare)->Unit(benchmark::kMillisecond)->Iterations(2);
 
-// Arg 0: generalized ICP, 1: point-to-plane ICP (Open3D).
-void BM_Register(benchmark::State& state) {
-  const auto& p = pairs();
+dsc::RegistrationConfig config_of(const benchmark::State& state) {
   dsc::RegistrationConfig cfg;
   if (state.range(0) == 1) cfg.algorithm = dsc::RegistrationConfig::Algorithm::PointToPlane;
-  std::vector<dsc::Scan> q, m;
-  for (const auto& x : p) q.push_back(dsc::prepare_scan(x.query, cfg)), m.push_back(dsc::prepare_scan(x.match, cfg));
+  return cfg;
+}
+
+// Registers every pair's query onto its match (dsc::Scan or dsc::PreparedScan) and reports.
+template <class S>
+void register_pairs(benchmark::State& state, const dsc::RegistrationConfig& cfg, const std::vector<S>& q,
+                    const std::vector<S>& m) {
+  const auto& p = pairs();
   std::size_t regs = 0, accepted = 0;
   std::vector<double> et, er;
   for (auto _ : state) {
@@ -117,7 +126,26 @@ void BM_Register(benchmark::State& state) {
   }
   report(state, regs, accepted, et, er);
 }
+
+// Arg 0: generalized ICP, 1: point-to-plane ICP (Open3D).
+void BM_Register(benchmark::State& state) {
+  const auto cfg = config_of(state);
+  std::vector<dsc::Scan> q, m;
+  for (const auto& x : pairs()) q.push_back(dsc::prepare_scan(x.query, cfg)), m.push_back(dsc::prepare_scan(x.match, cfg));
+  register_pairs(state, cfg, q, m);
+}
 BENCHMARK(BM_Register)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The same on scans made ready once (normals outside the timing): what a cached scan costs.
+void BM_RegisterPrepared(benchmark::State& state) {
+  const auto cfg = config_of(state);
+  std::vector<dsc::PreparedScan> q, m;
+  for (const auto& x : pairs())
+    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
+        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  register_pairs(state, cfg, q, m);
+}
+BENCHMARK(BM_RegisterPrepared)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 #ifdef DSC_HAVE_PCL
 // PCL's GICP on the same prepared points, the same two stages (coarse 3 m, fine 1 m).
@@ -129,8 +157,15 @@ void BM_PclGicp(benchmark::State& state) {
     for (Eigen::Index i = 0; i < s.cols(); ++i) c->push_back({s(0, i), s(1, i), s(2, i)});
     return c;
   };
+  std::vector<dsc::Scan> qs, ms;
   std::vector<pcl::PointCloud<pcl::PointXYZ>::Ptr> q, m;
-  for (const auto& x : p) q.push_back(cloud(dsc::prepare_scan(x.query, cfg))), m.push_back(cloud(dsc::prepare_scan(x.match, cfg)));
+  for (const auto& x : p) {
+    qs.push_back(dsc::prepare_scan(x.query, cfg));
+    ms.push_back(dsc::prepare_scan(x.match, cfg));
+    q.push_back(cloud(qs.back()));
+    m.push_back(cloud(ms.back()));
+  }
+  std::vector<Eigen::Matrix4d> poses;
   std::size_t regs = 0;
   std::vector<double> et, er;
   for (auto _ : state) {
@@ -149,14 +184,21 @@ void BM_PclGicp(benchmark::State& state) {
         gicp.align(aligned, T);
         T = gicp.getFinalTransformation();
       }
-      const auto [t, a] = error(p[k].truth, T.cast<double>());
+      poses.push_back(T.cast<double>());
+      const auto [t, a] = error(p[k].truth, poses.back());
       et.push_back(t);
       er.push_back(a);
     }
     regs += p.size();
   }
-  std::size_t none = 0;
-  report(state, regs, none, et, er);
+  // dsc's acceptance at PCL's pose (outside the timing): both stages with no iteration measure
+  // fitness, RMSE and constraint there.
+  dsc::RegistrationConfig judge = cfg;
+  judge.coarse_iterations = judge.fine_iterations = 0;
+  std::size_t accepted = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    accepted += dsc::register_scans(qs[i % p.size()], ms[i % p.size()], poses[i], judge).accepted;
+  report(state, regs, accepted, et, er);
 }
 BENCHMARK(BM_PclGicp)->Unit(benchmark::kMillisecond)->Iterations(2);
 #endif
