@@ -225,12 +225,24 @@ int run_loop(const LoopArgs& a) {
   const bool want_graph = verify && (a.optimize || !a.g2o.empty() || !a.plot.empty() || a.simulate_drift ||
                                      !a.odometry.empty());
   const Eigen::Matrix4d Tr = traj.Tr, Tr_inv = traj.Tr.inverse();
+  // Ground truth (camera-0 poses, as poses.txt): the source's poses; for the simulator the poses
+  // its scans were rendered at (x, y and yaw of the trajectory, height, pitch and roll of the
+  // world's road; the real trajectory's height and tilt, which the scans do not show, would
+  // otherwise count as loop and trajectory error).
+  std::vector<Eigen::Matrix4d> camera_truth;
+  if (have_poses) {
+    if (const auto rendered = ds::rendered_lidar_poses(source, total)) {
+      for (const auto& L : *rendered) camera_truth.push_back(Tr * L * Tr_inv);
+    } else {
+      camera_truth.assign(traj.camera_poses.begin(), traj.camera_poses.begin() + std::ptrdiff_t(total));
+    }
+  }
   const bool tum = a.odometry_format == "tum";
   if (!tum && a.odometry_format != "kitti") throw dsc::Error("loop: --odometry-format is kitti or tum");
   std::vector<Eigen::Matrix4d> odometry, truth;  // LiDAR poses, frames 0..n-1
   std::vector<double> odometry_times;
   if (have_poses)
-    for (std::size_t i = 0; i < n; ++i) truth.push_back(Tr_inv * traj.camera_poses[i * stride] * Tr);
+    for (std::size_t i = 0; i < n; ++i) truth.push_back(Tr_inv * camera_truth[i * stride] * Tr);
   if (!a.odometry.empty() && a.simulate_drift) throw dsc::Error("loop: give --odometry or --simulate-drift, not both");
   if (!a.odometry.empty()) {
     if (tum) {
@@ -324,7 +336,7 @@ int run_loop(const LoopArgs& a) {
       const double t = (have_times ? traj.times[i * stride] : 0.1 * double(i * stride)) + time_offset;
       const dsc::FrameId id = frame_offset + std::int64_t(i * stride);
       std::optional<Eigen::Matrix4d> pose;
-      if (have_poses) pose = traj.camera_poses[i * stride];
+      if (have_poses) pose = camera_truth[i * stride];
       const bool first_against_map = i == 0 && !a.load_db.empty();
       std::optional<dsc::LoopMatch> m;
       try {

@@ -19,9 +19,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "dsc/frame_source.hpp"
 
@@ -111,6 +114,12 @@ struct SimSourceOptions {
   std::vector<std::pair<std::string, double>> world_changes;
 };
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options);
+
+// The LiDAR poses (world = first LiDAR frame, as Trajectory::lidar_pose) that the first `n`
+// frames of a simulated source were rendered at: the trajectory's x, y and yaw, the world road's
+// height, pitch and roll (sim::SimulatedSequence::rendered_lidar_pose). The ground truth of what
+// the scans show; nullopt for any other source.
+std::optional<std::vector<Eigen::Matrix4d>> rendered_lidar_poses(const FrameSource& source, std::size_t n);
 
 // Several sources end to end as one: local frame indices run on, poses of part k are shifted by
 // k * offset_m along camera x and times by the preceding parts' span + offset_s, so every pair

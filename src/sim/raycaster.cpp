@@ -300,6 +300,15 @@ RaycasterStats Raycaster::stats() const {
   return st;
 }
 
+Eigen::Matrix4d Raycaster::sensor_pose(const Eigen::Matrix4d& pose) const {
+  const World& W = *impl_->world;
+  Eigen::Matrix4d out = Eigen::Matrix4d::Identity();
+  out.topLeftCorner<3, 3>() = sensor_rotation(W.roads(), pose);
+  out.topRightCorner<2, 1>() = pose.topRightCorner<2, 1>();
+  out(2, 3) = W.roads().height(pose.topRightCorner<2, 1>()) + W.config().sensor_height;
+  return out;
+}
+
 RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::uint64_t noise_seed) const {
   const FtzGuard ftz;
   const Impl& I = *impl_;
@@ -307,9 +316,9 @@ RenderedScan Raycaster::render(const Eigen::Matrix4d& pose, double time, std::ui
   const World& W = *I.world;
   // The sensor rides on the world's (pass-averaged) road: pose z, pitch and roll are replaced by
   // the road's (see RoadNetwork::height), only x, y and yaw of the pose are used.
-  const Eigen::Matrix3d R = sensor_rotation(W.roads(), pose);
-  Eigen::Vector3d t = pose.topRightCorner<3, 1>();
-  t.z() = W.roads().height(t.head<2>()) + W.config().sensor_height;
+  const Eigen::Matrix4d at = sensor_pose(pose);
+  const Eigen::Matrix3d R = at.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = at.topRightCorner<3, 1>();
   const Eigen::Matrix3d Rt = R.transpose();
   const Eigen::Vector2d p2 = t.head<2>();
   const double radius = S.max_range + W.config().tile_margin;

@@ -48,6 +48,11 @@ std::uint64_t SimulatedSequence::noise_seed(std::size_t i) const {
   return detail::hash(seed_, 0x5E4504ull, static_cast<std::uint64_t>(i));
 }
 
+Eigen::Matrix4d SimulatedSequence::rendered_lidar_pose(std::size_t i) const {
+  if (i >= size()) throw Error("simulator: frame " + std::to_string(i) + " out of range (" + std::to_string(size()) + " frames)");
+  return raycaster_->sensor_pose(trajectory_.lidar_pose(i));
+}
+
 RenderedScan SimulatedSequence::render(std::size_t i) const {
   if (i >= size()) throw Error("simulator: frame " + std::to_string(i) + " out of range (" + std::to_string(size()) + " frames)");
   return raycaster_->render(trajectory_.lidar_pose(i), trajectory_.times[i], noise_seed(i));

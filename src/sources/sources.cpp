@@ -74,6 +74,21 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
   return o;
 }
 
+std::optional<std::vector<Eigen::Matrix4d>> rendered_lidar_poses(const FrameSource& source, std::size_t n) {
+#ifdef DSC_HAVE_SIM
+  const auto* sim = dynamic_cast<const sim::SimulatedSequence*>(&source);
+  if (!sim) return std::nullopt;
+  std::vector<Eigen::Matrix4d> out;
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) out.push_back(sim->rendered_lidar_pose(i));
+  return out;
+#else
+  (void)source;
+  (void)n;
+  return std::nullopt;
+#endif
+}
+
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options) {
 #ifdef DSC_HAVE_SIM
   auto dir = options.root / sequence;

@@ -7,6 +7,8 @@
 #include <thread>
 #include <unordered_map>
 
+#include <Eigen/Geometry>
+
 #include "dsc/error.hpp"
 #include "dsc/io.hpp"
 #include "dsc/semantic.hpp"
@@ -196,6 +198,35 @@ TEST(Simulator, SameSeedSameBytesWhateverWasRenderedBefore) {
   EXPECT_TRUE(same_bytes(fa, a.frame(60)));
   const SimulatedSequence c(straight(), small_world(), small_sensor(), 43);
   EXPECT_FALSE(same_bytes(fa, c.frame(60)));
+}
+
+// The pose a frame is rendered at: x, y and yaw of the trajectory's LiDAR pose, the height
+// (road + sensor height), pitch and roll of the world's road. A pass over the same world whose
+// poses are 1.5 m higher, pitched 3 and rolled 2 degrees (as real poses disagree in height and
+// tilt) is rendered at the same poses, and its frames show the same scene.
+TEST(Simulator, RenderedPoseKeepsXYAndYawTakesTheRoadsHeightAndTilt) {
+  const dsc::Trajectory flat = straight(40);
+  const SimulatedSequence a(flat, small_world(), small_sensor(), 4);
+  dsc::Trajectory tilted = flat;
+  const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
+  for (auto& P : tilted.camera_poses) {
+    P.topLeftCorner<3, 3>() = P.topLeftCorner<3, 3>() * tilt;
+    P(2, 3) += 1.5;
+  }
+  const SimulatedSequence b(a.world_ptr(), tilted, small_sensor(), 4);
+  for (std::size_t i : {0u, 17u, 39u}) {
+    const Eigen::Matrix4d P = flat.lidar_pose(i), R = a.rendered_lidar_pose(i);
+    EXPECT_EQ(R(0, 3), P(0, 3));
+    EXPECT_EQ(R(1, 3), P(1, 3));
+    EXPECT_DOUBLE_EQ(R(2, 3), a.world().roads().height(P.topRightCorner<2, 1>()) + a.world().config().sensor_height);
+    EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), std::atan2(P(1, 0), P(0, 0)), 1e-12);
+    EXPECT_TRUE((R.topLeftCorner<3, 3>().isUnitary(1e-12)));
+    EXPECT_TRUE(b.rendered_lidar_pose(i).isApprox(R, 1e-12)) << "frame " << i;
+    EXPECT_GT(fraction_within(a.frame(i).points, b.frame(i).points, 0.01f), 0.99);
+  }
+  EXPECT_THROW(a.rendered_lidar_pose(40), dsc::Error);
 }
 
 TEST(Simulator, ThreadSafeFrames) {

@@ -3,7 +3,8 @@
 frames with candidates registered (proposed), verified loops, false accepted (match >= 3 m away),
 recall (verified correct / frames with a true match >= 30 s older), relative pose error of the
 verified loops (median, 95th percentile), ATE before / after the pose graph where one was run,
-registration time and frames per second. Totals pool the loops of every sequence.
+registration time (wall clock, and CPU time of the one verifying thread where the log has it)
+and frames per second. Totals pool the loops of every sequence.
 
 Sequences run with acceptance off (off_log_NN.txt, off_registrations_NN.csv: `--min-fitness 2`,
 every candidate of every frame registered and logged) are replayed with the default thresholds
@@ -65,6 +66,8 @@ def main():
         (revisits,) = num(r"recall is over the\s+(\d+) frames", text, int)
         reported, precision, recall = num(r"at the threshold: (\d+) reported, precision ([\d.]+), recall ([\d.]+)", text)
         ate = num(r"([\d.]+) m before, ([\d.]+) m after \(([\d.]+)x\)", text)
+        cpu = num(r"([\d.]+) ms CPU", text)
+        cpu = cpu[0] if cpu else None
         if off:
             accepted = replay(os.path.join(out, f"off_registrations_{s}.csv"))
             loops = len(accepted)
@@ -81,22 +84,25 @@ def main():
         er = [float(r["error_deg"]) for r in accepted if r["error_deg"] != ""]
         all_t += et
         all_r += er
-        rows.append((s, int(frames), int(proposed), int(loops), false, recall, et, er, ate, ms, fps))
+        rows.append((s, int(frames), int(proposed), int(loops), false, recall, et, er, ate, ms, cpu, fps))
         for k, v in (("frames", frames), ("proposed", proposed), ("verified", loops), ("false", false),
                      ("revisits", revisits), ("correct", correct), ("regs", regs), ("reg_s", regs * ms / 1e3),
-                     ("secs", secs)):
-            tot[k] += v
+                     ("secs", secs), ("cpu_s", regs * (cpu or 0) / 1e3)):
+            tot[k] = tot.get(k, 0) + v
     print("| seq | frames | proposed | verified | false | recall | error median (m / deg) | error p95 (m / deg) "
-          "| ATE before -> after (m) | ms / registration | frames/s |")
+          "| ATE before -> after (m) | ms / registration wall, CPU | frames/s |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for s, frames, proposed, loops, false, recall, et, er, ate, ms, fps in rows:
-        a = f"{ate[0]:.2f} -> {ate[1]:.3f} ({ate[2]:.0f}x)" if ate else "-"
+    for s, frames, proposed, loops, false, recall, et, er, ate, ms, cpu, fps in rows:
+        a = f"{ate[0]:.2f} -> {ate[1]:.3f} ({ate[2]:.1f}x)" if ate else "-"
+        c = f"{cpu:.1f}" if cpu is not None else "-"
         print(f"| {s} | {frames} | {proposed} | {loops} | {false} | {recall:.3f} | "
-              f"{pct(et, .5):.3f} / {pct(er, .5):.2f} | {pct(et, .95):.3f} / {pct(er, .95):.2f} | {a} | {ms:.1f} | {fps:.1f} |")
+              f"{pct(et, .5):.3f} / {pct(er, .5):.2f} | {pct(et, .95):.3f} / {pct(er, .95):.2f} | {a} | {ms:.1f}, {c} | "
+              f"{fps:.1f} |")
     rec = tot["correct"] / max(1, tot["revisits"])
     print(f"| all | {tot['frames']:.0f} | {tot['proposed']:.0f} | {tot['verified']:.0f} | {tot['false']} | {rec:.3f} | "
           f"{pct(all_t, .5):.3f} / {pct(all_r, .5):.2f} | {pct(all_t, .95):.3f} / {pct(all_r, .95):.2f} | | "
-          f"{1e3 * tot['reg_s'] / max(1, tot['regs']):.1f} | {tot['frames'] / max(tot['secs'], 1e-9):.1f} |")
+          f"{1e3 * tot['reg_s'] / max(1, tot['regs']):.1f}, {1e3 * tot['cpu_s'] / max(1, tot['regs']):.1f} | "
+          f"{tot['frames'] / max(tot['secs'], 1e-9):.1f} |")
     return 0
 
 

@@ -42,6 +42,9 @@ class Raycaster {
   // objects); noise_seed drives the sensor noise. Thread-safe; the result depends only on the
   // arguments (never on which tiles are cached).
   RenderedScan render(const Eigen::Matrix4d& pose, double time, std::uint64_t noise_seed) const;
+  // The pose a scan at `pose` is rendered at: x, y and yaw of `pose`, the height (road height +
+  // sensor height) and the pitch and roll of the world's road there.
+  Eigen::Matrix4d sensor_pose(const Eigen::Matrix4d& pose) const;
 
   const SensorConfig& sensor() const noexcept;
   const World& world() const noexcept;

@@ -42,6 +42,10 @@ class SimulatedSequence : public FrameSource {
   RenderedScan render(std::size_t i) const;
   // The noise seed of frame i (a hash of the sequence seed and i).
   std::uint64_t noise_seed(std::size_t i) const;
+  // The LiDAR pose frame i is rendered at (world = first LiDAR frame, as Trajectory::lidar_pose):
+  // x, y and yaw of the trajectory's, height, pitch and roll of the world's road
+  // (Raycaster::sensor_pose). The ground truth of what the scans show.
+  Eigen::Matrix4d rendered_lidar_pose(std::size_t i) const;
 
   const World& world() const noexcept { return *world_; }
   const std::shared_ptr<const World>& world_ptr() const noexcept { return world_; }
