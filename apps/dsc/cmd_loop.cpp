@@ -478,9 +478,21 @@ int run_loop(const LoopArgs& a) {
                ps.converged ? "" : ", not converged");
   if (!a.out_trajectory.empty()) write_trajectory(a.out_trajectory, g.poses);
   if (!truth.empty()) {
-    const double before = dsc::ate_rmse(odometry, truth), after = dsc::ate_rmse(g.poses, truth);
-    std::fprintf(stderr, "absolute trajectory error (RMSE after SE(3) alignment): %.3f m before, %.3f m after (%.1fx)\n",
-                 before, after, before / std::max(after, 1e-12));
+    const dsc::AteParts before = dsc::ate_parts(odometry, truth), after = dsc::ate_parts(g.poses, truth);
+    std::fprintf(stderr,
+                 "absolute trajectory error (RMSE after SE(3) alignment): %.3f m before, %.3f m after (%.1fx); "
+                 "horizontal %.3f -> %.3f m, vertical %.3f -> %.3f m\n",
+                 before.rmse, after.rmse, before.rmse / std::max(after.rmse, 1e-12), before.horizontal,
+                 after.horizontal, before.vertical, after.vertical);
+    // The same graph with each loop's measured pose replaced by its true one: what loops at
+    // these frames can give at best (the rest is drift between and beyond them).
+    dsc::PoseGraph exact = dsc::odometry_graph(odometry, dsc::odometry_information(a.odometry_sigma_t, a.odometry_sigma_r));
+    for (const auto& l : session_loops)
+      exact.edges.push_back({l.match, l.query, truth[l.match].inverse() * truth[l.query], l.information, true});
+    dsc::optimize_pose_graph(exact, {});
+    const dsc::AteParts bound = dsc::ate_parts(exact.poses, truth);
+    std::fprintf(stderr, "  the same loops at their true relative poses: %.3f m after (horizontal %.3f, vertical %.3f)\n",
+                 bound.rmse, bound.horizontal, bound.vertical);
   }
   if (!a.plot.empty()) {
     auto xy = [](const std::vector<Eigen::Matrix4d>& P, const std::vector<Eigen::Matrix4d>* align_to) {

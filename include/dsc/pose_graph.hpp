@@ -86,5 +86,11 @@ std::vector<Eigen::Matrix4d> simulate_drift(const std::vector<Eigen::Matrix4d>& 
 // Absolute trajectory error: RMSE of positions after the SE(3) alignment (Umeyama, no scale)
 // of `estimate` onto `truth`. Same sizes, >= 3 poses.
 double ate_rmse(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<Eigen::Matrix4d>& truth);
+// The same residuals split into the horizontal (x, y of truth's frame) and vertical (z) parts:
+// rmse^2 = horizontal^2 + vertical^2.
+struct AteParts {
+  double rmse = 0.0, horizontal = 0.0, vertical = 0.0;
+};
+AteParts ate_parts(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<Eigen::Matrix4d>& truth);
 
 }  // namespace dsc

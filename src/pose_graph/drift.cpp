@@ -31,7 +31,7 @@ std::vector<Eigen::Matrix4d> simulate_drift(const std::vector<Eigen::Matrix4d>& 
   return out;
 }
 
-double ate_rmse(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<Eigen::Matrix4d>& truth) {
+AteParts ate_parts(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<Eigen::Matrix4d>& truth) {
   if (estimate.size() != truth.size() || estimate.size() < 3)
     throw Error("ate_rmse: " + std::to_string(estimate.size()) + " estimated poses for " + std::to_string(truth.size()) +
                 " true ones (need equal counts, at least 3)");
@@ -42,7 +42,15 @@ double ate_rmse(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<
   }
   const Eigen::Matrix4d T = Eigen::umeyama(a, b, false);
   const Eigen::Matrix3Xd d = (T.topLeftCorner<3, 3>() * a).colwise() + T.topRightCorner<3, 1>() - b;
-  return std::sqrt(d.colwise().squaredNorm().mean());
+  AteParts p;
+  p.rmse = std::sqrt(d.colwise().squaredNorm().mean());
+  p.horizontal = std::sqrt(d.topRows<2>().colwise().squaredNorm().mean());
+  p.vertical = std::sqrt(d.row(2).squaredNorm() / double(d.cols()));
+  return p;
+}
+
+double ate_rmse(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<Eigen::Matrix4d>& truth) {
+  return ate_parts(estimate, truth).rmse;
 }
 
 }  // namespace dsc

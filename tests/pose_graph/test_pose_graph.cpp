@@ -156,3 +156,24 @@ TEST(Drift, AteAlignsRigidly) {
   EXPECT_NEAR(dsc::ate_rmse(shifted, truth), 0.1, 0.003);
   EXPECT_THROW(dsc::ate_rmse(moved, {truth[0]}), dsc::Error);
 }
+
+// The ATE's horizontal and vertical parts: four corners of a 1 m square, the estimate a saddle
+// 0.1 m up and down (orthogonal to every rigid motion's first order, so the alignment is the
+// identity): vertical 0.1 m exactly, horizontal 0; then a turned and shifted copy of the saddle
+// gives the same parts.
+TEST(Drift, AtePartsHorizontalAndVertical) {
+  std::vector<Eigen::Matrix4d> truth, saddle, moved;
+  const double xy[4][2] = {{-0.5, -0.5}, {0.5, -0.5}, {-0.5, 0.5}, {0.5, 0.5}};
+  for (const auto& c : xy) {
+    truth.push_back(pose(c[0], c[1], 0, 0));
+    saddle.push_back(pose(c[0], c[1], 0.4 * c[0] * c[1], 0));
+    moved.push_back(pose(2, 1, -1, 0.3) * saddle.back());
+  }
+  for (const auto& est : {saddle, moved}) {
+    const dsc::AteParts p = dsc::ate_parts(est, truth);
+    EXPECT_NEAR(p.vertical, 0.1, 1e-9);
+    EXPECT_NEAR(p.horizontal, 0.0, 1e-9);
+    EXPECT_NEAR(p.rmse, 0.1, 1e-9);
+    EXPECT_DOUBLE_EQ(p.rmse, dsc::ate_rmse(est, truth));
+  }
+}

@@ -2,10 +2,11 @@
 """Planar (x, y, yaw) error of verified loops against ground truth, for simulated sequences.
 
 The simulator renders every frame at the road height of its world with the road's pitch and roll
-(docs/simulator.md: only x, y and yaw of a pose are used), while `dsc loop`'s pose errors compare
-with the raw KITTI poses, whose heights of two passes over one place can disagree by metres (08).
-This script compares the loops' relative poses in x, y and yaw only, with the relative LiDAR
-poses of poses.txt (camera-0 poses turned into LiDAR poses with calib.txt's Tr).
+(docs/simulator.md: only x, y and yaw of a pose are used), while the raw KITTI poses' heights of
+two passes over one place can disagree by metres (08). `dsc loop --sim` measures its pose errors
+against the poses the scans were rendered at; this script compares the loops' relative poses in
+x, y and yaw only with the relative LiDAR poses of poses.txt (camera-0 poses turned into LiDAR
+poses with calib.txt's Tr), a check that needs no simulator.
 
   tools/experiments/loop_planar_errors.py LOOPS.csv SEQUENCE_DIR   -> median / p95 (m, deg), count
 """

@@ -3,7 +3,8 @@
 frames with candidates registered (proposed), verified loops, false accepted (match >= 3 m away),
 recall (verified correct / frames with a true match >= 30 s older), relative pose error of the
 verified loops (median, 95th percentile), ATE before / after the pose graph where one was run,
-registration time (wall clock, and CPU time of the one verifying thread where the log has it)
+ATE's horizontal / vertical parts and the ATE of the same loops at their true poses where the log
+has them, registration time (wall clock, and CPU time of the one verifying thread where the log has it)
 and frames per second. Totals pool the loops of every sequence.
 
 Sequences run with acceptance off (off_log_NN.txt, off_registrations_NN.csv: `--min-fitness 2`,
@@ -66,6 +67,10 @@ def main():
         (revisits,) = num(r"recall is over the\s+(\d+) frames", text, int)
         reported, precision, recall = num(r"at the threshold: (\d+) reported, precision ([\d.]+), recall ([\d.]+)", text)
         ate = num(r"([\d.]+) m before, ([\d.]+) m after \(([\d.]+)x\)", text)
+        hv = num(r"horizontal ([\d.]+) -> ([\d.]+) m, vertical ([\d.]+) -> ([\d.]+) m", text)
+        bound = num(r"true relative poses: ([\d.]+) m", text)
+        if ate and hv:
+            ate = ate + hv + (bound or (float("nan"),))
         cpu = num(r"([\d.]+) ms CPU", text)
         cpu = cpu[0] if cpu else None
         if off:
@@ -94,6 +99,8 @@ def main():
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for s, frames, proposed, loops, false, recall, et, er, ate, ms, cpu, fps in rows:
         a = f"{ate[0]:.2f} -> {ate[1]:.3f} ({ate[2]:.1f}x)" if ate else "-"
+        if ate and len(ate) == 8:
+            a += f"; horizontal {ate[3]:.2f} -> {ate[4]:.2f}, vertical {ate[5]:.2f} -> {ate[6]:.2f}; true loops {ate[7]:.3f}"
         c = f"{cpu:.1f}" if cpu is not None else "-"
         print(f"| {s} | {frames} | {proposed} | {loops} | {false} | {recall:.3f} | "
               f"{pct(et, .5):.3f} / {pct(er, .5):.2f} | {pct(et, .95):.3f} / {pct(er, .95):.2f} | {a} | {ms:.1f}, {c} | "
