@@ -564,7 +564,8 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
                              "odometry poses, one per frame: KITTI camera-0 poses (as poses.txt) or TUM (--odometry-format)");
               sub.add_option("--odometry-format", a->odometry_format, "kitti or tum (TUM: LiDAR poses)")->capture_default_str();
               sub.add_option("--simulate-drift", a->simulate_drift,
-                             "odometry = the source's poses with drift from this seed (docs/loop_closure.md)");
+                             "odometry = the source's poses (the simulator's: those it rendered at) with drift from this "
+                             "seed (docs/loop_closure.md)");
               sub.add_option("--odometry-sigma", a->odometry_sigma_t, "metres, sigma of an odometry step")->capture_default_str();
               sub.add_option("--odometry-sigma-rotation", a->odometry_sigma_r, "radians, sigma of an odometry step")
                   ->capture_default_str();
