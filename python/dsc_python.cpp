@@ -81,6 +81,34 @@ dsc::PointCloud to_cloud(const py::array& a) {
   return cloud;
 }
 
+// The points of an array already in the library's layout (C-contiguous (N, 4) float32, the KITTI
+// record), to be read in place; nullptr for any other array (to_cloud converts those).
+const dsc::Point* point_view(const py::array& a) {
+  if (a.ndim() == 2 && a.shape(1) == 4 && py::isinstance<py::array_t<float>>(a) && (a.flags() & py::array::c_style))
+    return static_cast<const dsc::Point*>(a.data());
+  return nullptr;
+}
+
+// An (N,) integer array of SemanticKITTI labels -> PointCloud::labels (the class: low 16 bits).
+std::vector<std::uint16_t> to_labels(const py::object& labels, std::size_t points) {
+  const auto a = py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast>::ensure(labels);
+  if (!a || a.ndim() != 1)
+    throw dsc::Error("labels: expected an (N,) integer array (SemanticKITTI labels, one per point)");
+  if (static_cast<std::size_t>(a.shape(0)) != points)
+    throw dsc::Error("labels: " + std::to_string(a.shape(0)) + " labels for " + std::to_string(points) + " points");
+  std::vector<std::uint16_t> out(points);
+  for (std::size_t i = 0; i < points; ++i) out[i] = static_cast<std::uint16_t>(a.data()[i] & 0xFFFFu);
+  return out;
+}
+
+// The labels of a scan as an (N,) uint16 array, or None for a scan without them.
+py::object labels_array(const dsc::PointCloud& c) {
+  if (!c.labelled()) return py::none();
+  py::array_t<std::uint16_t> out(static_cast<py::ssize_t>(c.labels.size()));
+  std::memcpy(out.mutable_data(), c.labels.data(), c.labels.size() * sizeof(std::uint16_t));
+  return std::move(out);
+}
+
 py::array_t<float> to_array(const std::vector<float>& v) {
   py::array_t<float> out(static_cast<py::ssize_t>(v.size()));
   std::memcpy(out.mutable_data(), v.data(), v.size() * sizeof(float));
@@ -143,12 +171,20 @@ std::vector<dsc::PointCloud> to_clouds(const py::iterable& items) {
   return clouds;
 }
 
+// Frame i of an opened recording, read with the GIL released.
+dsc::PointCloud read_frame(const dsc::sources::OpenedSource& o, std::size_t i) {
+  if (i >= o.source->size()) throw py::index_error();
+  py::gil_scoped_release release;
+  return o.source->frame(i);
+}
+
 // A method with its Python face: describe -> Descriptor, distance between Descriptors.
 struct PyMethod {
   dsc::MethodPtr method;
 
-  dsc::Descriptor describe(const py::array& points) const {
+  dsc::Descriptor describe(const py::array& points, const py::object& labels) const {
     dsc::PointCloud cloud = to_cloud(points);
+    if (!labels.is_none()) cloud.labels = to_labels(labels, cloud.size());
     py::gil_scoped_release release;
     return method->describe(cloud);
   }
@@ -180,11 +216,11 @@ PYBIND11_MODULE(dsc, m) {
   m.doc() =
       "dsc: Deep Scan Context LiDAR place recognition.\n\n"
       "DSC(model=None)           the learned descriptor (the shipped model by default)\n"
-      "ScanContext(), IntensityScanContext(), M2DP(), LidarIris(), baseline(name)\n"
+      "ScanContext(), IntensityScanContext(), M2DP(), LidarIris(), SemanticScanContext(), baseline(name)\n"
       "Database(dim)             exact k-NN place database (add, search with a time exclusion, save/load)\n"
       "LoopClosure(method, ...)  online loop closure over a stream of scans\n"
       "pair_metrics, pr_curve    F1max, EP and the precision-recall curve of scored pairs\n"
-      "read_cloud, read_kitti_bin, read_pcd, read_poses, read_times, KittiSequence, read_descriptor_file\n"
+      "read_cloud, read_kitti_bin, read_labels, read_pcd, read_poses, read_times, KittiSequence, read_descriptor_file\n"
       "open(path)                any recording dsc reads (KITTI, scan folders, ROS 1/2 bags, MCAP, ...)\n"
       "model_path(), data_dir()  where the shipped model and data are found ($DSC_MODEL, $DSC_DATA)\n\n"
       "Points are (N, 3) or (N, 4) float32/float64 arrays (x, y, z[, intensity]) in the sensor frame.\n"
@@ -207,8 +243,10 @@ PYBIND11_MODULE(dsc, m) {
 
   py::class_<PyMethod>(m, "Method", "A place-recognition method (DSC or a baseline).")
       .def_property_readonly("name", [](const PyMethod& p) { return p.method->name(); })
-      .def("describe", &PyMethod::describe, "points"_a,
-           "Descriptor of one scan ((N, 3) or (N, 4) float32/float64). Releases the GIL.")
+      .def("describe", &PyMethod::describe, "points"_a, "labels"_a = py::none(),
+           "Descriptor of one scan ((N, 3) or (N, 4) float32/float64). labels: (N,) SemanticKITTI labels of the "
+           "points (the class is the low 16 bits), which Semantic Scan Context needs and the others ignore. "
+           "Releases the GIL.")
       .def(
           "describe_batch",
           [](const PyMethod& p, const py::iterable& scans, int threads) {
@@ -239,9 +277,13 @@ PYBIND11_MODULE(dsc, m) {
       .def(
           "describe",
           [](const dsc::DscMethod& d, const py::array& points) {
-            dsc::PointCloud cloud = to_cloud(points);
             dsc::Descriptor out;
-            {
+            if (const dsc::Point* view = point_view(points)) {  // read in place: no copy
+              const auto n = static_cast<std::size_t>(points.shape(0));
+              py::gil_scoped_release release;
+              out = d.describe_points(view, n);
+            } else {
+              const dsc::PointCloud cloud = to_cloud(points);
               py::gil_scoped_release release;
               out = d.describe(cloud);
             }
@@ -249,7 +291,8 @@ PYBIND11_MODULE(dsc, m) {
           },
           "points"_a,
           "The descriptor of one scan: (256,) float32 of unit length ((n, 256) with n yaw hypotheses). "
-          "Releases the GIL.")
+          "A C-contiguous (N, 4) float32 array (what dsc.read_kitti_bin returns) is read in place; other "
+          "layouts are converted once. Releases the GIL.")
       .def(
           "describe_batch",
           [](const dsc::DscMethod& d, const py::iterable& scans, int threads) {
@@ -272,11 +315,15 @@ PYBIND11_MODULE(dsc, m) {
           "This network as a dsc.Method (Descriptor objects, similarity, LoopClosure).");
 
   auto baseline = [](const std::string& name) { return PyMethod{dsc::make_baseline(name)}; };
-  m.def("baseline", baseline, "name"_a, "A baseline by name: 'sc', 'isc', 'm2dp' or 'iris'.");
+  m.def("baseline", baseline, "name"_a,
+        "A baseline by name: 'sc', 'isc', 'm2dp', 'iris' or 'ssc' (describe(points, labels)).");
   m.def("ScanContext", [baseline] { return baseline("sc"); }, "Scan Context (Kim and Kim, IROS 2018).");
   m.def("IntensityScanContext", [baseline] { return baseline("isc"); }, "Intensity Scan Context (ICRA 2020).");
   m.def("M2DP", [baseline] { return baseline("m2dp"); }, "M2DP (He et al., IROS 2016).");
   m.def("LidarIris", [baseline] { return baseline("iris"); }, "LiDAR Iris (Wang et al., IROS 2020).");
+  m.def("SemanticScanContext", [baseline] { return baseline("ssc"); },
+        "Semantic Scan Context (Li et al., IROS 2021): describe(points, labels) with one SemanticKITTI label "
+        "per point.");
 
   py::class_<dsc::Database>(m, "Database",
                             "Exact k-NN over float32 keys with frame ids, times and persistence.")
@@ -398,6 +445,15 @@ PYBIND11_MODULE(dsc, m) {
         "A scan file by its extension (.bin KITTI, .pcd, ...) as an (N, 4) float32 array.");
   m.def("read_kitti_bin", [](const std::filesystem::path& p) { return cloud_array(dsc::io::read_kitti_bin(p)); },
         "path"_a, "A KITTI velodyne .bin file as an (N, 4) float32 array.");
+  m.def(
+      "read_labels",
+      [](const std::filesystem::path& p) {
+        const auto v = dsc::io::read_labels(p);
+        py::array_t<std::uint32_t> out(static_cast<py::ssize_t>(v.size()));
+        if (!v.empty()) std::memcpy(out.mutable_data(), v.data(), v.size() * sizeof(std::uint32_t));
+        return out;
+      },
+      "path"_a, "A SemanticKITTI .label file as an (N,) uint32 array (class in the low 16 bits, instance above).");
   m.def("read_pcd", [](const std::filesystem::path& p) { return cloud_array(dsc::io::read_pcd(p)); }, "path"_a,
         "A PCD file (ASCII or binary) as an (N, 4) float32 array.");
   m.def("read_poses", &dsc::io::read_poses, "path"_a, "KITTI poses.txt as a list of 4x4 arrays.");
@@ -426,6 +482,10 @@ PYBIND11_MODULE(dsc, m) {
              if (i >= s.size()) throw py::index_error();
              return cloud_array(s.frame(i));
            })
+      .def("labels", [](const dsc::io::KittiSequence& s, std::size_t i) {
+             if (i >= s.size()) throw py::index_error();
+             return labels_array(s.frame(i));
+           }, "i"_a, "The (N,) uint16 SemanticKITTI classes of the i-th scan's points (labels/*.label), or None.")
       .def("frame_index", &dsc::io::KittiSequence::frame_index, "i"_a, "The frame number of the i-th scan.")
       .def_property_readonly("times", [](const dsc::io::KittiSequence& s) { return s.trajectory().times; })
       .def_property_readonly("camera_poses", [](const dsc::io::KittiSequence& s) { return s.trajectory().camera_poses; },
@@ -440,15 +500,9 @@ PYBIND11_MODULE(dsc, m) {
       .def_property_readonly("name", [](const dsc::sources::OpenedSource& o) { return o.source->name(); })
       .def_property_readonly("kind", [](const dsc::sources::OpenedSource& o) { return o.info.kind; })
       .def("__len__", [](const dsc::sources::OpenedSource& o) { return o.source->size(); })
-      .def("__getitem__", [](const dsc::sources::OpenedSource& o, std::size_t i) {
-             if (i >= o.source->size()) throw py::index_error();
-             dsc::PointCloud c;
-             {
-               py::gil_scoped_release release;
-               c = o.source->frame(i);
-             }
-             return cloud_array(c);
-           })
+      .def("__getitem__", [](const dsc::sources::OpenedSource& o, std::size_t i) { return cloud_array(read_frame(o, i)); })
+      .def("labels", [](const dsc::sources::OpenedSource& o, std::size_t i) { return labels_array(read_frame(o, i)); },
+           "i"_a, "The (N,) uint16 SemanticKITTI classes of frame i's points, or None where it has none.")
       .def_property_readonly("times", [](const dsc::sources::OpenedSource& o) { return o.source->trajectory().times; })
       .def_property_readonly("camera_poses",
                              [](const dsc::sources::OpenedSource& o) { return o.source->trajectory().camera_poses; },

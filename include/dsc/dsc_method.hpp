@@ -202,6 +202,9 @@ class DscMethod : public Method {
   // n x 256: row r is the unit descriptor at heading 2 pi r / n; key == row 0 (the scan as it
   // is). Thread-safe.
   Descriptor describe(const PointCloud& cloud) const override;
+  // describe() of a cloud holding these `count` points, without copying them first (bit-identical;
+  // the canonical-heading variant still turns a copy). The Python binding's zero-copy path.
+  Descriptor describe_points(const Point* points, std::size_t count) const;
   Descriptor describe_features(const SegmentFeatures& features) const;
   // -L2 distance between the two unit vectors (in [-2, 0]). With yaw hypotheses: the best over
   // r of -|a_r - b_0| and -|a_0 - b_r| (symmetric in a and b).

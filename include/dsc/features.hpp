@@ -38,5 +38,8 @@ struct SegmentFeatures {
 };
 
 SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureConfig& config = {});
+// The same over `count` points at `points` (labels are not read), without a PointCloud to hold
+// them: what a caller whose points already lie in the Point layout uses to avoid a copy.
+SegmentFeatures compute_segment_features(const Point* points, std::size_t count, const FeatureConfig& config = {});
 
 }  // namespace dsc

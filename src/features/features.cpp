@@ -43,6 +43,11 @@ struct Accumulator {
 }  // namespace
 
 SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureConfig& config) {
+  return compute_segment_features(cloud.points.data(), cloud.size(), config);
+}
+
+SegmentFeatures compute_segment_features(const Point* points, std::size_t count, const FeatureConfig& config) {
+  if (count > 0 && points == nullptr) throw Error("features: null points with a non-zero count");
   const auto& seg = config.segmentation;
   seg.validate();
   if (config.min_points < 1) throw Error("features: min_points must be at least 1");
@@ -50,8 +55,8 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
   std::vector<Accumulator> acc(static_cast<std::size_t>(S));
   const detail::PolarGrid grid(seg);
 
-  grid.for_each(cloud.points.data(), cloud.size(), [&](std::size_t i, std::int32_t s) {
-    const Point& p = cloud.points[i];
+  grid.for_each(points, count, [&](std::size_t i, std::int32_t s) {
+    const Point& p = points[i];
     if (s == kNoSegment || !std::isfinite(p.z)) return;
     Accumulator& a = acc[static_cast<std::size_t>(s)];
     if (a.n == 0) {

@@ -14,3 +14,15 @@ target_include_directories(dsc_model PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SO
 target_link_libraries(dsc_model PUBLIC dsc_features dsc_core
   PRIVATE nlohmann_json::nlohmann_json ${OPENBLAS_LIBRARY})
 dsc_warnings(dsc_model)
+
+# The Python module links this torch-free build of the same sources (the fast path gives the same
+# descriptors bit for bit), so that `import dsc` does not load LibTorch: a full build's dsc_model
+# carries LibTorch for training and its loading would dominate the import time.
+if(DSC_BUILD_TRAINING)
+  add_library(dsc_model_inference STATIC EXCLUDE_FROM_ALL graph.cpp fast_net.cpp model_file.cpp dsc_method.cpp)
+  target_include_directories(dsc_model_inference PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+    PRIVATE ${NANOFLANN_INCLUDE_DIR})
+  target_link_libraries(dsc_model_inference PUBLIC dsc_features dsc_core
+    PRIVATE nlohmann_json::nlohmann_json ${OPENBLAS_LIBRARY})
+  dsc_warnings(dsc_model_inference)
+endif()

@@ -195,10 +195,13 @@ std::vector<std::vector<float>> DscMethod::query_keys(const Descriptor& d) const
   return keys;
 }
 
-Descriptor DscMethod::describe(const PointCloud& cloud) const {
-  if (!canonical_) return describe_features(compute_segment_features(cloud, config().features));
-  const double heading = canonical_heading(cloud);
-  PointCloud turned = cloud;
+Descriptor DscMethod::describe(const PointCloud& cloud) const { return describe_points(cloud.points.data(), cloud.size()); }
+
+Descriptor DscMethod::describe_points(const Point* points, std::size_t count) const {
+  if (!canonical_) return describe_features(compute_segment_features(points, count, config().features));
+  PointCloud turned;
+  if (count > 0) turned.points.assign(points, points + count);
+  const double heading = canonical_heading(turned);
   const float c = static_cast<float>(std::cos(heading)), s = static_cast<float>(std::sin(heading));
   for (auto& p : turned.points) {  // by -heading
     const float x = p.x, y = p.y;

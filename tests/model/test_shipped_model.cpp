@@ -114,3 +114,21 @@ TEST(ShippedModel, RealReverseRevisitAboveAllRealNegatives) {
   EXPECT_EQ(negatives_above_the_revisit(rotated), 0);
   EXPECT_EQ(negatives_above_the_revisit(beams16), 0);
 }
+
+// describe_points reads points in place (the Python binding's path): the same bytes as describe()
+// on a cloud holding them, with and without the canonical heading, on a sub-range and on none.
+TEST(ShippedModel, DescribePointsInPlaceEqualsDescribe) {
+  DSC_REQUIRE_SHARED_DATA();
+  const PointCloud scan = dsc::test::kitti_scan("00", 0);
+  for (const DscMethod& m : {shipped(), shipped().with_canonical_heading(true)}) {
+    const auto whole = m.describe(scan);
+    const auto in_place = m.describe_points(scan.points.data(), scan.size());
+    EXPECT_EQ(in_place.values, whole.values) << m.name();
+    EXPECT_EQ(in_place.key, whole.key) << m.name();
+    EXPECT_EQ(in_place.aux, whole.aux) << m.name();
+    PointCloud tail;
+    tail.points.assign(scan.points.begin() + 1000, scan.points.end());
+    EXPECT_EQ(m.describe_points(scan.points.data() + 1000, scan.size() - 1000).values, m.describe(tail).values);
+    EXPECT_EQ(m.describe_points(nullptr, 0).values, m.describe(PointCloud{}).values) << m.name();
+  }
+}

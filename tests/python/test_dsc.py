@@ -57,6 +57,13 @@ def test_every_input_layout_gives_the_same_descriptor(sim_sequence, net):
     wide = np.zeros((pts.shape[0], 8), np.float32)
     wide[:, ::2] = pts
     assert np.array_equal(net.describe(wide[:, ::2]), ref)  # strided view
+    # A C-contiguous float32 (N, 4) array is read in place, an offset view of a larger one too.
+    tail = pts[5:]
+    assert tail.flags.c_contiguous and not tail.flags.owndata
+    assert np.array_equal(net.describe(tail), net.describe(tail.astype(np.float64)))
+    before = pts.copy()
+    net.describe(pts)
+    assert np.array_equal(pts, before)  # not written
     # (N, 3): intensity 0, which DSC does not read.
     assert np.array_equal(net.describe(pts[:, :3].copy()), ref)
     assert np.array_equal(net.describe(pts[:, :3].astype(np.float64)), ref)
@@ -124,6 +131,28 @@ def test_baselines(sim_sequence):
         assert da.key.dtype == np.float32 and da.key.size > 0
         assert m.similarity(da, da) >= m.similarity(da, db)
     assert dsc.ScanContext().describe(a).values.shape == (20, 60)  # rings x sectors
+
+
+def test_semantic_scan_context_reads_the_labels(sim_sequence):
+    seq = dsc.KittiSequence(sim_sequence)
+    a, far = seq[0], seq[11]
+    la = seq.labels(0)
+    assert la is not None and la.dtype == np.uint16 and la.shape == (a.shape[0],)
+    raw = dsc.read_labels(sim_sequence / "labels" / "000000.label")
+    assert raw.dtype == np.uint32 and np.array_equal((raw & 0xFFFF).astype(np.uint16), la)
+    assert np.array_equal(dsc.open(str(sim_sequence)).labels(0), la)
+    ssc = dsc.SemanticScanContext()
+    assert ssc.name == "ssc"
+    da, db = ssc.describe(a, la), ssc.describe(far, seq.labels(11))
+    assert np.array_equal(da.values, ssc.describe(a, raw).values)  # instance bits ignored
+    assert ssc.similarity(da, da) > ssc.similarity(da, db)
+    with pytest.raises(dsc.Error, match="label"):
+        ssc.describe(a)  # SSC needs one label per point
+    with pytest.raises(dsc.Error, match=f"3 labels for {a.shape[0]} points"):
+        ssc.describe(a, la[:3])
+    # The other methods ignore labels.
+    sc = dsc.ScanContext()
+    assert np.array_equal(sc.describe(a, la).values, sc.describe(a).values)
 
 
 def test_database_search_exclusion_and_round_trip(tmp_path):
