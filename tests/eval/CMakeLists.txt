@@ -14,7 +14,7 @@ if(TARGET dsc_io)
 endif()
 
 # The evaluation with the real methods (needs the baselines; the DSC model where built).
-if(DSC_EVAL_METHODS AND TARGET dsc_baselines AND TARGET dsc_io)
+if(TARGET dsc_baselines AND TARGET dsc_io)
   dsc_add_test(test_eval_methods SOURCES test_eval_methods.cpp test_method_inputs.cpp test_pair_choice.cpp LIBS dsc_eval)
   if(TARGET dsc_model)
     target_compile_definitions(test_eval_methods PRIVATE DSC_EVAL_HAVE_MODEL=1)
