@@ -192,12 +192,22 @@ class DscMethod : public Method {
   // "dsc-canon" / "dsc-nocanon" where that differs from the file).
   DscMethod with_canonical_heading(bool on) const;
   bool canonical() const noexcept { return canonical_; }
+  // The same network whose similarity also weighs the yaw signatures (`aux`, below):
+  // similarity = -(|a - b| + w * d_sig), d_sig = 1 - the best column-shift score of the two
+  // signatures (Scan Context's distance, on the segments' max-height image the descriptor already
+  // carries; no second describe). Retrieval then re-ranks the key search's candidates by it.
+  // w = 0 is the plain network. Method name suffix "-sigP", P = 100 w (e.g. "dsc-sig50").
+  DscMethod with_signature_weight(double w) const;
+  double signature_weight() const noexcept { return signature_weight_; }
+  // 1 - the best mean sector cosine of the two yaw signatures over all column shifts (in [0, 2]);
+  // nullopt when they are not signatures of this model's grid or share no non-empty sector.
+  std::optional<double> signature_distance(const Descriptor& a, const Descriptor& b) const;
   // The scan's principal horizontal axis (radians, in (-pi/2, pi/2]): half the angle of
   // sum (x^2 - y^2, 2 x y) over the finite points 3-60 m from the sensor; 0 for a scan without
   // any. A turn of the scan by a adds a (mod pi).
   static double canonical_heading(const PointCloud& cloud);
 
-  // "dsc", or "dsc-yawN" with N yaw hypotheses.
+  // "dsc", or "dsc-yawN" with N yaw hypotheses, then "-sigP" and "-canon" / "-nocanon" where set.
   std::string name() const override;
   // n x 256: row r is the unit descriptor at heading 2 pi r / n; key == row 0 (the scan as it
   // is). Thread-safe.
@@ -228,8 +238,8 @@ class DscMethod : public Method {
   // with the query's row 0).
   RetrievalTraits retrieval() const override {
     RetrievalTraits t;
-    t.key_is_final = yaw_hypotheses_ == 1;
-    t.candidates = yaw_hypotheses_ == 1 ? 1 : 25;
+    t.key_is_final = yaw_hypotheses_ == 1 && signature_weight_ == 0.0;
+    t.candidates = t.key_is_final ? 1 : 25;
     return t;
   }
 
@@ -240,6 +250,10 @@ class DscMethod : public Method {
   std::shared_ptr<const Impl> impl_;
   int yaw_hypotheses_ = 1;
   bool canonical_ = false;
+  double signature_weight_ = 0.0;
+  // Column-shift scores of two yaw signatures (index k: b turned by +k sectors); empty when they
+  // are not signatures of this model's grid.
+  std::vector<double> signature_scores(const Descriptor& a, const Descriptor& b) const;
 };
 
 }  // namespace dsc

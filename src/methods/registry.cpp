@@ -83,9 +83,24 @@ int dsc_canonical_override(std::string& name) {
   return 0;
 }
 
+// "-sigP" (after any canonical suffix is stripped): the yaw signatures weighed into the
+// similarity with w = P / 100 (DscMethod::with_signature_weight), P in 1..1000; strips it and
+// returns P, 0 when absent, -1 when malformed.
+int dsc_signature_percent(std::string& name) {
+  const auto at = name.rfind("-sig");
+  if (at == std::string::npos || at == 0) return 0;
+  const std::string p = name.substr(at + 4);
+  if (p.empty() || p.size() > 4 || p[0] == '0' || p.find_first_not_of("0123456789") != std::string::npos) return -1;
+  const int v = std::stoi(p);
+  if (v > 1000) return -1;
+  name.resize(at);
+  return v;
+}
+
 int dsc_yaw_hypotheses(const std::string& full_name) {
   std::string name = full_name;
   dsc_canonical_override(name);
+  if (dsc_signature_percent(name) < 0) return 0;
   if (name == "dsc") return 1;
   const std::string prefix = "dsc-yaw";
   if (name.rfind(prefix, 0) != 0) return 0;
@@ -98,18 +113,21 @@ int dsc_yaw_hypotheses(const std::string& full_name) {
 MethodPtr make_method(const std::string& name, const MethodOptions& options) {
   if (const int hypotheses = dsc_yaw_hypotheses(name); hypotheses > 0) {
 #ifdef DSC_HAVE_MODEL
-    if (options.random_init_seed)
-      return std::make_shared<DscMethod>(
-          DscMethod::random_init(*options.random_init_seed).with_yaw_hypotheses(hypotheses));
-    const auto path = options.model.empty() ? default_model_path() : options.model;
-    if (!std::filesystem::exists(path))
-      throw file_error(path.string(), "DSC model not found (" + model_search_description() +
-                                          "; or train one with `dsc train`, or use --random-init SEED for an "
-                                          "untrained network)");
     std::string base = name;
     const int canonical = dsc_canonical_override(base);
-    DscMethod m = DscMethod::load(path).with_yaw_hypotheses(hypotheses);
+    const int signature = dsc_signature_percent(base);
+    const auto load = [&] {
+      if (options.random_init_seed) return DscMethod::random_init(*options.random_init_seed);
+      const auto path = options.model.empty() ? default_model_path() : options.model;
+      if (!std::filesystem::exists(path))
+        throw file_error(path.string(), "DSC model not found (" + model_search_description() +
+                                            "; or train one with `dsc train`, or use --random-init SEED for an "
+                                            "untrained network)");
+      return DscMethod::load(path);
+    };
+    DscMethod m = load().with_yaw_hypotheses(hypotheses);
     if (canonical != 0) m = m.with_canonical_heading(canonical > 0);
+    if (signature > 0) m = m.with_signature_weight(signature / 100.0);
     return std::make_shared<DscMethod>(m);
 #else
     (void)options;

@@ -45,6 +45,13 @@ DscMethod DscMethod::with_canonical_heading(bool on) const {
   return m;
 }
 
+DscMethod DscMethod::with_signature_weight(double w) const {
+  if (!(w >= 0.0 && w <= 10.0)) throw Error("dsc: signature weight must be in [0, 10], got " + std::to_string(w));
+  DscMethod m(*this);
+  m.signature_weight_ = w;
+  return m;
+}
+
 double DscMethod::canonical_heading(const PointCloud& cloud) {
   double c = 0.0, s = 0.0;
   for (const auto& p : cloud.points) {
@@ -97,6 +104,7 @@ DscMethod DscMethod::with_yaw_hypotheses(int n) const {
 
 std::string DscMethod::name() const {
   std::string n = yaw_hypotheses_ == 1 ? std::string("dsc") : "dsc-yaw" + std::to_string(yaw_hypotheses_);
+  if (signature_weight_ > 0.0) n += "-sig" + std::to_string(static_cast<long>(std::lround(100.0 * signature_weight_)));
   if (canonical_ != config().canonical_heading) n += canonical_ ? "-canon" : "-nocanon";
   return n;
 }
@@ -138,13 +146,12 @@ std::vector<float> DscMethod::yaw_signature(const SegmentFeatures& f) {
   return sig;
 }
 
-std::optional<double> DscMethod::relative_yaw(const Descriptor& a, const Descriptor& b) const {
+std::vector<double> DscMethod::signature_scores(const Descriptor& a, const Descriptor& b) const {
   const auto& seg = config().features.segmentation;
   const int S = seg.num_sectors, R = seg.num_rings;
   const std::size_t n = static_cast<std::size_t>(S) * static_cast<std::size_t>(R);
   // A canonical heading after the signature: the signatures are of the turned scans.
-  if (a.aux.size() != b.aux.size() || (a.aux.size() != n && a.aux.size() != n + 1)) return std::nullopt;
-  const double turn = a.aux.size() == n + 1 ? double(a.aux[n]) - double(b.aux[n]) : 0.0;
+  if (a.aux.size() != b.aux.size() || (a.aux.size() != n && a.aux.size() != n + 1)) return {};
   // Column (sector) norms; an empty sector is skipped, as Scan Context does.
   std::vector<double> na(static_cast<std::size_t>(S), 0.0), nb(static_cast<std::size_t>(S), 0.0);
   for (int c = 0; c < S; ++c)
@@ -153,7 +160,7 @@ std::optional<double> DscMethod::relative_yaw(const Descriptor& a, const Descrip
       nb[static_cast<std::size_t>(c)] += double(b.aux[static_cast<std::size_t>(c * R + r)]) * b.aux[static_cast<std::size_t>(c * R + r)];
     }
   // score(k) = mean over sectors j of cos(a's sector j, b's sector j - k): b's sensor turned by
-  // +k sectors sees a's sector j at its own j - k.
+  // +k sectors sees a's sector j at its own j - k. -2 where no sector is non-empty in both.
   std::vector<double> score(static_cast<std::size_t>(S), -2.0);
   for (int k = 0; k < S; ++k) {
     double sum = 0.0;
@@ -171,6 +178,23 @@ std::optional<double> DscMethod::relative_yaw(const Descriptor& a, const Descrip
     }
     if (count) score[static_cast<std::size_t>(k)] = sum / count;
   }
+  return score;
+}
+
+std::optional<double> DscMethod::signature_distance(const Descriptor& a, const Descriptor& b) const {
+  const std::vector<double> score = signature_scores(a, b);
+  if (score.empty()) return std::nullopt;
+  const double best = *std::max_element(score.begin(), score.end());
+  if (best <= -2.0) return std::nullopt;
+  return 1.0 - best;
+}
+
+std::optional<double> DscMethod::relative_yaw(const Descriptor& a, const Descriptor& b) const {
+  const std::vector<double> score = signature_scores(a, b);
+  if (score.empty()) return std::nullopt;
+  const int S = static_cast<int>(score.size());
+  const std::size_t n = static_cast<std::size_t>(S) * static_cast<std::size_t>(config().features.segmentation.num_rings);
+  const double turn = a.aux.size() == n + 1 ? double(a.aux[n]) - double(b.aux[n]) : 0.0;
   const int best = static_cast<int>(std::max_element(score.begin(), score.end()) - score.begin());
   if (score[static_cast<std::size_t>(best)] <= -2.0) return std::nullopt;  // no sector seen in both
   // Sub-sector refinement: the vertex of the parabola through the best score and its neighbours.
@@ -218,7 +242,12 @@ double DscMethod::similarity(const Descriptor& a, const Descriptor& b) const {
     throw Error("dsc similarity: descriptors of different sizes (" + std::to_string(a.rows) + " x " +
                 std::to_string(a.values.size()) + " and " + std::to_string(b.rows) + " x " +
                 std::to_string(b.values.size()) + " values)");
-  if (a.rows <= 1) return -l2_distance(a.values.data(), b.values.data(), a.values.size());
+  double d = 0.0;
+  if (signature_weight_ > 0.0) {
+    // Frames without a signature of this grid (or with no common sector) count as the farthest.
+    d = signature_weight_ * signature_distance(a, b).value_or(2.0);
+  }
+  if (a.rows <= 1) return -(l2_distance(a.values.data(), b.values.data(), a.values.size()) + d);
   if (a.cols != b.cols || static_cast<std::size_t>(a.rows) * a.cols != a.values.size())
     throw Error("dsc similarity: " + std::to_string(a.values.size()) + " values are not " + std::to_string(a.rows) +
                 " yaw hypotheses of " + std::to_string(a.cols));
@@ -227,7 +256,7 @@ double DscMethod::similarity(const Descriptor& a, const Descriptor& b) const {
   for (std::uint32_t r = 1; r < a.rows; ++r)
     best = std::min({best, l2_distance(a.values.data() + r * dim, b.values.data(), dim),
                      l2_distance(a.values.data(), b.values.data() + r * dim, dim)});
-  return -best;
+  return -(best + d);
 }
 
 }  // namespace dsc

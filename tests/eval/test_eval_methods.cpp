@@ -42,6 +42,11 @@ TEST(EvalMethods, DscYawHypothesesNames) {
   const auto m = make_method("dsc-yaw6", o);
   EXPECT_EQ(m->name(), "dsc-yaw6");
   EXPECT_EQ(make_method("dsc", o)->name(), "dsc");
+  // The signature weight (-sigP, P = 100 w) and the canonical heading, in the order name() gives.
+  for (const char* n : {"dsc-sig50", "dsc-yaw12-sig125", "dsc-sig100-canon", "dsc-yaw2-canon"})
+    EXPECT_EQ(make_method(n, o)->name(), n);
+  for (const char* n : {"dsc-sig", "dsc-sig0", "dsc-sig050", "dsc-sig1001", "dsc-sigx"})
+    EXPECT_THROW(make_method(n, o), dsc::Error) << n;
   EXPECT_NE(make_method_entry("dsc-yaw6", o).fingerprint, make_method_entry("dsc", o).fingerprint);
 #endif
 }

@@ -707,6 +707,47 @@ TEST(Method, SimilarityIsMinusL2) {
   EXPECT_THROW(m.similarity(a, shorter), dsc::Error);
 }
 
+// The signature-weighted similarity: -(L2 + w (1 - best column-shift score)) on hand-made
+// signatures, a whole-sector turn of the signature costing nothing, and the names.
+TEST(Method, SignatureWeightedSimilarity) {
+  const auto m = DscMethod::random_init(1);
+  const auto w = m.with_signature_weight(0.5);
+  EXPECT_EQ(w.name(), "dsc-sig50");
+  EXPECT_EQ(m.with_yaw_hypotheses(12).with_signature_weight(1.25).name(), "dsc-yaw12-sig125");
+  EXPECT_FALSE(w.retrieval().key_is_final);  // candidates are re-ranked by the fused similarity
+  EXPECT_TRUE(m.retrieval().key_is_final);
+  EXPECT_THROW(m.with_signature_weight(-1.0), dsc::Error);
+
+  const auto a = m.describe(synthetic_scene(1));
+  auto b = m.describe(synthetic_scene(2));
+  ASSERT_EQ(a.aux.size(), 1200u);  // 60 sectors x 20 rings, sector-major
+  // b's signature: a's turned by 7 whole sectors, so the best shift matches it exactly.
+  std::vector<float> turned(1200);
+  for (int c = 0; c < 60; ++c)
+    for (int r = 0; r < 20; ++r) turned[static_cast<std::size_t>(((c + 7) % 60) * 20 + r)] = a.aux[static_cast<std::size_t>(c * 20 + r)];
+  b.aux = turned;
+  ASSERT_TRUE(w.signature_distance(a, b).has_value());
+  EXPECT_NEAR(*w.signature_distance(a, b), 0.0, 1e-12);
+  EXPECT_NEAR(w.similarity(a, b), m.similarity(a, b), 1e-12);
+
+  // p's sector 0 holds rings (1, 0), q's (1, 1), every other sector is empty: the one common
+  // sector (shift 0) has cosine 1 / sqrt 2, no other shift has a common sector.
+  dsc::Descriptor p = a, q = a;
+  std::fill(p.aux.begin(), p.aux.end(), 0.f);
+  std::fill(q.aux.begin(), q.aux.end(), 0.f);
+  p.aux[0] = 1.f;
+  q.aux[0] = 1.f;
+  q.aux[1] = 1.f;
+  EXPECT_NEAR(*w.signature_distance(p, q), 1.0 - 1.0 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(w.similarity(p, q), -0.5 * (1.0 - 1.0 / std::sqrt(2.0)), 1e-12);  // same values: L2 0
+  // No common non-empty sector or no signature: the farthest signature distance (2).
+  std::fill(q.aux.begin(), q.aux.end(), 0.f);
+  EXPECT_FALSE(w.signature_distance(p, q).has_value());
+  EXPECT_NEAR(w.similarity(p, q), -1.0, 1e-12);
+  q.aux.clear();
+  EXPECT_NEAR(w.similarity(p, q), -1.0, 1e-12);
+}
+
 TEST(Method, YawHypothesesRowsAreTheTurnedDescriptors) {
   const auto one = DscMethod::random_init(4);
   const auto four = one.with_yaw_hypotheses(4);
