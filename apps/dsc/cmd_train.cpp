@@ -243,6 +243,11 @@ std::function<int()> setup_train(CLI::App& sub) {
                  "segment height input: each node's highest point z / this (metres) as a 4th Euclidean input "
                  "(not in the paper; 0: off; docs/model.md)")
       ->capture_default_str();
+  sub.add_option("--signature-weight", c.network.signature_weight,
+                 "weight of the yaw signatures in the similarity the saved models are used with (dsc-sigP; "
+                 "0: L2 only, the paper's); written into the model files, not used by training or its "
+                 "validation (docs/model.md)")
+      ->capture_default_str();
   sub.add_option("--ablate", a->ablation, "feature ablation: none | yaw-invariant | no-eigen (docs/training.md)")
       ->capture_default_str();
   sub.add_option("--validate-only", a->validate_only, "score this model file on the validation set and stop");

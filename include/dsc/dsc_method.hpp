@@ -132,6 +132,12 @@ struct NetworkConfig {
   // (either way) get aligned grids. docs/model.md.
   bool canonical_heading = false;
 
+  // Weight of the yaw signatures in the similarity the model's descriptors are compared with
+  // (DscMethod::with_signature_weight; 0 = L2 only, the paper's). Not a layer: the network and its
+  // descriptors do not depend on it; it is chosen on validation after training and kept in the
+  // file so that the model is used as it was chosen. In [0, 10].
+  float signature_weight = 0.f;
+
   // Throws dsc::Error naming the bad field.
   void validate() const;
   // Width of the per-node feature that enters NetVLAD (sum of the two branches' last widths).
@@ -171,7 +177,8 @@ class DscMethod : public Method {
   // missing, truncated, corrupt (checksum), of another format version, or its weights do not
   // match the shapes its configuration implies.
   static DscMethod load(const std::filesystem::path& path);
-  // Writes weights + configuration atomically.
+  // Writes weights + configuration atomically; the configuration says how this method uses the
+  // network (its canonical heading and signature weight), so load() gives this method back.
   void save(const std::filesystem::path& path) const;
   // Where the shipped model is looked for: $DSC_MODEL when set, else models/dsc-default.dscm
   // under the current directory when it exists, else models/dsc-default.dscm in the source tree

@@ -28,7 +28,8 @@ struct LoopClosureConfig {
   // the frames just driven through are always similar and never a loop).
   double exclude_seconds = 30.0;
   // A best match is reported when its distance is <= threshold. Distance: key L2 for methods whose
-  // key is final (DSC, M2DP), -similarity for re-ranking ones (Scan Context: its cosine distance).
+  // key is final (M2DP, DSC compared by L2 alone), -similarity for re-ranking ones (Scan Context:
+  // its cosine distance; DSC with its yaw signatures weighed in, the shipped model's default).
   // Default: no threshold (every frame's best match), useful to choose one from the summary.
   double threshold = std::numeric_limits<double>::infinity();
   // Ground truth of the summary: a match is correct when the two camera positions

@@ -83,16 +83,22 @@ int dsc_canonical_override(std::string& name) {
   return 0;
 }
 
-// "-sigP" (after any canonical suffix is stripped): the yaw signatures weighed into the
-// similarity with w = P / 100 (DscMethod::with_signature_weight), P in 1..1000; strips it and
-// returns P, 0 when absent, -1 when malformed.
-int dsc_signature_percent(std::string& name) {
+// "-sigP" / "-nosig" (after any canonical suffix is stripped): the yaw signatures weighed into
+// the similarity with w = P / 100, P in 1..1000, or not at all, whatever the model file says
+// (DscMethod::with_signature_weight). Strips the suffix and returns P (0 for "-nosig"); -1 when
+// there is none, -2 when it is malformed.
+int dsc_signature_override(std::string& name) {
+  const std::string no = "-nosig";
+  if (name.size() > no.size() && name.compare(name.size() - no.size(), no.size(), no) == 0) {
+    name.resize(name.size() - no.size());
+    return 0;
+  }
   const auto at = name.rfind("-sig");
-  if (at == std::string::npos || at == 0) return 0;
+  if (at == std::string::npos || at == 0) return -1;
   const std::string p = name.substr(at + 4);
-  if (p.empty() || p.size() > 4 || p[0] == '0' || p.find_first_not_of("0123456789") != std::string::npos) return -1;
+  if (p.empty() || p.size() > 4 || p[0] == '0' || p.find_first_not_of("0123456789") != std::string::npos) return -2;
   const int v = std::stoi(p);
-  if (v > 1000) return -1;
+  if (v > 1000) return -2;
   name.resize(at);
   return v;
 }
@@ -100,7 +106,7 @@ int dsc_signature_percent(std::string& name) {
 int dsc_yaw_hypotheses(const std::string& full_name) {
   std::string name = full_name;
   dsc_canonical_override(name);
-  if (dsc_signature_percent(name) < 0) return 0;
+  if (dsc_signature_override(name) == -2) return 0;
   if (name == "dsc") return 1;
   const std::string prefix = "dsc-yaw";
   if (name.rfind(prefix, 0) != 0) return 0;
@@ -115,7 +121,7 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
 #ifdef DSC_HAVE_MODEL
     std::string base = name;
     const int canonical = dsc_canonical_override(base);
-    const int signature = dsc_signature_percent(base);
+    const int signature = dsc_signature_override(base);
     const auto load = [&] {
       if (options.random_init_seed) return DscMethod::random_init(*options.random_init_seed);
       const auto path = options.model.empty() ? default_model_path() : options.model;
@@ -127,7 +133,7 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
     };
     DscMethod m = load().with_yaw_hypotheses(hypotheses);
     if (canonical != 0) m = m.with_canonical_heading(canonical > 0);
-    if (signature > 0) m = m.with_signature_weight(signature / 100.0);
+    if (signature >= 0) m = m.with_signature_weight(signature / 100.0);
     return std::make_shared<DscMethod>(m);
 #else
     (void)options;

@@ -37,6 +37,7 @@ void tune_malloc_for_tensors(std::size_t bytes) {
 DscMethod::DscMethod(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {
   if (!impl_ || !impl_->fast) throw Error("DscMethod: empty implementation", Error::Kind::Internal);
   canonical_ = impl_->blob.config.canonical_heading;
+  signature_weight_ = impl_->blob.config.signature_weight;
 }
 
 DscMethod DscMethod::with_canonical_heading(bool on) const {
@@ -88,7 +89,14 @@ DscMethod DscMethod::load(const std::filesystem::path& path) {
 #endif
 
 void DscMethod::save(const std::filesystem::path& path) const {
-  write_file_atomic(path, model::encode_model(impl_->blob));
+  if (canonical_ == impl_->blob.config.canonical_heading && signature_weight_ == double(impl_->blob.config.signature_weight)) {
+    write_file_atomic(path, model::encode_model(impl_->blob));
+    return;
+  }
+  model::ModelBlob blob = impl_->blob;  // how this method uses the network goes into the file too
+  blob.config.canonical_heading = canonical_;
+  blob.config.signature_weight = static_cast<float>(signature_weight_);
+  write_file_atomic(path, model::encode_model(blob));
 }
 
 std::filesystem::path DscMethod::default_model_path() { return model_path("dsc-default.dscm"); }
@@ -104,7 +112,9 @@ DscMethod DscMethod::with_yaw_hypotheses(int n) const {
 
 std::string DscMethod::name() const {
   std::string n = yaw_hypotheses_ == 1 ? std::string("dsc") : "dsc-yaw" + std::to_string(yaw_hypotheses_);
-  if (signature_weight_ > 0.0) n += "-sig" + std::to_string(static_cast<long>(std::lround(100.0 * signature_weight_)));
+  if (signature_weight_ != double(config().signature_weight))
+    n += signature_weight_ > 0.0 ? "-sig" + std::to_string(static_cast<long>(std::lround(100.0 * signature_weight_)))
+                                 : std::string("-nosig");
   if (canonical_ != config().canonical_heading) n += canonical_ ? "-canon" : "-nocanon";
   return n;
 }

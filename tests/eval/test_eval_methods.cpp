@@ -43,10 +43,12 @@ TEST(EvalMethods, DscYawHypothesesNames) {
   EXPECT_EQ(m->name(), "dsc-yaw6");
   EXPECT_EQ(make_method("dsc", o)->name(), "dsc");
   // The signature weight (-sigP, P = 100 w) and the canonical heading, in the order name() gives.
-  for (const char* n : {"dsc-sig50", "dsc-yaw12-sig125", "dsc-sig100-canon", "dsc-yaw2-canon"})
+  for (const char* n : {"dsc-sig50", "dsc-yaw12-sig125", "dsc-sig100-canon", "dsc-yaw2-canon", "dsc-sig5"})
     EXPECT_EQ(make_method(n, o)->name(), n);
   for (const char* n : {"dsc-sig", "dsc-sig0", "dsc-sig050", "dsc-sig1001", "dsc-sigx"})
     EXPECT_THROW(make_method(n, o), dsc::Error) << n;
+  // An untrained network's file has no signature weight: -nosig is plain dsc.
+  EXPECT_EQ(make_method("dsc-nosig", o)->name(), "dsc");
   EXPECT_NE(make_method_entry("dsc-yaw6", o).fingerprint, make_method_entry("dsc", o).fingerprint);
 #endif
 }

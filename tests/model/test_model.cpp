@@ -746,6 +746,23 @@ TEST(Method, SignatureWeightedSimilarity) {
   EXPECT_NEAR(w.similarity(p, q), -1.0, 1e-12);
   q.aux.clear();
   EXPECT_NEAR(w.similarity(p, q), -1.0, 1e-12);
+
+  // The weight goes into the model file (the network is the same: the same descriptors), and a
+  // file's weight is what plain "dsc" uses; out-of-range weights are refused at load.
+  const auto dir = dsc::test::temp_dir("signature_weight");
+  w.save(dir / "w.dscm");
+  m.save(dir / "plain.dscm");
+  const auto loaded = DscMethod::load(dir / "w.dscm");
+  EXPECT_EQ(loaded.signature_weight(), 0.5);
+  EXPECT_EQ(loaded.name(), "dsc");
+  EXPECT_EQ(loaded.with_signature_weight(0.0).name(), "dsc-nosig");
+  EXPECT_EQ(loaded.describe(synthetic_scene(1)).values, a.values);
+  EXPECT_NEAR(loaded.similarity(p, q), -1.0, 1e-12);
+  EXPECT_EQ(DscMethod::load(dir / "plain.dscm").signature_weight(), 0.0);
+  EXPECT_EQ(model::config_from_json(model::config_to_json(loaded.config())).signature_weight, 0.5f);
+  EXPECT_EQ(model::config_to_json(m.config()).find("signature_weight"), std::string::npos);  // 0: not written
+  for (const char* bad : {"11", "-0.5", "\"x\""})
+    EXPECT_THROW(model::config_from_json(std::string("{\"signature_weight\": ") + bad + "}"), dsc::Error) << bad;
 }
 
 TEST(Method, YawHypothesesRowsAreTheTurnedDescriptors) {
