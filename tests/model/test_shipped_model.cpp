@@ -108,9 +108,10 @@ TEST(ShippedModel, RealReverseRevisitAboveAllRealNegatives) {
     rotated.push_back(shipped().describe(dsc::test::rotated_z(scans[i], 17.0 + 41.0 * static_cast<double>(i))));
     beams16.push_back(shipped().describe(cut_to_16_beams(scans[i])));
   }
-  // Measured with the shipped model: 2 real negatives rank above the revisit as recorded (F1max
-  // 0.5; the target is 0 and is missed), none when every scan is turned, none at 16 beams.
-  EXPECT_LE(negatives_above_the_revisit(plain), 2);
+  // Measured with the shipped model (its yaw signatures weighed in): no real negative ranks
+  // above the revisit, as recorded, turned or at 16 beams. Compared by L2 alone (dsc-nosig), 2
+  // rank above it as recorded.
+  EXPECT_EQ(negatives_above_the_revisit(plain), 0);
   EXPECT_EQ(negatives_above_the_revisit(rotated), 0);
   EXPECT_EQ(negatives_above_the_revisit(beams16), 0);
 }
