@@ -132,6 +132,12 @@ struct NetworkConfig {
   // (either way) get aligned grids. docs/model.md.
   bool canonical_heading = false;
 
+  // Weight of the yaw signatures in the similarity the model's descriptors are compared with
+  // (DscMethod::with_signature_weight; 0 = L2 only, the paper's). Not a layer: the network and its
+  // descriptors do not depend on it; it is chosen on validation after training and kept in the
+  // file so that the model is used as it was chosen. In [0, 10].
+  float signature_weight = 0.f;
+
   // Throws dsc::Error naming the bad field.
   void validate() const;
   // Width of the per-node feature that enters NetVLAD (sum of the two branches' last widths).
@@ -171,7 +177,8 @@ class DscMethod : public Method {
   // missing, truncated, corrupt (checksum), of another format version, or its weights do not
   // match the shapes its configuration implies.
   static DscMethod load(const std::filesystem::path& path);
-  // Writes weights + configuration atomically.
+  // Writes weights + configuration atomically; the configuration says how this method uses the
+  // network (its canonical heading and signature weight), so load() gives this method back.
   void save(const std::filesystem::path& path) const;
   // Where the shipped model is looked for: $DSC_MODEL when set, else models/dsc-default.dscm
   // under the current directory when it exists, else models/dsc-default.dscm in the source tree
@@ -192,16 +199,29 @@ class DscMethod : public Method {
   // "dsc-canon" / "dsc-nocanon" where that differs from the file).
   DscMethod with_canonical_heading(bool on) const;
   bool canonical() const noexcept { return canonical_; }
+  // The same network whose similarity also weighs the yaw signatures (`aux`, below):
+  // similarity = -(|a - b| + w * d_sig), d_sig = 1 - the best column-shift score of the two
+  // signatures (Scan Context's distance, on the segments' max-height image the descriptor already
+  // carries; no second describe). Retrieval then re-ranks the key search's candidates by it.
+  // w = 0 is the plain network. Method name suffix "-sigP", P = 100 w (e.g. "dsc-sig50").
+  DscMethod with_signature_weight(double w) const;
+  double signature_weight() const noexcept { return signature_weight_; }
+  // 1 - the best mean sector cosine of the two yaw signatures over all column shifts (in [0, 2]);
+  // nullopt when they are not signatures of this model's grid or share no non-empty sector.
+  std::optional<double> signature_distance(const Descriptor& a, const Descriptor& b) const;
   // The scan's principal horizontal axis (radians, in (-pi/2, pi/2]): half the angle of
   // sum (x^2 - y^2, 2 x y) over the finite points 3-60 m from the sensor; 0 for a scan without
   // any. A turn of the scan by a adds a (mod pi).
   static double canonical_heading(const PointCloud& cloud);
 
-  // "dsc", or "dsc-yawN" with N yaw hypotheses.
+  // "dsc", or "dsc-yawN" with N yaw hypotheses, then "-sigP" and "-canon" / "-nocanon" where set.
   std::string name() const override;
   // n x 256: row r is the unit descriptor at heading 2 pi r / n; key == row 0 (the scan as it
   // is). Thread-safe.
   Descriptor describe(const PointCloud& cloud) const override;
+  // describe() of a cloud holding these `count` points, without copying them first (bit-identical;
+  // the canonical-heading variant still turns a copy). The Python binding's zero-copy path.
+  Descriptor describe_points(const Point* points, std::size_t count) const;
   Descriptor describe_features(const SegmentFeatures& features) const;
   // -L2 distance between the two unit vectors (in [-2, 0]). With yaw hypotheses: the best over
   // r of -|a_r - b_0| and -|a_0 - b_r| (symmetric in a and b).
@@ -225,8 +245,8 @@ class DscMethod : public Method {
   // with the query's row 0).
   RetrievalTraits retrieval() const override {
     RetrievalTraits t;
-    t.key_is_final = yaw_hypotheses_ == 1;
-    t.candidates = yaw_hypotheses_ == 1 ? 1 : 25;
+    t.key_is_final = yaw_hypotheses_ == 1 && signature_weight_ == 0.0;
+    t.candidates = t.key_is_final ? 1 : 25;
     return t;
   }
 
@@ -237,6 +257,10 @@ class DscMethod : public Method {
   std::shared_ptr<const Impl> impl_;
   int yaw_hypotheses_ = 1;
   bool canonical_ = false;
+  double signature_weight_ = 0.0;
+  // Column-shift scores of two yaw signatures (index k: b turned by +k sectors); empty when they
+  // are not signatures of this model's grid.
+  std::vector<double> signature_scores(const Descriptor& a, const Descriptor& b) const;
 };
 
 }  // namespace dsc
