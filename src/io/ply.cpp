@@ -2,6 +2,7 @@
 // (float or double, or any integer type) and optional intensity.
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -293,8 +294,11 @@ PointCloud parse_ply(std::string_view bytes, const std::string& name, double* ti
         need(static_cast<std::size_t>(p.count_size), e, n);
         const double c = load_value(base + pos, p.count_size, p.count_kind, swap);
         pos += static_cast<std::size_t>(p.count_size);
+        // A count read from the file: negative, fractional, NaN or larger than the file is refused
+        // before it becomes a size.
+        if (!(c >= 0.0 && c <= static_cast<double>(data.size())) || c != std::floor(c))
+          fail(name, "PLY list count " + std::to_string(c) + " is not a size within the file");
         const auto items = static_cast<std::size_t>(c);
-        if (items > data.size()) fail(name, "PLY list of " + std::to_string(items) + " items is beyond the file");
         need(items * static_cast<std::size_t>(p.size), e, n);
         pos += items * static_cast<std::size_t>(p.size);
       }

@@ -193,6 +193,30 @@ TEST(Parsers, PlyBinaryBigEndianSkipsFacesBeforeVertices) {
     EXPECT_THROW(dsc::io::parse_ply(std::string_view(s.data(), n), "p.ply"), dsc::Error) << n;
 }
 
+// A list count read from the file that is negative (a signed count type) or fractional is an
+// error naming the file, not a size (a fuzzer found a short count of -32768 converted to size_t).
+TEST(Parsers, PlyListCountMustBeASize) {
+  const std::string header =
+      "ply\nformat binary_big_endian 1.0\nelement face 1\nproperty list short int vertex_indices\n"
+      "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  std::string s = header + std::string("\x80\x00", 2) + std::string(12, '\0');  // count -32768
+  try {
+    dsc::io::parse_ply(s, "neg.ply");
+    ADD_FAILURE() << "a negative list count was accepted";
+  } catch (const dsc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("neg.ply"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("list count"), std::string::npos) << e.what();
+  }
+  std::string f = header;
+  f.replace(f.find("list short"), 10, "list float");
+  std::string half(4, '\0');
+  put_raw<float>(half, 0, 1.5f, true);
+  EXPECT_THROW(dsc::io::parse_ply(f + half + std::string(12, '\0'), "frac.ply"), dsc::Error);
+  // A count of 0 is a face without indices: the vertex after it is read.
+  std::string z = header + std::string(2, '\0') + std::string(12, '\0');
+  EXPECT_EQ(dsc::io::parse_ply(z, "zero.ply").size(), 1u);
+}
+
 TEST(Parsers, PlyAscii) {
   const std::string s =
       "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
