@@ -135,7 +135,8 @@ struct NetworkConfig {
   // Weight of the yaw signatures in the similarity the model's descriptors are compared with
   // (DscMethod::with_signature_weight; 0 = L2 only, the paper's). Not a layer: the network and its
   // descriptors do not depend on it; it is chosen on validation after training and kept in the
-  // file so that the model is used as it was chosen. In [0, 10].
+  // file so that the model is used as it was chosen. In [0, kMaxSignatureWeight].
+  static constexpr float kMaxSignatureWeight = 10.f;
   float signature_weight = 0.f;
 
   // Throws dsc::Error naming the bad field.

@@ -84,9 +84,9 @@ int dsc_canonical_override(std::string& name) {
 }
 
 // "-sigP" / "-nosig" (after any canonical suffix is stripped): the yaw signatures weighed into
-// the similarity with w = P / 100, P in 1..1000, or not at all, whatever the model file says
-// (DscMethod::with_signature_weight). Strips the suffix and returns P (0 for "-nosig"); -1 when
-// there is none, -2 when it is malformed.
+// the similarity with w = P / 100 (P from 1 to 100 x NetworkConfig::kMaxSignatureWeight), or not
+// at all, whatever the model file says (DscMethod::with_signature_weight). Strips the suffix and
+// returns P (0 for "-nosig"); -1 when there is none, -2 when it is malformed.
 int dsc_signature_override(std::string& name) {
   const std::string no = "-nosig";
   if (name.size() > no.size() && name.compare(name.size() - no.size(), no.size(), no) == 0) {
@@ -98,7 +98,7 @@ int dsc_signature_override(std::string& name) {
   const std::string p = name.substr(at + 4);
   if (p.empty() || p.size() > 4 || p[0] == '0' || p.find_first_not_of("0123456789") != std::string::npos) return -2;
   const int v = std::stoi(p);
-  if (v > 1000) return -2;
+  if (v > 1000) return -2;  // 100 x NetworkConfig::kMaxSignatureWeight (this file builds without the model)
   name.resize(at);
   return v;
 }

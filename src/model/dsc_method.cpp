@@ -47,7 +47,9 @@ DscMethod DscMethod::with_canonical_heading(bool on) const {
 }
 
 DscMethod DscMethod::with_signature_weight(double w) const {
-  if (!(w >= 0.0 && w <= 10.0)) throw Error("dsc: signature weight must be in [0, 10], got " + std::to_string(w));
+  if (!(w >= 0.0 && w <= NetworkConfig::kMaxSignatureWeight))
+    throw Error("dsc: signature weight must be in [0, " + std::to_string(int(NetworkConfig::kMaxSignatureWeight)) +
+                "], got " + std::to_string(w));
   DscMethod m(*this);
   m.signature_weight_ = w;
   return m;
@@ -89,10 +91,6 @@ DscMethod DscMethod::load(const std::filesystem::path& path) {
 #endif
 
 void DscMethod::save(const std::filesystem::path& path) const {
-  if (canonical_ == impl_->blob.config.canonical_heading && signature_weight_ == double(impl_->blob.config.signature_weight)) {
-    write_file_atomic(path, model::encode_model(impl_->blob));
-    return;
-  }
   model::ModelBlob blob = impl_->blob;  // how this method uses the network goes into the file too
   blob.config.canonical_heading = canonical_;
   blob.config.signature_weight = static_cast<float>(signature_weight_);

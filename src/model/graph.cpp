@@ -61,8 +61,8 @@ void NetworkConfig::validate() const {
   if (layout_sectors < 0 || layout_rings < 0 || (layout_sectors > 0) != (layout_rings > 0))
     throw Error("network config: layout_sectors and layout_rings must both be 0 (off) or both positive");
   if (has_layout() && layout_width < 1) throw Error("network config: layout_width must be positive");
-  if (!(signature_weight >= 0.f && signature_weight <= 10.f))
-    throw Error("network config: signature_weight must be in [0, 10]");
+  if (!(signature_weight >= 0.f && signature_weight <= kMaxSignatureWeight))
+    throw Error("network config: signature_weight must be in [0, " + std::to_string(int(kMaxSignatureWeight)) + "]");
   if (!(max_height_unit >= 0.f) || !std::isfinite(max_height_unit))
     throw Error("network config: max_height_unit must be 0 (off) or a positive number of metres");
   if (!(max_height_elevation_deg >= 0.f && max_height_elevation_deg < 90.f))

@@ -93,7 +93,7 @@ constexpr Bound kBounds[] = {
     {"min_points", 3, 1 << 20}, {"k_euclidean", 1, 256},     {"k_eigen", 1, 256},
     {"netvlad_clusters", 1, 1024}, {"output_dim", 1, 65536}, {"leaky_relu_slope", 0, 1},
     {"eigen_log_epsilon", 0x1p-100, 1e6}, {"layout_sectors", 0, 360}, {"layout_rings", 0, 360},
-    {"layout_width", 0, 4096}, {"max_height_unit", 0, 1e4}, {"signature_weight", 0, 10}};
+    {"layout_width", 0, 4096}, {"max_height_unit", 0, 1e4}, {"signature_weight", 0, NetworkConfig::kMaxSignatureWeight}};
 constexpr Bound kWidthBound = {"widths", 1, 4096};
 constexpr std::size_t kMaxLayers = 16;
 constexpr std::int64_t kMaxSegments = 1 << 18;  // num_sectors x num_rings

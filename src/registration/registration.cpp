@@ -110,12 +110,6 @@ Scan prepare_scan(const dsc::PointCloud& cloud, const RegistrationConfig& c) {
 
 RegistrationResult register_scans(const Scan& source, const Scan& target, const Eigen::Matrix4d& initial,
                                   const RegistrationConfig& c) {
-  const Eigen::Index min_points = std::max<Eigen::Index>(c.neighbours + 1, 10);
-  if (source.cols() < min_points || target.cols() < min_points) {
-    RegistrationResult out;
-    out.pose = initial;
-    return out;
-  }
   return register_scans(prepare_registration(source, c), prepare_registration(target, c), initial, c);
 }
 
