@@ -7,7 +7,8 @@
 //   build/bench/bench_registration [--benchmark_filter=...]   (DSC_BENCH_PAIRS=N, default 24)
 // BM_Register starts from the prepared points (normals estimated in every call, as a single
 // register_scans(Scan, Scan) does), BM_RegisterPrepared from scans made ready once
-// (prepare_registration, what LoopClosure keeps). PCL's GICP (BM_PclGicp, -DDSC_BENCH_PCL=ON)
+// (prepare_registration, what LoopClosure keeps), BM_RegisterFalse registers each query onto
+// another pair's match (false candidates, with and without the coarse-stage bound). PCL's GICP (BM_PclGicp, -DDSC_BENCH_PCL=ON)
 // runs on the same points with the same two stages; its final pose is judged by dsc's
 // acceptance rule (fitness, RMSE, constraint and offset measured at that pose, no iteration).
 #include <benchmark/benchmark.h>
@@ -103,7 +104,9 @@ BENCHMARK(BM_Prepare)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 dsc::RegistrationConfig config_of(const benchmark::State& state) {
   dsc::RegistrationConfig cfg;
-  if (state.range(0) == 1) cfg.algorithm = dsc::RegistrationConfig::Algorithm::PointToPlane;
+  cfg.algorithm = state.range(0) == 1 ? dsc::RegistrationConfig::Algorithm::PointToPlane
+                                      : dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
+  if (state.range(1) == 0) cfg.min_coarse_fitness = 0.0;
   return cfg;
 }
 
@@ -127,14 +130,15 @@ void register_pairs(benchmark::State& state, const dsc::RegistrationConfig& cfg,
   report(state, regs, accepted, et, er);
 }
 
-// Arg 0: generalized ICP, 1: point-to-plane ICP (Open3D).
+// Args: 0 generalized ICP, 1 point-to-plane ICP (Open3D); then 1 with the coarse-stage bound
+// (RegistrationConfig's default), 0 without.
 void BM_Register(benchmark::State& state) {
   const auto cfg = config_of(state);
   std::vector<dsc::Scan> q, m;
   for (const auto& x : pairs()) q.push_back(dsc::prepare_scan(x.query, cfg)), m.push_back(dsc::prepare_scan(x.match, cfg));
   register_pairs(state, cfg, q, m);
 }
-BENCHMARK(BM_Register)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_Register)->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond)->Iterations(2);
 
 // The same on scans made ready once (normals outside the timing): what a cached scan costs.
 void BM_RegisterPrepared(benchmark::State& state) {
@@ -145,13 +149,45 @@ void BM_RegisterPrepared(benchmark::State& state) {
         m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
   register_pairs(state, cfg, q, m);
 }
-BENCHMARK(BM_RegisterPrepared)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_RegisterPrepared)->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// False candidates: each pair's query onto another pair's match (half the pairs further on,
+// another place of the drive), from the query's yaw, on prepared scans; with and without the
+// coarse-stage bound. "accepted" should be 0.
+void BM_RegisterFalse(benchmark::State& state) {
+  const auto cfg = config_of(state);
+  const auto& p = pairs();
+  std::vector<dsc::PreparedScan> q, m;
+  for (const auto& x : p)
+    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
+        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  std::size_t regs = 0, accepted = 0, coarse_rejected = 0;
+  for (auto _ : state) {
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const auto r = dsc::register_scans(q[k], m[(k + p.size() / 2) % p.size()], dsc::yaw_pose(p[k].yaw), cfg);
+      accepted += r.accepted;
+      coarse_rejected += r.coarse_rejected;
+    }
+    regs += p.size();
+  }
+  std::vector<double> none;
+  report(state, regs, accepted, none, none);
+  state.counters["coarse_rejected"] = double(coarse_rejected) / double(std::max<std::size_t>(1, regs));
+}
+BENCHMARK(BM_RegisterFalse)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 
 #ifdef DSC_HAVE_PCL
 // PCL's GICP on the same prepared points, the same two stages (coarse 3 m, fine 1 m).
 void BM_PclGicp(benchmark::State& state) {
   const auto& p = pairs();
-  const dsc::RegistrationConfig cfg;
+  dsc::RegistrationConfig cfg;
+  cfg.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
   auto cloud = [](const dsc::Scan& s) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
     for (Eigen::Index i = 0; i < s.cols(); ++i) c->push_back({s(0, i), s(1, i), s(2, i)});
@@ -194,7 +230,9 @@ void BM_PclGicp(benchmark::State& state) {
   // dsc's acceptance at PCL's pose (outside the timing): both stages with no iteration measure
   // fitness, RMSE and constraint there.
   dsc::RegistrationConfig judge = cfg;
+  judge.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
   judge.coarse_iterations = judge.fine_iterations = 0;
+  judge.min_coarse_fitness = 0.0;
   std::size_t accepted = 0;
   for (std::size_t i = 0; i < poses.size(); ++i)
     accepted += dsc::register_scans(qs[i % p.size()], ms[i % p.size()], poses[i], judge).accepted;

@@ -57,7 +57,7 @@ struct LoopArgs {
   dsc::cli::SimArgs simulator;
   std::string method = "dsc";
   dsc::cli::ModelArgs network;
-  double threshold = std::numeric_limits<double>::infinity();
+  std::optional<double> threshold;  // default: the method's verification gate, with verification
   double exclude_seconds = 30.0;
   double positive_distance = 3.0;
   std::string out;
@@ -70,13 +70,13 @@ struct LoopArgs {
   // Verification and the pose graph.
   bool no_verify = false;
   int verify_candidates = 3;
-  std::string registration = "gicp";
+  std::string registration = "point-to-plane";
   std::string odometry, odometry_format = "kitti";
   std::optional<std::uint64_t> simulate_drift;
   std::string g2o, out_trajectory, out_odometry, plot;
   bool optimize = false;
   double odometry_sigma_t = 0.02, odometry_sigma_r = 0.001;
-  std::optional<double> min_fitness, max_rmse, min_constraint;
+  std::optional<double> min_fitness, max_rmse, min_constraint, min_coarse_fitness;
   std::string registrations_out, relocalised;
 };
 
@@ -106,7 +106,7 @@ void check_loop_args(const LoopArgs& a) {
     throw dsc::Error("loop: --exclude-seconds must be a finite number >= 0");
   if (!(a.positive_distance > 0.0) || !std::isfinite(a.positive_distance))
     throw dsc::Error("loop: --positive-distance must be a finite number > 0");
-  if (std::isnan(a.threshold)) throw dsc::Error("loop: --threshold is NaN");
+  if (a.threshold && std::isnan(*a.threshold)) throw dsc::Error("loop: --threshold is NaN");
   if (a.frame_offset && (*a.frame_offset < 0 || *a.frame_offset > (std::int64_t{1} << 62)))
     throw dsc::Error("loop: --frame-offset must be in [0, 2^62]");
   if (a.time_offset && !(std::fabs(*a.time_offset) <= 1e11)) throw dsc::Error("loop: --time-offset must be within +-1e11 s");
@@ -140,18 +140,24 @@ int run_loop(const LoopArgs& a) {
 
   const dsc::MethodOptions mo = dsc::cli::method_options(a.network);
   const dsc::MethodPtr method = dsc::make_method(a.method, mo);
+  // The threshold: --threshold, else with verification the method's gate (candidates farther
+  // than it are not registered), else none.
+  const bool verify = !a.no_verify;
+  const std::optional<double> gate = verify && !a.threshold ? method->loop_threshold() : std::nullopt;
+  const double threshold = a.threshold ? *a.threshold : gate.value_or(std::numeric_limits<double>::infinity());
+  std::string threshold_text = "none (best match of every frame)";
+  if (std::isfinite(threshold))
+    threshold_text = std::to_string(threshold) + (gate ? " (the method's verification gate)" : "");
   std::fprintf(stderr, "method %s (%s); exclusion %.1f s; threshold %s\n", a.method.c_str(),
-               dsc::method_origin(a.method, mo).c_str(), a.exclude_seconds,
-               std::isfinite(a.threshold) ? std::to_string(a.threshold).c_str() : "none (best match of every frame)");
+               dsc::method_origin(a.method, mo).c_str(), a.exclude_seconds, threshold_text.c_str());
 
   // The map: loaded (continued) or empty until the first key tells its dimension.
   dsc::LoopClosureConfig lc_config;
   lc_config.exclude_seconds = a.exclude_seconds;
-  lc_config.threshold = a.threshold;
+  lc_config.threshold = threshold;
   lc_config.positive_distance_m = a.positive_distance;
   std::optional<dsc::Database> map;
   if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
-  const bool verify = !a.no_verify;
   if (verify && !dsc::registration_available())
     throw dsc::Error("loop: this dsc was built without Open3D (DSC_WITH_OPEN3D=OFF) and cannot verify loops; pass "
                      "--no-verify for unverified loop closures");
@@ -168,6 +174,7 @@ int run_loop(const LoopArgs& a) {
   if (a.min_fitness) lc_config.registration.min_fitness = *a.min_fitness;
   if (a.max_rmse) lc_config.registration.max_rmse = *a.max_rmse;
   if (a.min_constraint) lc_config.registration.min_constraint = *a.min_constraint;
+  if (a.min_coarse_fitness) lc_config.registration.min_coarse_fitness = *a.min_coarse_fitness;
   if (a.plot.size() && !a.optimize) throw dsc::Error("loop: --plot needs --optimize");
   if ((a.optimize || !a.g2o.empty() || !a.out_trajectory.empty()) && !verify)
     throw dsc::Error("loop: --optimize, --g2o and --out-trajectory need verified loops (drop --no-verify)");
@@ -285,7 +292,7 @@ int run_loop(const LoopArgs& a) {
   std::size_t proposed = 0, false_accepted = 0;
   std::vector<SessionLoop> session_loops;
   std::string registrations_csv = "query_frame,match_frame,distance,fitness,rmse,constraint,accepted,est_translation_m,"
-                                  "true_distance_m,error_m,error_deg\n";
+                                  "true_distance_m,error_m,error_deg,coarse_fitness\n";
   dsc::TimedPoses relocalised;
   const double positive = a.positive_distance;
 
@@ -364,6 +371,7 @@ int run_loop(const LoopArgs& a) {
           } else {
             line << ",,,";
           }
+          line << ',' << tr.registration.coarse_fitness;
           registrations_csv += line.str() + '\n';
         }
       }
@@ -534,8 +542,10 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--method", a->method, "dsc, dsc-yawN (N yaw hypotheses), sc, isc, m2dp, iris")->capture_default_str();
               dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--threshold", a->threshold,
-                             "report a match when its distance (L2 of keys for dsc; -similarity for re-ranking "
-                             "methods) is <= this (default: report every frame's best match)");
+                             "verify / report only candidates whose distance (L2 of keys; -similarity for re-ranking "
+                             "methods and the shipped dsc model) is <= this. Default with verification: the method's "
+                             "gate (the shipped dsc model's file holds one; other methods none); with --no-verify: "
+                             "every frame's best match. inf: no gate");
               sub.add_option("--exclude-seconds", a->exclude_seconds,
                              "only frames at least this much older than the query are candidates")
                   ->capture_default_str();
@@ -559,7 +569,7 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--verify-candidates", a->verify_candidates,
                              "register up to this many best candidates a frame; the first accepted is the loop")
                   ->capture_default_str();
-              sub.add_option("--registration", a->registration, "gicp or point-to-plane (Open3D)")->capture_default_str();
+              sub.add_option("--registration", a->registration, "point-to-plane or gicp (Open3D's generalized ICP)")->capture_default_str();
               sub.add_option("--odometry", a->odometry,
                              "odometry poses, one per frame: KITTI camera-0 poses (as poses.txt) or TUM (--odometry-format)");
               sub.add_option("--odometry-format", a->odometry_format, "kitti or tum (TUM: LiDAR poses)")->capture_default_str();
@@ -578,6 +588,9 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--max-rmse", a->max_rmse, "accept a registration up to this inlier RMSE, metres (0.55)");
               sub.add_option("--min-constraint", a->min_constraint,
                              "accept a registration from this weakest-direction constraint (0.02)");
+              sub.add_option("--min-coarse-fitness", a->min_coarse_fitness,
+                             "reject a registration whose fitness at the coarse stage's pose is below this without "
+                             "running the fine stage (default 0.75; 0 runs every fine stage)");
               sub.add_option("--registrations-out", a->registrations_out,
                              "CSV of every registration run (fitness, rmse, constraint, accepted, ground truth)");
               sub.add_option("--relocalised", a->relocalised,

@@ -12,7 +12,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -139,6 +141,14 @@ struct NetworkConfig {
   static constexpr float kMaxSignatureWeight = 10.f;
   float signature_weight = 0.f;
 
+  // Loop verification gate: `dsc loop` registers only candidates whose distance (-similarity,
+  // with the signature weight above) is <= this. Like the weight, chosen on validation for the
+  // model and kept in its file; infinity (absent from the file): no gate. Finite values are in
+  // (0, kMaxLoopThreshold] (the largest distance the similarity can give: L2 of unit vectors 2,
+  // plus the largest weight times the largest signature distance 2).
+  static constexpr float kMaxLoopThreshold = 2.f + 2.f * kMaxSignatureWeight;
+  float loop_threshold = std::numeric_limits<float>::infinity();
+
   // Throws dsc::Error naming the bad field.
   void validate() const;
   // Width of the per-node feature that enters NetVLAD (sum of the two branches' last widths).
@@ -207,6 +217,12 @@ class DscMethod : public Method {
   // w = 0 is the plain network. Method name suffix "-sigP", P = 100 w (e.g. "dsc-sig50").
   DscMethod with_signature_weight(double w) const;
   double signature_weight() const noexcept { return signature_weight_; }
+  // The verification gate (NetworkConfig::loop_threshold) of this similarity: the file's for
+  // the file's similarity; another signature weight, canonical heading or yaw hypotheses than
+  // the file's have none (nullopt) until one is given. with_loop_threshold(inf) removes it;
+  // save() writes it.
+  std::optional<double> loop_threshold() const override;
+  DscMethod with_loop_threshold(double t) const;
   // 1 - the best mean sector cosine of the two yaw signatures over all column shifts (in [0, 2]);
   // nullopt when they are not signatures of this model's grid or share no non-empty sector.
   std::optional<double> signature_distance(const Descriptor& a, const Descriptor& b) const;
@@ -259,6 +275,7 @@ class DscMethod : public Method {
   int yaw_hypotheses_ = 1;
   bool canonical_ = false;
   double signature_weight_ = 0.0;
+  double loop_threshold_ = std::numeric_limits<double>::infinity();
   // Column-shift scores of two yaw signatures (index k: b turned by +k sectors); empty when they
   // are not signatures of this model's grid.
   std::vector<double> signature_scores(const Descriptor& a, const Descriptor& b) const;

@@ -58,6 +58,11 @@ class Method {
   virtual std::optional<double> relative_yaw(const Descriptor& /*a*/, const Descriptor& /*b*/) const {
     return std::nullopt;
   }
+
+  // The descriptor distance (-similarity) within which a loop candidate is worth verifying by
+  // registration, where one was chosen for this method (the shipped DSC model's file holds one);
+  // nullopt: none (every candidate is registered).
+  virtual std::optional<double> loop_threshold() const { return std::nullopt; }
 };
 
 using MethodPtr = std::shared_ptr<const Method>;

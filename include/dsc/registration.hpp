@@ -1,6 +1,6 @@
 #pragma once
-// Geometric verification of a loop candidate: the two scans are registered (Open3D's generalized
-// ICP, or point-to-plane ICP) from an initial yaw, coarse then fine, on range-cropped,
+// Geometric verification of a loop candidate: the two scans are registered (Open3D's
+// point-to-plane ICP, or generalized ICP) from an initial yaw, coarse then fine, on range-cropped,
 // voxel-downsampled points; the loop is accepted when the fine alignment overlaps enough, fits
 // tightly and is well constrained in every direction. Choices and measured numbers:
 // docs/loop_closure.md.
@@ -22,8 +22,10 @@
 namespace dsc {
 
 struct RegistrationConfig {
+  // Point-to-plane by default: on the validation drives it accepts the same loops as
+  // generalized ICP at a third of the CPU time (docs/loop_closure.md).
   enum class Algorithm { GeneralizedIcp, PointToPlane };
-  Algorithm algorithm = Algorithm::GeneralizedIcp;
+  Algorithm algorithm = Algorithm::PointToPlane;
 
   // Scan preparation: points closer than min_range (the vehicle itself) or farther than
   // max_range (in x-y) are dropped, the rest averaged per voxel_size cube.
@@ -44,6 +46,11 @@ struct RegistrationConfig {
   int coarse_iterations = 20;
   double fine_distance = 1.0;
   int fine_iterations = 30;
+  // Early rejection: the coarse fitness (the fitness below, measured at the coarse stage's pose)
+  // of a registration that ends accepted is high already; one below this is rejected without
+  // the fine stage (most candidates of other places). 0 runs every fine stage. Chosen on the
+  // validation drives so that no loop accepted without it is lost there (docs/loop_closure.md).
+  double min_coarse_fitness = 0.75;
 
   // Acceptance (chosen on the validation drives, docs/loop_closure.md).
   // Fitness: the share of the query's structure points (surface normal with |z| < max_normal_z:
@@ -76,6 +83,11 @@ struct RegistrationResult {
   double fitness = 0.0;   // share of source structure points with a target point within fine_distance
   double rmse = 0.0;      // metres, of those correspondences
   double constraint = 0.0;  // weakest-direction constraint (see RegistrationConfig::min_constraint)
+  // The fitness at the coarse stage's pose (RegistrationConfig::min_coarse_fitness). Where it
+  // was below that bound, the fine stage did not run: pose, fitness and rmse are the coarse
+  // stage's, constraint and information 0.
+  double coarse_fitness = 0.0;
+  bool coarse_rejected = false;
   // 6x6 information of `pose`, order x y z, then rotation about x y z (g2o's EDGE_SE3:QUAT order,
   // the rotation part on a right perturbation of the pose).
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <malloc.h>
 #include <cstdlib>
+#include <limits>
 #include <optional>
 
 #include <cblas.h>
@@ -38,10 +39,12 @@ DscMethod::DscMethod(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) 
   if (!impl_ || !impl_->fast) throw Error("DscMethod: empty implementation", Error::Kind::Internal);
   canonical_ = impl_->blob.config.canonical_heading;
   signature_weight_ = impl_->blob.config.signature_weight;
+  loop_threshold_ = impl_->blob.config.loop_threshold;
 }
 
 DscMethod DscMethod::with_canonical_heading(bool on) const {
   DscMethod m(*this);
+  if (on != canonical_) m.loop_threshold_ = std::numeric_limits<double>::infinity();  // another similarity
   m.canonical_ = on;
   return m;
 }
@@ -51,8 +54,23 @@ DscMethod DscMethod::with_signature_weight(double w) const {
     throw Error("dsc: signature weight must be in [0, " + std::to_string(int(NetworkConfig::kMaxSignatureWeight)) +
                 "], got " + std::to_string(w));
   DscMethod m(*this);
+  if (w != signature_weight_) m.loop_threshold_ = std::numeric_limits<double>::infinity();  // another similarity
   m.signature_weight_ = w;
   return m;
+}
+
+DscMethod DscMethod::with_loop_threshold(double t) const {
+  if (!(t > 0.0 && (t <= NetworkConfig::kMaxLoopThreshold || std::isinf(t))))
+    throw Error("dsc: loop threshold must be in (0, " + std::to_string(int(NetworkConfig::kMaxLoopThreshold)) +
+                "] or infinite (no gate), got " + std::to_string(t));
+  DscMethod m(*this);
+  m.loop_threshold_ = t;
+  return m;
+}
+
+std::optional<double> DscMethod::loop_threshold() const {
+  if (std::isinf(loop_threshold_)) return std::nullopt;
+  return loop_threshold_;
 }
 
 double DscMethod::canonical_heading(const PointCloud& cloud) {
@@ -94,6 +112,7 @@ void DscMethod::save(const std::filesystem::path& path) const {
   model::ModelBlob blob = impl_->blob;  // how this method uses the network goes into the file too
   blob.config.canonical_heading = canonical_;
   blob.config.signature_weight = static_cast<float>(signature_weight_);
+  blob.config.loop_threshold = static_cast<float>(loop_threshold_);
   write_file_atomic(path, model::encode_model(blob));
 }
 
@@ -105,6 +124,7 @@ DscMethod DscMethod::with_yaw_hypotheses(int n) const {
   if (n < 1 || n > 360) throw Error("yaw hypotheses: need 1 to 360, got " + std::to_string(n));
   DscMethod m(impl_);
   m.yaw_hypotheses_ = n;
+  if (n != 1) m.loop_threshold_ = std::numeric_limits<double>::infinity();  // another similarity
   return m;
 }
 

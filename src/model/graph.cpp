@@ -63,6 +63,9 @@ void NetworkConfig::validate() const {
   if (has_layout() && layout_width < 1) throw Error("network config: layout_width must be positive");
   if (!(signature_weight >= 0.f && signature_weight <= kMaxSignatureWeight))
     throw Error("network config: signature_weight must be in [0, " + std::to_string(int(kMaxSignatureWeight)) + "]");
+  if (!(loop_threshold > 0.f && (loop_threshold <= kMaxLoopThreshold || std::isinf(loop_threshold))))
+    throw Error("network config: loop_threshold must be in (0, " + std::to_string(int(kMaxLoopThreshold)) +
+                "] (absent: no verification gate)");
   if (!(max_height_unit >= 0.f) || !std::isfinite(max_height_unit))
     throw Error("network config: max_height_unit must be 0 (off) or a positive number of metres");
   if (!(max_height_elevation_deg >= 0.f && max_height_elevation_deg < 90.f))

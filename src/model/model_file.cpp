@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -76,6 +77,7 @@ nlohmann::json to_json(const NetworkConfig& c) {
   if (c.max_height_elevation_deg > 0.f) j["max_height_elevation_deg"] = c.max_height_elevation_deg;
   if (c.canonical_heading) j["canonical_heading"] = true;
   if (c.signature_weight > 0.f) j["signature_weight"] = c.signature_weight;
+  if (std::isfinite(c.loop_threshold)) j["loop_threshold"] = c.loop_threshold;
   return j;
 }
 
@@ -93,7 +95,8 @@ constexpr Bound kBounds[] = {
     {"min_points", 3, 1 << 20}, {"k_euclidean", 1, 256},     {"k_eigen", 1, 256},
     {"netvlad_clusters", 1, 1024}, {"output_dim", 1, 65536}, {"leaky_relu_slope", 0, 1},
     {"eigen_log_epsilon", 0x1p-100, 1e6}, {"layout_sectors", 0, 360}, {"layout_rings", 0, 360},
-    {"layout_width", 0, 4096}, {"max_height_unit", 0, 1e4}, {"signature_weight", 0, NetworkConfig::kMaxSignatureWeight}};
+    {"layout_width", 0, 4096}, {"max_height_unit", 0, 1e4}, {"signature_weight", 0, NetworkConfig::kMaxSignatureWeight},
+    {"loop_threshold", 0x1p-20, NetworkConfig::kMaxLoopThreshold}};
 constexpr Bound kWidthBound = {"widths", 1, 4096};
 constexpr std::size_t kMaxLayers = 16;
 constexpr std::int64_t kMaxSegments = 1 << 18;  // num_sectors x num_rings
@@ -163,6 +166,8 @@ NetworkConfig from_json(const nlohmann::json& j) {
   c.max_height_elevation_deg = j.value("max_height_elevation_deg", 0.f);
   c.canonical_heading = j.value("canonical_heading", false);
   c.signature_weight = j.value("signature_weight", 0.f);
+  // Absent: no verification gate.
+  c.loop_threshold = j.value("loop_threshold", std::numeric_limits<float>::infinity());
   c.validate();
   check_sizes(c);
   return c;

@@ -135,17 +135,30 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
                                              crit);
     return o3r::RegistrationICP(*src, *tgt, distance, init, o3r::TransformationEstimationPointToPlane(), crit);
   };
-  const auto coarse = run(c.coarse_distance, c.coarse_iterations, initial);
-  const auto fine = run(c.fine_distance, c.fine_iterations, coarse.transformation_);
-  out.pose = fine.transformation_;
-  out.rmse = fine.inlier_rmse_;
   // Fitness over the structure (points whose surface is not horizontal: walls, poles, cars):
   // the ground matches ground anywhere, so it says nothing about the place.
   auto structure = [&](std::size_t i) { return !src->HasNormals() || std::abs(src->normals_[i].z()) < c.max_normal_z; };
-  std::size_t total = 0, matched = 0;
+  std::size_t total = 0;
   for (std::size_t i = 0; i < src->points_.size(); ++i) total += structure(i);
-  for (const auto& ij : fine.correspondence_set_) matched += structure(std::size_t(ij(0)));
-  out.fitness = total ? double(matched) / double(total) : 0.0;
+  auto fitness = [&](const o3r::CorrespondenceSet& corr) {
+    std::size_t matched = 0;
+    for (const auto& ij : corr) matched += structure(std::size_t(ij(0)));
+    return total ? double(matched) / double(total) : 0.0;
+  };
+  const auto coarse = run(c.coarse_distance, c.coarse_iterations, initial);
+  const auto at_coarse = o3r::EvaluateRegistration(*src, *tgt, c.fine_distance, coarse.transformation_);
+  out.coarse_fitness = fitness(at_coarse.correspondence_set_);
+  if (out.coarse_fitness < c.min_coarse_fitness) {
+    out.pose = coarse.transformation_;
+    out.fitness = out.coarse_fitness;
+    out.rmse = at_coarse.inlier_rmse_;
+    out.coarse_rejected = true;
+    return out;
+  }
+  const auto fine = run(c.fine_distance, c.fine_iterations, coarse.transformation_);
+  out.pose = fine.transformation_;
+  out.rmse = fine.inlier_rmse_;
+  out.fitness = fitness(fine.correspondence_set_);
 
   // Point-to-plane information on a right perturbation of the pose: residual n_t . (T s - t),
   // Jacobian [n_s^T, (s x n_s)^T] with n_s = R^T n_t.

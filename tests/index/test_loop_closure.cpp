@@ -1,4 +1,5 @@
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -254,6 +255,53 @@ TEST(LoopClosure, VerificationRejectsTheLookAlikeAndGivesThePose) {
   EXPECT_FALSE(m->reported);
   EXPECT_EQ(m->registrations, 0);
   std::filesystem::remove_all(path.parent_path());
+}
+
+// The descriptor gate: only candidates within the threshold are registered. Frames 0-2 are
+// street A (keys 0, 0.3, 0.9), frame 3 street B (key 0.55). Threshold 0.5: frame 1 (distance 0.3
+// to frame 0) is registered and accepted; frame 2 (0.6 and 0.9 away) registers nothing and is not
+// reported, although its geometry matches (without the gate it is accepted); frame 3 registers
+// frames 1 and 2 (0.25, 0.35) and never frame 0 (0.55).
+TEST(LoopClosure, GateRegistersOnlyCandidatesWithinTheThreshold) {
+  const auto a = dsc::test::scene_points(1), b = dsc::test::scene_points(2);
+  auto method = std::make_shared<FakeMethod>(true);
+  auto run = [&](double threshold) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    cfg.verify_candidates = 3;
+    cfg.threshold = threshold;
+    dsc::LoopClosure lc(method, cfg);
+    std::vector<std::optional<dsc::LoopMatch>> out;
+    const float keys[] = {0.0f, 0.3f, 0.9f, 0.55f};
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Matrix4d pose = dsc::test::pose_xyz_yaw(0.4 * i, -0.2 * i, 0.0, 0.03 * i);
+      const auto cloud = dsc::test::scan_from(i < 3 ? a : b, pose, 0.01, std::uint64_t(i + 1));
+      out.push_back(lc.process(desc({keys[i]}), i, 40.0 * i, at(i < 3 ? 0.4 * i : 500.0, 0), lc.prepare(cloud)));
+    }
+    return std::make_pair(out, lc.registrations());
+  };
+  const auto [gated, gated_registrations] = run(0.5);
+  ASSERT_TRUE(gated[1] && gated[2] && gated[3]);
+  EXPECT_TRUE(gated[1]->reported);
+  EXPECT_EQ(gated[1]->registrations, 1);
+  EXPECT_EQ(gated[1]->match, 0);
+  EXPECT_FALSE(gated[2]->reported);
+  EXPECT_EQ(gated[2]->registrations, 0);
+  EXPECT_TRUE(gated[2]->tried.empty());
+  EXPECT_FALSE(gated[3]->reported);
+  ASSERT_EQ(gated[3]->tried.size(), 2u);
+  EXPECT_EQ(gated[3]->tried[0].frame, 1);
+  EXPECT_EQ(gated[3]->tried[1].frame, 2);
+  for (const auto& t : gated[3]->tried) EXPECT_LE(t.distance, 0.5);
+  EXPECT_EQ(gated_registrations, 3u);
+  // No gate: frame 2 is registered (against frame 1 first, 0.6 away) and accepted; frame 3
+  // registers all three.
+  const auto [open, open_registrations] = run(std::numeric_limits<double>::infinity());
+  ASSERT_TRUE(open[2] && open[3]);
+  EXPECT_TRUE(open[2]->reported);
+  EXPECT_EQ(open[2]->match, 1);
+  EXPECT_EQ(open[3]->registrations, 3);
+  EXPECT_EQ(open_registrations, 5u);
 }
 
 // A reverse revisit: street A seen again 170 degrees turned and 1 m aside. The map keeps no

@@ -765,6 +765,46 @@ TEST(Method, SignatureWeightedSimilarity) {
     EXPECT_THROW(model::config_from_json(std::string("{\"signature_weight\": ") + bad + "}"), dsc::Error) << bad;
 }
 
+// The verification gate (NetworkConfig::loop_threshold) travels in the model file, belongs to
+// the file's similarity (another signature weight, canonical heading or yaw hypotheses has none),
+// is not written when absent, and out-of-range values are refused.
+TEST(Method, LoopThresholdTravelsInTheModelFile) {
+  const auto m = DscMethod::random_init(1);
+  EXPECT_FALSE(m.loop_threshold());
+  EXPECT_EQ(model::config_to_json(m.config()).find("loop_threshold"), std::string::npos);
+  const auto g = m.with_loop_threshold(0.6);
+  ASSERT_TRUE(g.loop_threshold());
+  EXPECT_EQ(*g.loop_threshold(), 0.6);
+  EXPECT_EQ(g.name(), "dsc");
+  const auto dir = dsc::test::temp_dir("loop_threshold");
+  g.save(dir / "g.dscm");
+  const auto loaded = DscMethod::load(dir / "g.dscm");
+  ASSERT_TRUE(loaded.loop_threshold());
+  EXPECT_EQ(*loaded.loop_threshold(), double(0.6f));
+  EXPECT_EQ(loaded.config().loop_threshold, 0.6f);
+  EXPECT_EQ(model::config_from_json(model::config_to_json(loaded.config())).loop_threshold, 0.6f);
+  EXPECT_EQ(loaded.describe(synthetic_scene(1)).values, m.describe(synthetic_scene(1)).values);
+  // Another similarity has no gate; the file's own keeps it.
+  EXPECT_FALSE(loaded.with_signature_weight(0.5).loop_threshold());
+  EXPECT_FALSE(loaded.with_yaw_hypotheses(12).loop_threshold());
+  EXPECT_FALSE(loaded.with_canonical_heading(true).loop_threshold());
+  EXPECT_EQ(loaded.with_signature_weight(0.0).loop_threshold(), loaded.loop_threshold());
+  EXPECT_EQ(loaded.with_yaw_hypotheses(1).loop_threshold(), loaded.loop_threshold());
+  // Infinity removes it, also from a saved file.
+  const auto open = loaded.with_loop_threshold(std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(open.loop_threshold());
+  open.save(dir / "open.dscm");
+  EXPECT_FALSE(DscMethod::load(dir / "open.dscm").loop_threshold());
+  EXPECT_TRUE(std::isinf(DscMethod::load(dir / "open.dscm").config().loop_threshold));
+  for (double bad : {0.0, -1.0, 22.5, std::numeric_limits<double>::quiet_NaN()})
+    EXPECT_THROW(m.with_loop_threshold(bad), dsc::Error) << bad;
+  EXPECT_EQ(*m.with_loop_threshold(NetworkConfig::kMaxLoopThreshold).loop_threshold(), 22.0);
+  for (const char* bad : {"0", "-0.5", "23", "\"x\""})
+    EXPECT_THROW(model::config_from_json(std::string("{\"loop_threshold\": ") + bad + "}"), dsc::Error) << bad;
+  EXPECT_EQ(model::config_from_json("{\"loop_threshold\": 0.5}").loop_threshold, 0.5f);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Method, YawHypothesesRowsAreTheTurnedDescriptors) {
   const auto one = DscMethod::random_init(4);
   const auto four = one.with_yaw_hypotheses(4);
@@ -909,6 +949,12 @@ TEST(ModelFile, BadFilesAreClearErrors) {
   blob = model::decode_model(good, "x");
   blob.tensors.pop_back();
   expect_error(model::encode_model(blob), "tensors");
+  // A verification gate outside (0, kMaxLoopThreshold] under a valid checksum.
+  for (float bad : {0.f, -1.f, 30.f}) {
+    blob = model::decode_model(good, "x");
+    blob.config.loop_threshold = bad;
+    expect_error(model::encode_model(blob), "loop_threshold");
+  }
   EXPECT_THROW(DscMethod::load(dir / "missing.dscm"), dsc::Error);
   // What a diverged training saves: NaN / inf weights under a valid checksum.
   for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {

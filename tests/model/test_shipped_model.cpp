@@ -133,3 +133,13 @@ TEST(ShippedModel, DescribePointsInPlaceEqualsDescribe) {
     EXPECT_EQ(m.describe_points(nullptr, 0).values, m.describe(PointCloud{}).values) << m.name();
   }
 }
+
+// The shipped model carries the verification gate chosen for its similarity on validation
+// (docs/loop_closure.md): `dsc loop` registers only candidates within it.
+TEST(ShippedModel, CarriesItsVerificationGate) {
+  const auto m = DscMethod::load(dsc::test::source_dir() / "models/dsc-default.dscm");
+  EXPECT_EQ(m.signature_weight(), 0.5);
+  ASSERT_TRUE(m.loop_threshold());
+  EXPECT_EQ(*m.loop_threshold(), double(0.67f));
+  EXPECT_FALSE(m.with_signature_weight(0.0).loop_threshold());  // dsc-nosig: no gate chosen
+}

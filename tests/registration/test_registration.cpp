@@ -74,6 +74,62 @@ TEST(Registration, FalseCandidateRejected) {
   }
 }
 
+// The coarse-stage bound: two different streets end after the coarse stage (rejected, the fine
+// stage not run: no constraint, no information), and with the bound off they are still rejected,
+// after the fine stage. For both algorithms.
+TEST(Registration, CoarseStageRejectsAFalseCandidate) {
+  for (auto alg : {dsc::RegistrationConfig::Algorithm::GeneralizedIcp, dsc::RegistrationConfig::Algorithm::PointToPlane}) {
+    dsc::RegistrationConfig cfg;
+    cfg.algorithm = alg;
+    ASSERT_GT(cfg.min_coarse_fitness, 0.0);  // on by default
+    const auto a = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(1), Eigen::Matrix4d::Identity()), cfg);
+    const auto b = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(2), Eigen::Matrix4d::Identity()), cfg);
+    const auto r = dsc::register_scans(a, b, Eigen::Matrix4d::Identity(), cfg);
+    EXPECT_TRUE(r.coarse_rejected) << "algorithm " << int(alg) << ": coarse fitness " << r.coarse_fitness;
+    EXPECT_LT(r.coarse_fitness, cfg.min_coarse_fitness);
+    EXPECT_FALSE(r.accepted);
+    EXPECT_EQ(r.fitness, r.coarse_fitness);
+    EXPECT_EQ(r.constraint, 0.0);
+    EXPECT_TRUE(r.information.isZero());
+    dsc::RegistrationConfig off = cfg;
+    off.min_coarse_fitness = 0.0;
+    const auto full = dsc::register_scans(a, b, Eigen::Matrix4d::Identity(), off);
+    EXPECT_FALSE(full.coarse_rejected);
+    EXPECT_FALSE(full.accepted);
+    EXPECT_EQ(full.coarse_fitness, r.coarse_fitness);  // the same coarse stage
+  }
+}
+
+// A true loop passes the coarse-stage bound: a scan against itself turned by 15 degrees and
+// shifted by (1.2, 0.7, 0) m, from yaw 12 degrees: accepted at the known pose, and the result is
+// that of a registration without the bound bit for bit. For both algorithms.
+TEST(Registration, CoarseStageKeepsATrueLoop) {
+  const auto world = dsc::test::scene_points(4);
+  const Eigen::Matrix4d query_pose = pose_xyz_yaw(1.2, 0.7, 0.0, 15.0 * M_PI / 180.0);
+  for (auto alg : {dsc::RegistrationConfig::Algorithm::GeneralizedIcp, dsc::RegistrationConfig::Algorithm::PointToPlane}) {
+    dsc::RegistrationConfig cfg;
+    cfg.algorithm = alg;
+    const auto m = dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity()), cfg);
+    Eigen::Matrix3Xf q = m;  // the same points seen from query_pose: p_query = T^-1 p_match
+    const Eigen::Matrix4f inv = query_pose.inverse().cast<float>();
+    for (Eigen::Index i = 0; i < q.cols(); ++i) q.col(i) = inv.topLeftCorner<3, 3>() * m.col(i) + inv.topRightCorner<3, 1>();
+    const auto r = dsc::register_scans(q, m, dsc::yaw_pose(12.0 * M_PI / 180.0), cfg);
+    EXPECT_FALSE(r.coarse_rejected) << "algorithm " << int(alg);
+    EXPECT_GE(r.coarse_fitness, cfg.min_coarse_fitness);
+    EXPECT_TRUE(r.accepted) << "fitness " << r.fitness << " rmse " << r.rmse << " constraint " << r.constraint;
+    const auto [et, er] = error(query_pose, r.pose);
+    EXPECT_LT(et, 0.01) << "algorithm " << int(alg);
+    EXPECT_LT(er, 0.05) << "algorithm " << int(alg);
+    dsc::RegistrationConfig off = cfg;
+    off.min_coarse_fitness = 0.0;
+    const auto full = dsc::register_scans(q, m, dsc::yaw_pose(12.0 * M_PI / 180.0), off);
+    EXPECT_EQ(full.pose, r.pose);
+    EXPECT_EQ(full.fitness, r.fitness);
+    EXPECT_EQ(full.rmse, r.rmse);
+    EXPECT_EQ(full.information, r.information);
+  }
+}
+
 // A plain corridor (ground + two parallel walls) is rejected even from the true pose: nothing
 // fixes the translation along it (the weakest-direction constraint is ~0).
 TEST(Registration, DegenerateCorridorRejected) {
