@@ -77,6 +77,10 @@ struct LoopMatch {
 struct FrameGeometry {
   Scan scan;
   Descriptor yaw;
+  // The scan made ready for registration (its normals), where prepare() made it (with verify):
+  // on the worker threads that call prepare(), not on the one that verifies. Not stored in the
+  // map; a frame without it is made ready at its first candidate. Results are the same.
+  PreparedScan prepared;
 };
 
 // One frame with a pose, for the summary.
@@ -111,7 +115,8 @@ class LoopClosure {
   LoopClosure(MethodPtr method, LoopClosureConfig config, std::optional<Database> map = std::nullopt,
               MethodPtr yaw_method = nullptr);
 
-  // The geometry a frame keeps for verification (thread-safe: may run on worker threads).
+  // The geometry a frame keeps for verification, with verify its scan made ready for
+  // registration too (thread-safe: may run on worker threads).
   FrameGeometry prepare(const PointCloud& cloud) const;
 
   // Queries the map with `d` at `time`, then adds it as frame `id`. Returns the best match where

@@ -141,6 +141,7 @@ LoopClosure::LoopClosure(MethodPtr method, LoopClosureConfig config, std::option
 FrameGeometry LoopClosure::prepare(const PointCloud& cloud) const {
   FrameGeometry g;
   g.scan = prepare_scan(cloud, config_.registration);
+  if (config_.verify) g.prepared = prepare_registration(g.scan, config_.registration);
   if (yaw_method_) g.yaw = yaw_method_->describe(cloud);
   return g;
 }
@@ -242,7 +243,9 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       }
       const auto t0 = std::chrono::steady_clock::now();
       const double c0 = thread_cpu_seconds();
-      if (query_scan.empty()) query_scan = prepare_registration(geometry->scan, config_.registration);
+      if (query_scan.empty())
+        query_scan = geometry->prepared.empty() ? prepare_registration(geometry->scan, config_.registration)
+                                                : geometry->prepared;
       m.registration = register_scans(query_scan, prepared_entry(r.index), yaw_pose(yaw0.value_or(0.0)),
                                       config_.registration);
       registration_cpu_seconds_ += thread_cpu_seconds() - c0;

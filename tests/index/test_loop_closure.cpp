@@ -349,13 +349,13 @@ TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
 
 // The cache of prepared map scans changes no result: a drive past streets A and B and back,
 // with candidates registered against map frames again and again, gives the same loops, poses
-// and fitness bit for bit with the cache off, with one slot (evicting all the time) and with
-// the default.
+// and fitness bit for bit with the cache off, with one slot (evicting all the time), with the
+// default, and with the query scans made ready at their first candidate instead of in prepare().
 TEST(LoopClosure, PreparedScanCacheChangesNothing) {
   const std::vector<std::vector<Eigen::Vector3d>> streets{dsc::test::scene_points(1), dsc::test::scene_points(2)};
   auto method = std::make_shared<FakeMethod>(true);
   std::vector<std::size_t> registrations;
-  auto run = [&](std::size_t cache) {
+  auto run = [&](std::size_t cache, bool worker_prepared = true) {
     dsc::LoopClosureConfig cfg;
     cfg.verify = true;
     cfg.verify_candidates = 3;
@@ -367,8 +367,10 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
       const Eigen::Matrix4d pose = dsc::test::pose_xyz_yaw(0.3 * i, 0.1 * i, 0.0, 0.02 * i);
       const dsc::PointCloud cloud = dsc::test::scan_from(streets[std::size_t(i % 2)], pose, 0.01, std::uint64_t(i + 1));
       // One key for all: the descriptor cannot tell the streets apart, registration must.
-      if (auto m = lc.process(desc({0.0f}), i, 40.0 * i, at(500.0 * (i % 2), 0), lc.prepare(cloud)))
-        out.push_back(*m);
+      dsc::FrameGeometry g = lc.prepare(cloud);
+      EXPECT_FALSE(g.prepared.empty());  // made by prepare(), where the worker threads run it
+      if (!worker_prepared) g.prepared = {};  // made at the frame's first candidate instead
+      if (auto m = lc.process(desc({0.0f}), i, 40.0 * i, at(500.0 * (i % 2), 0), std::move(g))) out.push_back(*m);
     }
     registrations.push_back(lc.registrations());
     return out;
@@ -377,8 +379,9 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
   ASSERT_EQ(ref.size(), 5u);  // frames 1..5 have candidates
   for (std::size_t k = 1; k < ref.size(); ++k) EXPECT_TRUE(ref[k].reported) << "frame " << ref[k].query;
   EXPECT_EQ(registrations[0], 7u);  // frame 1 against A (rejected); 2..5: a wrong street first twice
-  for (std::size_t cache : {std::size_t(0), std::size_t(1)}) {
-    const auto other = run(cache);
+  for (const auto& [cache, worker_prepared] : {std::pair{std::size_t(0), true}, std::pair{std::size_t(1), true},
+                                               std::pair{std::size_t(256), false}}) {
+    const auto other = run(cache, worker_prepared);
     ASSERT_EQ(other.size(), ref.size());
     for (std::size_t k = 0; k < ref.size(); ++k) {
       EXPECT_EQ(other[k].match, ref[k].match);
@@ -388,7 +391,7 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
       EXPECT_EQ(other[k].registration->information, ref[k].registration->information);
     }
   }
-  EXPECT_EQ(registrations, std::vector<std::size_t>(3, registrations[0]));
+  EXPECT_EQ(registrations, std::vector<std::size_t>(4, registrations[0]));
 }
 
 // The map payload: descriptor and geometry round trip; a damaged sectioned payload is an error.
