@@ -1,8 +1,9 @@
 // `dsc loop`: online loop closure. Streams a recording (--input: KITTI folder, folder of scans,
 // ROS 1 / ROS 2 / MCAP bag, MulRan, NCLT; dsc/sources.hpp) or the simulator through a
 // method's describe() and the place database: each frame queries the frames older than
-// --exclude-seconds, then joins the map. By default every candidate is verified by registering
-// the two scans (dsc/registration.hpp); verified loops go out as CSV
+// --exclude-seconds, then joins the map. By default every candidate within the method's gate
+// (Method::loop_threshold; --threshold) is verified by registering the two scans
+// (dsc/registration.hpp); verified loops go out as CSV
 //   query_frame,match_frame,distance,yaw_deg,x,y,z,qx,qy,qz,qw,fitness,rmse,query_time,match_time,i00..i55
 // (the query scan's pose in the match scan's LiDAR frame, its 6x6 information upper triangle);
 // with --no-verify as before: query_frame,match_frame,distance[,yaw_deg]. From the odometry
@@ -544,7 +545,7 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--threshold", a->threshold,
                              "verify / report only candidates whose distance (L2 of keys; -similarity for re-ranking "
                              "methods and the shipped dsc model) is <= this. Default with verification: the method's "
-                             "gate (the shipped dsc model's file holds one; other methods none); with --no-verify: "
+                             "gate (the shipped model's file holds 0.67; other methods have none); with --no-verify: "
                              "every frame's best match. inf: no gate");
               sub.add_option("--exclude-seconds", a->exclude_seconds,
                              "only frames at least this much older than the query are candidates")

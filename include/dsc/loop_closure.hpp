@@ -31,7 +31,9 @@ struct LoopClosureConfig {
   // A best match is reported when its distance is <= threshold. Distance: key L2 for methods whose
   // key is final (M2DP, DSC compared by L2 alone), -similarity for re-ranking ones (Scan Context:
   // its cosine distance; DSC with its yaw signatures weighed in, the shipped model's default).
-  // Default: no threshold (every frame's best match), useful to choose one from the summary.
+  // With verify, only candidates within it are registered (the gate). Default: no threshold
+  // (every frame's best match), useful to choose one from the summary; `dsc loop` verifying
+  // uses the method's own (Method::loop_threshold: the shipped DSC model's file holds one).
   double threshold = std::numeric_limits<double>::infinity();
   // Ground truth of the summary: a match is correct when the two camera positions
   // (Trajectory::ground_xz, camera x-z) are closer than this (the papers' 3 m).
