@@ -378,7 +378,8 @@ PYBIND11_MODULE(dsc, m) {
            "verify"_a = false, "verify_candidates"_a = 3,
            "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported; positive_distance "
            "(m): a match this close to the query's pose counts as correct; verify: report a match only when "
-           "registering the two scans (Open3D GICP) accepts it, trying the best verify_candidates.")
+           "registering the two scans (Open3D point-to-plane ICP) accepts it, trying the best verify_candidates "
+           "within threshold (dsc loop's default gate for the shipped model is 0.67; here give it).")
       .def(
           "process",
           [](PyLoopClosure& lc, const py::array& points, dsc::FrameId frame, double time,
