@@ -37,7 +37,7 @@ def load(path):
                 continue
             frames.setdefault(r["query_frame"], []).append(
                 dict(dist=float(r["distance"]), fit=float(r["fitness"]), rmse=float(r["rmse"]),
-                     con=float(r["constraint"]), est_t=float(r["est_translation_m"]),
+                     con=float(r["constraint"]), est_t=float(r.get("revisit_offset_m", r.get("est_translation_m"))),
                      tdist=float(r["true_distance_m"]), err=float(r["error_m"]), err_deg=float(r["error_deg"]),
                      coarse=float(r["coarse_fitness"])))
     return frames

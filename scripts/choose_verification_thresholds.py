@@ -35,7 +35,7 @@ def load(paths):
                     continue
                 frames.setdefault((p, r["query_frame"]), []).append(
                     dict(fit=float(r["fitness"]), rmse=float(r["rmse"]), con=float(r["constraint"]),
-                         tdist=float(r["true_distance_m"]), est_t=float(r["est_translation_m"]),
+                         tdist=float(r["true_distance_m"]), est_t=float(r.get("revisit_offset_m", r.get("est_translation_m"))),
                          err=float(r["error_m"])))
     return frames
 

@@ -176,6 +176,10 @@ int run_loop(const LoopArgs& a) {
   if (a.max_rmse) lc_config.registration.max_rmse = *a.max_rmse;
   if (a.min_constraint) lc_config.registration.min_constraint = *a.min_constraint;
   if (a.min_coarse_fitness) lc_config.registration.min_coarse_fitness = *a.min_coarse_fitness;
+  // A loop is a revisit within --positive-distance of the ground truth's point: KITTI's poses are
+  // camera 0's, so the offset a registration may show is camera 0's (Tr: LiDAR -> camera 0; the
+  // identity, the LiDAR itself, for recordings without a calibration).
+  lc_config.registration.revisit_point = traj.Tr.inverse().topRightCorner<3, 1>();
   if (a.plot.size() && !a.optimize) throw dsc::Error("loop: --plot needs --optimize");
   if ((a.optimize || !a.g2o.empty() || !a.out_trajectory.empty()) && !verify)
     throw dsc::Error("loop: --optimize, --g2o and --out-trajectory need verified loops (drop --no-verify)");
@@ -292,7 +296,7 @@ int run_loop(const LoopArgs& a) {
   std::vector<double> err_t, err_r;
   std::size_t proposed = 0, false_accepted = 0;
   std::vector<SessionLoop> session_loops;
-  std::string registrations_csv = "query_frame,match_frame,distance,fitness,rmse,constraint,accepted,est_translation_m,"
+  std::string registrations_csv = "query_frame,match_frame,distance,fitness,rmse,constraint,accepted,revisit_offset_m,"
                                   "true_distance_m,error_m,error_deg,coarse_fitness\n";
   dsc::TimedPoses relocalised;
   const double positive = a.positive_distance;
@@ -363,7 +367,7 @@ int run_loop(const LoopArgs& a) {
           line.precision(6);
           line << id << ',' << tr.frame << ',' << tr.distance << ',' << tr.registration.fitness << ','
                << tr.registration.rmse << ',' << tr.registration.constraint << ',' << int(tr.registration.accepted)
-               << ',' << tr.registration.pose.topRightCorner<3, 1>().norm();
+               << ',' << dsc::revisit_offset(tr.registration.pose, lc_config.registration);
           if (pose && e.pose) {
             const Eigen::Matrix4d Lq = Tr_inv * *pose * Tr, Lm = Tr_inv * *e.pose * Tr;
             const auto [et, er] = pose_error(Lm.inverse() * Lq, tr.registration.pose);

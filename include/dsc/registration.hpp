@@ -60,6 +60,12 @@ struct RegistrationConfig {
   double min_fitness = 0.85;
   double max_rmse = 0.55;            // metres, RMSE of those correspondences
   double max_translation = 2.75;     // metres: the estimated offset; a loop is a revisit within 3 m
+  // The point of the vehicle whose displacement max_translation bounds, in the LiDAR frame: the
+  // LiDAR itself by default. Where the ground truth names another point (KITTI's poses are
+  // camera 0's, 0.27-0.33 m ahead of the LiDAR), `dsc loop` sets that point (from calib.txt), so
+  // that a loop is accepted by the same revisit rule that scores it: a reverse revisit moves the
+  // two points' offsets apart by up to twice the lever arm.
+  Eigen::Vector3d revisit_point = Eigen::Vector3d::Zero();
   // Weakest direction: the smallest eigenvalue of the translation block of the information
   // matrix divided by the inlier count (1 = every inlier constrains every direction fully).
   // Low values are corridors and open fields, where ICP slides.
@@ -124,5 +130,10 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
 
 // A pure rotation about z (radians) as a 4x4 pose: the initial guess from a descriptor's yaw.
 Eigen::Matrix4d yaw_pose(double yaw);
+
+// How far the revisit point (RegistrationConfig::revisit_point) of the query lies from the
+// match's, given `pose` (the query scan's pose in the match scan's LiDAR frame): the offset
+// that RegistrationConfig::max_translation bounds.
+double revisit_offset(const Eigen::Matrix4d& pose, const RegistrationConfig& config);
 
 }  // namespace dsc

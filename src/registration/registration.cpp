@@ -24,6 +24,11 @@ Eigen::Matrix4d yaw_pose(double yaw) {
   return T;
 }
 
+double revisit_offset(const Eigen::Matrix4d& pose, const RegistrationConfig& config) {
+  const Eigen::Vector3d& c = config.revisit_point;
+  return (pose.topLeftCorner<3, 3>() * c + pose.topRightCorner<3, 1>() - c).norm();
+}
+
 #ifndef DSC_HAVE_OPEN3D
 // A build without Open3D (DSC_WITH_OPEN3D=OFF): loops are found but not verified.
 bool registration_available() noexcept { return false; }
@@ -185,7 +190,7 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     out.information = H / (sigma * sigma);
   }
   out.accepted = out.fitness >= c.min_fitness && out.rmse <= c.max_rmse && out.constraint >= c.min_constraint &&
-                 out.pose.topRightCorner<3, 1>().norm() <= c.max_translation;
+                 revisit_offset(out.pose, c) <= c.max_translation;
   return out;
 }
 

@@ -51,6 +51,40 @@ TEST(Registration, RecoversAKnownPose) {
   }
 }
 
+// The offset max_translation bounds is that of the revisit point: for a reverse revisit (the
+// query turned by 180 degrees, 2.6 m behind) with the point 0.3 m ahead of the LiDAR, the two
+// points are 2.6 + 2 x 0.3 m apart; the LiDAR's own offset is 2.6 m.
+TEST(Registration, RevisitOffsetOfAPointAhead) {
+  const Eigen::Matrix4d reverse = pose_xyz_yaw(-2.6, 0, 0, M_PI);
+  dsc::RegistrationConfig cfg;
+  EXPECT_NEAR(dsc::revisit_offset(reverse, cfg), 2.6, 1e-12);
+  cfg.revisit_point = Eigen::Vector3d(0.3, 0.0, 0.0);
+  EXPECT_NEAR(dsc::revisit_offset(reverse, cfg), 3.2, 1e-12);
+  // Facing the same way the lever arm cancels; ahead and turned it shortens the offset.
+  EXPECT_NEAR(dsc::revisit_offset(pose_xyz_yaw(-2.6, 1.0, 0, 0), cfg), std::hypot(2.6, 1.0), 1e-12);
+  EXPECT_NEAR(dsc::revisit_offset(pose_xyz_yaw(2.6, 0, 0, M_PI), cfg), 2.0, 1e-12);
+}
+
+// A reverse revisit 2.6 m apart by LiDAR position is a loop (within max_translation 2.75 m);
+// with the revisit point 0.3 m ahead (KITTI's camera 0) the same registration is 3.2 m apart and
+// rejected, whatever its fit.
+TEST(Registration, ReverseRevisitJudgedAtTheRevisitPoint) {
+  const auto world = dsc::test::scene_points(1);
+  const Eigen::Matrix4d truth = pose_xyz_yaw(-2.6, 0.0, 0.0, M_PI);  // query in match's frame
+  dsc::RegistrationConfig lidar;
+  const auto q = dsc::prepare_scan(dsc::test::scan_from(world, truth, 0.01, 1), lidar);
+  const auto m = dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity(), 0.01, 2), lidar);
+  const auto r = dsc::register_scans(q, m, truth, lidar);
+  ASSERT_TRUE(r.accepted) << "fitness " << r.fitness << " rmse " << r.rmse << " constraint " << r.constraint;
+  EXPECT_LT(error(truth, r.pose).first, 0.05);
+  dsc::RegistrationConfig camera = lidar;
+  camera.revisit_point = Eigen::Vector3d(0.3, 0.0, 0.0);
+  const auto c = dsc::register_scans(q, m, truth, camera);
+  EXPECT_TRUE(c.pose.isApprox(r.pose));  // the same alignment
+  EXPECT_NEAR(dsc::revisit_offset(c.pose, camera), 3.2, 0.05);
+  EXPECT_FALSE(c.accepted);
+}
+
 // Registering a scan onto itself from the identity gives the identity exactly (to float noise).
 TEST(Registration, ItselfIsTheIdentity) {
   const auto s = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(3), Eigen::Matrix4d::Identity()));

@@ -41,7 +41,7 @@ def replay(path):
             if q in first:
                 continue
             if (float(row["fitness"]) >= f and float(row["rmse"]) <= r and float(row["constraint"]) >= c
-                    and float(row["est_translation_m"]) <= t):
+                    and float(row.get("revisit_offset_m", row.get("est_translation_m"))) <= t):
                 first[q] = row
     return list(first.values())
 
