@@ -31,7 +31,9 @@ struct LoopClosureConfig {
   // A best match is reported when its distance is <= threshold. Distance: key L2 for methods whose
   // key is final (M2DP, DSC compared by L2 alone), -similarity for re-ranking ones (Scan Context:
   // its cosine distance; DSC with its yaw signatures weighed in, the shipped model's default).
-  // Default: no threshold (every frame's best match), useful to choose one from the summary.
+  // With verify, only candidates within it are registered (the gate). Default: no threshold
+  // (every frame's best match), useful to choose one from the summary; `dsc loop` verifying
+  // uses the method's own (Method::loop_threshold: the shipped DSC model's file holds one).
   double threshold = std::numeric_limits<double>::infinity();
   // Ground truth of the summary: a match is correct when the two camera positions
   // (Trajectory::ground_xz, camera x-z) are closer than this (the papers' 3 m).
@@ -77,6 +79,10 @@ struct LoopMatch {
 struct FrameGeometry {
   Scan scan;
   Descriptor yaw;
+  // The scan made ready for registration (its normals), where prepare() made it (with verify):
+  // on the worker threads that call prepare(), not on the one that verifies. Not stored in the
+  // map; a frame without it is made ready at its first candidate. Results are the same.
+  PreparedScan prepared;
 };
 
 // One frame with a pose, for the summary.
@@ -111,7 +117,8 @@ class LoopClosure {
   LoopClosure(MethodPtr method, LoopClosureConfig config, std::optional<Database> map = std::nullopt,
               MethodPtr yaw_method = nullptr);
 
-  // The geometry a frame keeps for verification (thread-safe: may run on worker threads).
+  // The geometry a frame keeps for verification, with verify its scan made ready for
+  // registration too (thread-safe: may run on worker threads).
   FrameGeometry prepare(const PointCloud& cloud) const;
 
   // Queries the map with `d` at `time`, then adds it as frame `id`. Returns the best match where

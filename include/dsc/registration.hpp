@@ -1,6 +1,6 @@
 #pragma once
-// Geometric verification of a loop candidate: the two scans are registered (Open3D's generalized
-// ICP, or point-to-plane ICP) from an initial yaw, coarse then fine, on range-cropped,
+// Geometric verification of a loop candidate: the two scans are registered (Open3D's
+// point-to-plane ICP, or generalized ICP) from an initial yaw, coarse then fine, on range-cropped,
 // voxel-downsampled points; the loop is accepted when the fine alignment overlaps enough, fits
 // tightly and is well constrained in every direction. Choices and measured numbers:
 // docs/loop_closure.md.
@@ -22,8 +22,10 @@
 namespace dsc {
 
 struct RegistrationConfig {
+  // Point-to-plane by default: on the validation drives it accepts the same loops as
+  // generalized ICP at a third of the CPU time (docs/loop_closure.md).
   enum class Algorithm { GeneralizedIcp, PointToPlane };
-  Algorithm algorithm = Algorithm::GeneralizedIcp;
+  Algorithm algorithm = Algorithm::PointToPlane;
 
   // Scan preparation: points closer than min_range (the vehicle itself) or farther than
   // max_range (in x-y) are dropped, the rest averaged per voxel_size cube.
@@ -44,6 +46,11 @@ struct RegistrationConfig {
   int coarse_iterations = 20;
   double fine_distance = 1.0;
   int fine_iterations = 30;
+  // Early rejection: the coarse fitness (the fitness below, measured at the coarse stage's pose)
+  // of a registration that ends accepted is high already; one below this is rejected without
+  // the fine stage (most candidates of other places). 0 runs every fine stage. Chosen on the
+  // validation drives so that no loop accepted without it is lost there (docs/loop_closure.md).
+  double min_coarse_fitness = 0.75;
 
   // Acceptance (chosen on the validation drives, docs/loop_closure.md).
   // Fitness: the share of the query's structure points (surface normal with |z| < max_normal_z:
@@ -53,6 +60,12 @@ struct RegistrationConfig {
   double min_fitness = 0.85;
   double max_rmse = 0.55;            // metres, RMSE of those correspondences
   double max_translation = 2.75;     // metres: the estimated offset; a loop is a revisit within 3 m
+  // The point of the vehicle whose displacement max_translation bounds, in the LiDAR frame: the
+  // LiDAR itself by default. Where the ground truth names another point (KITTI's poses are
+  // camera 0's, 0.27-0.33 m ahead of the LiDAR), `dsc loop` sets that point (from calib.txt), so
+  // that a loop is accepted by the same revisit rule that scores it: a reverse revisit moves the
+  // two points' offsets apart by up to twice the lever arm.
+  Eigen::Vector3d revisit_point = Eigen::Vector3d::Zero();
   // Weakest direction: the smallest eigenvalue of the translation block of the information
   // matrix divided by the inlier count (1 = every inlier constrains every direction fully).
   // Low values are corridors and open fields, where ICP slides.
@@ -76,6 +89,11 @@ struct RegistrationResult {
   double fitness = 0.0;   // share of source structure points with a target point within fine_distance
   double rmse = 0.0;      // metres, of those correspondences
   double constraint = 0.0;  // weakest-direction constraint (see RegistrationConfig::min_constraint)
+  // The fitness at the coarse stage's pose (RegistrationConfig::min_coarse_fitness). Where it
+  // was below that bound, the fine stage did not run: pose, fitness and rmse are the coarse
+  // stage's, constraint and information 0.
+  double coarse_fitness = 0.0;
+  bool coarse_rejected = false;
   // 6x6 information of `pose`, order x y z, then rotation about x y z (g2o's EDGE_SE3:QUAT order,
   // the rotation part on a right perturbation of the pose).
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
@@ -112,5 +130,10 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
 
 // A pure rotation about z (radians) as a 4x4 pose: the initial guess from a descriptor's yaw.
 Eigen::Matrix4d yaw_pose(double yaw);
+
+// How far the revisit point (RegistrationConfig::revisit_point) of the query lies from the
+// match's, given `pose` (the query scan's pose in the match scan's LiDAR frame): the offset
+// that RegistrationConfig::max_translation bounds.
+double revisit_offset(const Eigen::Matrix4d& pose, const RegistrationConfig& config);
 
 }  // namespace dsc

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -256,6 +257,53 @@ TEST(LoopClosure, VerificationRejectsTheLookAlikeAndGivesThePose) {
   std::filesystem::remove_all(path.parent_path());
 }
 
+// The descriptor gate: only candidates within the threshold are registered. Frames 0-2 are
+// street A (keys 0, 0.3, 0.9), frame 3 street B (key 0.55). Threshold 0.5: frame 1 (distance 0.3
+// to frame 0) is registered and accepted; frame 2 (0.6 and 0.9 away) registers nothing and is not
+// reported, although its geometry matches (without the gate it is accepted); frame 3 registers
+// frames 1 and 2 (0.25, 0.35) and never frame 0 (0.55).
+TEST(LoopClosure, GateRegistersOnlyCandidatesWithinTheThreshold) {
+  const auto a = dsc::test::scene_points(1), b = dsc::test::scene_points(2);
+  auto method = std::make_shared<FakeMethod>(true);
+  auto run = [&](double threshold) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    cfg.verify_candidates = 3;
+    cfg.threshold = threshold;
+    dsc::LoopClosure lc(method, cfg);
+    std::vector<std::optional<dsc::LoopMatch>> out;
+    const float keys[] = {0.0f, 0.3f, 0.9f, 0.55f};
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Matrix4d pose = dsc::test::pose_xyz_yaw(0.4 * i, -0.2 * i, 0.0, 0.03 * i);
+      const auto cloud = dsc::test::scan_from(i < 3 ? a : b, pose, 0.01, std::uint64_t(i + 1));
+      out.push_back(lc.process(desc({keys[i]}), i, 40.0 * i, at(i < 3 ? 0.4 * i : 500.0, 0), lc.prepare(cloud)));
+    }
+    return std::make_pair(out, lc.registrations());
+  };
+  const auto [gated, gated_registrations] = run(0.5);
+  ASSERT_TRUE(gated[1] && gated[2] && gated[3]);
+  EXPECT_TRUE(gated[1]->reported);
+  EXPECT_EQ(gated[1]->registrations, 1);
+  EXPECT_EQ(gated[1]->match, 0);
+  EXPECT_FALSE(gated[2]->reported);
+  EXPECT_EQ(gated[2]->registrations, 0);
+  EXPECT_TRUE(gated[2]->tried.empty());
+  EXPECT_FALSE(gated[3]->reported);
+  ASSERT_EQ(gated[3]->tried.size(), 2u);
+  EXPECT_EQ(gated[3]->tried[0].frame, 1);
+  EXPECT_EQ(gated[3]->tried[1].frame, 2);
+  for (const auto& t : gated[3]->tried) EXPECT_LE(t.distance, 0.5);
+  EXPECT_EQ(gated_registrations, 3u);
+  // No gate: frame 2 is registered (against frame 1 first, 0.6 away) and accepted; frame 3
+  // registers all three.
+  const auto [open, open_registrations] = run(std::numeric_limits<double>::infinity());
+  ASSERT_TRUE(open[2] && open[3]);
+  EXPECT_TRUE(open[2]->reported);
+  EXPECT_EQ(open[2]->match, 1);
+  EXPECT_EQ(open[3]->registrations, 3);
+  EXPECT_EQ(open_registrations, 5u);
+}
+
 // A reverse revisit: street A seen again 170 degrees turned and 1 m aside. The map keeps no
 // descriptor of a final-key method, so the yaw part of the descriptor (aux) travels with the
 // frame's geometry; registration starts from it and recovers the pose (from yaw 0 it cannot),
@@ -301,13 +349,13 @@ TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
 
 // The cache of prepared map scans changes no result: a drive past streets A and B and back,
 // with candidates registered against map frames again and again, gives the same loops, poses
-// and fitness bit for bit with the cache off, with one slot (evicting all the time) and with
-// the default.
+// and fitness bit for bit with the cache off, with one slot (evicting all the time), with the
+// default, and with the query scans made ready at their first candidate instead of in prepare().
 TEST(LoopClosure, PreparedScanCacheChangesNothing) {
   const std::vector<std::vector<Eigen::Vector3d>> streets{dsc::test::scene_points(1), dsc::test::scene_points(2)};
   auto method = std::make_shared<FakeMethod>(true);
   std::vector<std::size_t> registrations;
-  auto run = [&](std::size_t cache) {
+  auto run = [&](std::size_t cache, bool worker_prepared = true) {
     dsc::LoopClosureConfig cfg;
     cfg.verify = true;
     cfg.verify_candidates = 3;
@@ -319,8 +367,10 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
       const Eigen::Matrix4d pose = dsc::test::pose_xyz_yaw(0.3 * i, 0.1 * i, 0.0, 0.02 * i);
       const dsc::PointCloud cloud = dsc::test::scan_from(streets[std::size_t(i % 2)], pose, 0.01, std::uint64_t(i + 1));
       // One key for all: the descriptor cannot tell the streets apart, registration must.
-      if (auto m = lc.process(desc({0.0f}), i, 40.0 * i, at(500.0 * (i % 2), 0), lc.prepare(cloud)))
-        out.push_back(*m);
+      dsc::FrameGeometry g = lc.prepare(cloud);
+      EXPECT_FALSE(g.prepared.empty());  // made by prepare(), where the worker threads run it
+      if (!worker_prepared) g.prepared = {};  // made at the frame's first candidate instead
+      if (auto m = lc.process(desc({0.0f}), i, 40.0 * i, at(500.0 * (i % 2), 0), std::move(g))) out.push_back(*m);
     }
     registrations.push_back(lc.registrations());
     return out;
@@ -329,8 +379,9 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
   ASSERT_EQ(ref.size(), 5u);  // frames 1..5 have candidates
   for (std::size_t k = 1; k < ref.size(); ++k) EXPECT_TRUE(ref[k].reported) << "frame " << ref[k].query;
   EXPECT_EQ(registrations[0], 7u);  // frame 1 against A (rejected); 2..5: a wrong street first twice
-  for (std::size_t cache : {std::size_t(0), std::size_t(1)}) {
-    const auto other = run(cache);
+  for (const auto& [cache, worker_prepared] : {std::pair{std::size_t(0), true}, std::pair{std::size_t(1), true},
+                                               std::pair{std::size_t(256), false}}) {
+    const auto other = run(cache, worker_prepared);
     ASSERT_EQ(other.size(), ref.size());
     for (std::size_t k = 0; k < ref.size(); ++k) {
       EXPECT_EQ(other[k].match, ref[k].match);
@@ -340,7 +391,7 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
       EXPECT_EQ(other[k].registration->information, ref[k].registration->information);
     }
   }
-  EXPECT_EQ(registrations, std::vector<std::size_t>(3, registrations[0]));
+  EXPECT_EQ(registrations, std::vector<std::size_t>(4, registrations[0]));
 }
 
 // The map payload: descriptor and geometry round trip; a damaged sectioned payload is an error.
