@@ -15,6 +15,12 @@ foreach(src ${DSC_BENCH_SOURCES})
   dsc_warnings(${name})
 endforeach()
 
+if(TARGET bench_baselines AND TARGET dsc_train)
+  target_compile_options(bench_baselines PRIVATE ${TORCH_CXX_FLAGS})
+  target_compile_definitions(bench_baselines PRIVATE DSC_BENCH_POINTNETVLAD=1)
+  target_include_directories(bench_baselines PRIVATE ${PROJECT_SOURCE_DIR}/src/model)
+endif()
+
 # PCL is optional (libpcl-dev, ~1.3 GB, not in scripts/setup.sh): with -DDSC_BENCH_PCL=ON,
 # bench_registration also measures PCL's GICP, for the comparison in docs/loop_closure.md. Off by
 # default. PCL is found through pkg-config (pcl_registration.pc), not find_package(PCL): Debian

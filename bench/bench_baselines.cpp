@@ -2,6 +2,10 @@
 // similarity() between frames 0 and 94 of KITTI 00 (a negative pair: every shift search runs in
 // full). SSC needs labels: it runs on the labelled real reverse revisit of KITTI 08 (describe of
 // 001500, 126 458 points; similarity 001500 vs 000720, the full two-step ICP).
+// PointNetVLAD (full build): describe() of the same frame with the shipped model (ground removal,
+// sampling to 4096 points and the LibTorch forward), and the time of one training tuple (P = 2,
+// N = 6: 10 scans forward + backward) for MLP output widths 128 .. 1024, the sizing rule of
+// docs/baselines.md.
 // Run single-threaded: build-*/bench/bench_baselines [--benchmark_filter=sc]
 #include <benchmark/benchmark.h>
 
@@ -13,6 +17,10 @@
 #include "dsc/baselines.hpp"
 #include "dsc/io.hpp"
 #include "../src/baselines/polar.hpp"  // internal: the reference arithmetic, for comparison
+#ifdef DSC_BENCH_POINTNETVLAD
+#include "dsc/pointnetvlad.hpp"
+#include "../src/model/pointnetvlad_net.hpp"  // internal: the training forward
+#endif
 
 namespace {
 
@@ -94,5 +102,44 @@ BENCHMARK_CAPTURE(similarity, isc, "isc")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(similarity, m2dp, "m2dp")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(similarity, iris, "iris")->Unit(benchmark::kMicrosecond);
 BENCHMARK(ssc_similarity)->Unit(benchmark::kMicrosecond);
+
+#ifdef DSC_BENCH_POINTNETVLAD
+void pointnetvlad_describe(benchmark::State& state) {
+  dsc::set_num_threads(1);
+  const auto path = dsc::PointNetVladMethod::default_model_path();
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError("no PointNetVLAD model");
+    return;
+  }
+  const auto m = dsc::PointNetVladMethod::load(path);
+  const auto& cloud = scan(0);
+  for (auto _ : state) benchmark::DoNotOptimize(m.describe(cloud));
+  state.counters["points"] = double(cloud.size());
+}
+
+void pointnetvlad_prepare(benchmark::State& state) {
+  const auto& cloud = scan(0);
+  for (auto _ : state) benchmark::DoNotOptimize(dsc::pointnetvlad_input(cloud));
+}
+
+// One tuple of 10 scans (random prepared inputs), forward + lazy-quadruplet-like loss + backward.
+void pointnetvlad_train_tuple(benchmark::State& state) {
+  dsc::set_num_threads(static_cast<int>(state.range(1)));
+  dsc::PointNetVladConfig c;
+  c.mlp_widths.back() = static_cast<int>(state.range(0));
+  dsc::model::PnvNet net(c);
+  auto x = torch::rand({10, 4096, 3}) * 2 - 1;
+  for (auto _ : state) {
+    auto d = net->forward(x);
+    auto loss = (d.narrow(0, 0, 1) - d.narrow(0, 1, 9)).pow(2).sum();
+    net->zero_grad();
+    loss.backward();
+  }
+  state.counters["parameters"] = double(net->num_parameters());
+}
+BENCHMARK(pointnetvlad_describe)->Unit(benchmark::kMillisecond);
+BENCHMARK(pointnetvlad_prepare)->Unit(benchmark::kMillisecond);
+BENCHMARK(pointnetvlad_train_tuple)->ArgsProduct({{128, 256, 1024}, {2}})->Unit(benchmark::kMillisecond)->Iterations(3);
+#endif
 
 BENCHMARK_MAIN();

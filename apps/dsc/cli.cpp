@@ -104,12 +104,16 @@ std::vector<sources::OpenedSource> open_inputs(const InputArgs& a) {
 
 void add_model_options(CLI::App& sub, ModelArgs& a) {
   sub.add_option("--model", a.model, "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.dscm)");
+  sub.add_option("--pointnetvlad-model", a.pointnetvlad_model,
+                 "PointNetVLAD model file (default: $DSC_POINTNETVLAD_MODEL, else the shipped "
+                 "share/dsc/models/pointnetvlad.dscm)");
   sub.add_option("--random-init", a.random_init, "DSC with random weights from SEED (untrained: pipeline tests)");
 }
 
 MethodOptions method_options(const ModelArgs& a) {
   MethodOptions mo;
   mo.model = a.model;
+  mo.pointnetvlad_model = a.pointnetvlad_model;
   mo.random_init_seed = a.random_init;
   return mo;
 }

@@ -61,6 +61,7 @@ std::vector<sources::OpenedSource> open_inputs(const InputArgs& a);
 // The DSC network of the commands that run methods by name (eval, loop): --model, --random-init.
 struct ModelArgs {
   std::string model;
+  std::string pointnetvlad_model;
   std::optional<std::uint64_t> random_init;
 };
 void add_model_options(CLI::App& sub, ModelArgs& a);

@@ -42,6 +42,8 @@ struct TrainArgs {
   dsc::sim::RevisitPassConfig revisit;
   std::string recipe;
   bool print_recipe = false;
+  std::string network = "dsc";          // dsc | pointnetvlad
+  std::string pnv_widths = "64,64,64,128,1024";
   std::string default_recipe_error;  // a broken built-in recipe fails `dsc train`, not every command
 };
 
@@ -134,6 +136,8 @@ dsc::eval::OpenedSource open_twin_pass(const dsc::eval::OpenedSource& plain, int
   return open_pass(plain, k, rc, "-twin" + std::to_string(j), "--twin-passes");
 }
 
+bool ablation_requested(const std::string& a) { return a != "none"; }
+
 std::function<int()> setup_train(CLI::App& sub) {
   auto a = std::make_shared<TrainArgs>();
   auto& c = a->c;
@@ -222,6 +226,16 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--k", a->k, "k of both kNN graphs (default: the model's)");
   sub.add_option("--clusters", c.network.netvlad_clusters, "NetVLAD clusters")->capture_default_str();
+  sub.add_option("--network", a->network,
+                 "dsc | pointnetvlad (the PointNetVLAD baseline on 4096 prepared points per scan, "
+                 "docs/baselines.md; the --pnv-* options)")
+      ->capture_default_str();
+  sub.add_option("--pnv-widths", a->pnv_widths, "PointNetVLAD: widths of the shared per-point MLP")
+      ->capture_default_str();
+  sub.add_option("--pnv-clusters", c.pointnetvlad.netvlad_clusters, "PointNetVLAD: NetVLAD clusters")
+      ->capture_default_str();
+  sub.add_option("--pnv-points", c.pointnetvlad.input.num_points, "PointNetVLAD: points per scan")
+      ->capture_default_str();
   sub.add_option("--eigen", a->eigen, "eigenvalue transform raw | log | ratios")->capture_default_str();
   sub.add_option("--edge-frame", a->edge_frame,
                  "first Euclidean EdgeConv: sensor (the paper) | polar (exactly yaw-invariant, docs/model.md)")
@@ -305,6 +319,25 @@ std::function<int()> setup_train(CLI::App& sub) {
     }
     cfg.network.validate();
     const auto& fc = cfg.network.features;
+    if (a->network != "dsc" && a->network != "pointnetvlad")
+      throw dsc::Error("--network: dsc | pointnetvlad, got '" + a->network + "'");
+    const bool pnv = a->network == "pointnetvlad";
+    if (pnv) {
+      cfg.pointnetvlad.mlp_widths.clear();
+      for (const auto& w : split(a->pnv_widths)) {
+        try {
+          cfg.pointnetvlad.mlp_widths.push_back(std::stoi(w));
+        } catch (const std::exception&) {
+          throw dsc::Error("--pnv-widths: '" + w + "' is not a width");
+        }
+      }
+      cfg.pointnetvlad.validate();
+      if (ablation_requested(a->ablation) || cfg.resume)
+        throw dsc::Error("--network pointnetvlad: --ablate and --resume are for the DSC network");
+    }
+    const auto& pin = cfg.pointnetvlad.input;
+    std::vector<dsc::train::SequencePoints> training_points;
+    std::unique_ptr<dsc::train::PointValidationSet> val_points;
     const auto ablation = dsc::train::feature_ablation_from_string(a->ablation);
 
     // Cheap checks first: the model to validate and the options it needs, before any drive is
@@ -312,6 +345,7 @@ std::function<int()> setup_train(CLI::App& sub) {
     std::optional<dsc::DscMethod> model_to_validate;
     if (!a->validate_only.empty()) {
       if (a->no_val || a->val.empty()) throw dsc::Error("--validate-only needs a validation set (--val)");
+      if (pnv) throw dsc::Error("--validate-only: score a PointNetVLAD model with dsc eval --methods pointnetvlad");
       model_to_validate = dsc::DscMethod::load(a->validate_only);
     } else if (cfg.epochs != 0 && a->out.empty()) {
       throw dsc::Error("--out is required to train");
@@ -375,13 +409,23 @@ std::function<int()> setup_train(CLI::App& sub) {
         std::fprintf(stderr, "%s: a folder is used as it is (revisit and twin passes are for simulated drives)\n",
                      spec.c_str());
       std::vector<dsc::train::SequenceFeatures> passes;
+      std::vector<dsc::train::SequencePoints> point_passes;
       for (int k = 0; k <= (folder ? 0 : a->revisit_passes + a->twin_passes); ++k) {
         const auto pass = k == 0                    ? src
                           : k <= a->revisit_passes ? open_revisit_pass(src, k, *a)
                                                     : open_twin_pass(src, k - a->revisit_passes, *a);
-        dsc::cli::ProgressBar bar("features " + pass.label);
-        passes.push_back(dsc::train::cached_features(*pass.source, pass.id, fc, a->cache, cfg.threads, bar.fn()));
+        dsc::cli::ProgressBar bar((pnv ? "points " : "features ") + pass.label);
+        if (pnv) {
+          point_passes.push_back(dsc::train::cached_points(*pass.source, pass.id, pin, a->cache, cfg.threads, bar.fn()));
+          passes.push_back(dsc::train::ground_truth_only(point_passes.back()));
+        } else {
+          passes.push_back(dsc::train::cached_features(*pass.source, pass.id, fc, a->cache, cfg.threads, bar.fn()));
+        }
         bar.finish();
+      }
+      if (pnv) {
+        training_points.push_back(point_passes.size() == 1 ? std::move(point_passes[0])
+                                                           : dsc::train::join_point_passes(point_passes, ""));
       }
       if (passes.size() == 1) {
         training.push_back(std::move(passes[0]));
@@ -392,6 +436,7 @@ std::function<int()> setup_train(CLI::App& sub) {
             passes, passes[0].name + world + "+" + std::to_string(a->revisit_passes) + "rev" + twins));
       }
       dsc::train::apply_ablation(training.back(), ablation);
+      if (pnv) training_points.back().name = training.back().name;
     }
     std::unique_ptr<dsc::train::ValidationSet> val;
     if (!a->no_val && !a->val.empty()) {
@@ -410,8 +455,17 @@ std::function<int()> setup_train(CLI::App& sub) {
       } else {
         throw dsc::Error("--val-pairs: protocol | revisits, got '" + a->val_pairs + "'");
       }
+      if (pnv) {
+        if (a->val_pairs != "protocol") throw dsc::Error("--network pointnetvlad validates with --val-pairs protocol");
+        dsc::cli::ProgressBar bar("points " + src.label + " (validation)");
+        val_points = std::make_unique<dsc::train::PointValidationSet>();
+        val_points->seq = dsc::train::cached_points(*src.source, src.id, pin, a->cache, cfg.threads, bar.fn(), frames);
+        bar.finish();
+        val_points->pairs = pairs;
+      }
       dsc::cli::ProgressBar bar("features " + src.label + " (validation)");
-      auto seq = dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn(), frames);
+      auto seq = pnv ? dsc::train::ground_truth_only(val_points->seq)
+                     : dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn(), frames);
       dsc::train::apply_ablation(seq, ablation);
       bar.finish();
       if (a->val_pairs == "protocol") {
@@ -463,12 +517,18 @@ std::function<int()> setup_train(CLI::App& sub) {
       std::printf("\n");
       return 0;
     }
-    if (val && !cfg.resume) {
+    if (pnv) {
+      if (val_points) {
+        const auto m0 = dsc::train::validate(dsc::PointNetVladMethod::random_init(cfg.seed, cfg.pointnetvlad), *val_points);
+        std::fprintf(stderr, "validation of the initial (random) network: F1max %.3f EP %.3f\n", m0.f1_max, m0.ep);
+      }
+    } else if (val && !cfg.resume) {
       const auto m0 = dsc::train::validate(dsc::DscMethod::random_init(cfg.seed, cfg.network), *val, cfg.threads);
       std::fprintf(stderr, "validation of the initial (random) network: F1max %.3f EP %.3f\n", m0.f1_max, m0.ep);
     }
     dsc::cli::ProgressBar bar("train");
-    const auto r = dsc::train::train(cfg, training, val.get(), bar.fn());
+    const auto r = pnv ? dsc::train::train_pointnetvlad(cfg, training_points, val_points.get(), bar.fn())
+                       : dsc::train::train(cfg, training, val.get(), bar.fn());
     bar.finish();
     std::printf("epoch  lr        loss    active  val_F1  val_EP  s/epoch  tuples/s\n");
     for (const auto& e : r.epochs)

@@ -20,15 +20,20 @@ struct MethodOptions {
   // must be set (an untrained network: only good for testing the pipeline).
   std::filesystem::path model;
   std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
+  // PointNetVLAD ("pointnetvlad", builds with LibTorch): its model file. Empty:
+  // PointNetVladMethod::default_model_path(). random_init_seed applies to it too.
+  std::filesystem::path pointnetvlad_model;
 };
+
+// The PointNetVLAD model make_method("pointnetvlad", options) reads.
+std::filesystem::path pointnetvlad_model_path(const MethodOptions& options);
 
 // The shipped model: dsc::model_path("dsc-default.dscm") ($DSC_MODEL, else share/dsc/models of the
 // install prefix or build tree; dsc/resources.hpp).
 std::filesystem::path default_model_path();
 
 // Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris",
-// "ssc"
-// (when the baselines are built).
+// "ssc" (when the baselines are built), "pointnetvlad" (with LibTorch).
 std::vector<std::string> available_methods();
 
 // "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)
@@ -50,7 +55,7 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 std::string method_origin(const std::string& name, const MethodOptions& options);
 
 // Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods() less
-// "ssc", which needs labelled scans.
+// "ssc", which needs labelled scans, and "pointnetvlad", which is named explicitly.
 std::vector<std::string> parse_method_list(const std::string& list);
 
 }  // namespace dsc

@@ -20,6 +20,7 @@
 #include "dsc/eval/metrics.hpp"
 #include "dsc/features.hpp"
 #include "dsc/frame_source.hpp"
+#include "dsc/pointnetvlad.hpp"
 #include "dsc/progress.hpp"
 
 namespace dsc::train {
@@ -68,6 +69,37 @@ SequenceFeatures cached_features(const FrameSource& source, const std::string& s
 // frame of one pass is a positive of the frames of another pass near it. Throws when two passes
 // have a different grid (Ns, Nr) or positions / times are missing.
 SequenceFeatures join_passes(const std::vector<SequenceFeatures>& passes, const std::string& name);
+
+// PointNetVLAD's training data: the prepared network input (pointnetvlad_input) of every frame.
+struct SequencePoints {
+  std::string name;
+  int num_points = 0;                     // per frame
+  std::vector<float> points;              // frames x num_points x 3
+  std::vector<Eigen::Vector2d> positions; // as SequenceFeatures
+  std::vector<double> times;
+
+  std::size_t size() const noexcept { return positions.size(); }
+  const float* frame(std::size_t i) const { return points.data() + i * 3 * static_cast<std::size_t>(num_points); }
+};
+
+std::string point_cache_key(const std::string& source_id, const PointNetVladInput& input, std::size_t num_frames);
+// "<cache_dir>/<sanitised source id>-<16 hex digits>.dscp"
+fs::path point_cache_path(const fs::path& cache_dir, const std::string& source_id, const std::string& key);
+// Binary file: magic "DSCPTS01", key, name, points per frame, frame count, then per frame x, z,
+// time and its num_points x 3 floats. Written atomically.
+void save_points(const fs::path& path, const SequencePoints& seq, const std::string& key);
+// Throws dsc::Error naming the file when it is truncated, not a point cache, or (expected_key not
+// empty) was made with another key.
+SequencePoints load_points(const fs::path& path, const std::string& expected_key = {});
+// As cached_features, for the prepared points (frames outside `only` are all zeros).
+SequencePoints cached_points(const FrameSource& source, const std::string& source_id, const PointNetVladInput& input,
+                             const fs::path& cache_dir, int threads = 2, const ProgressFn& progress = {},
+                             const std::vector<std::uint32_t>& only = {});
+// The same frames as SequenceFeatures without segments (empty SegmentFeatures), for TrainingSet
+// and the validation pairs, which read positions and times only.
+SequenceFeatures ground_truth_only(const SequencePoints& seq);
+// join_passes for prepared points.
+SequencePoints join_point_passes(const std::vector<SequencePoints>& passes, const std::string& name);
 
 // ---------------------------------------------------------------------------------------------
 // Tuples.
@@ -244,6 +276,8 @@ Trajectory to_trajectory(const SequenceFeatures& seq);
 
 struct TrainConfig {
   NetworkConfig network;
+  // The network of train_pointnetvlad (train() trains `network`).
+  PointNetVladConfig pointnetvlad;
   TupleConfig tuples;
   AugmentConfig augment;
   LossConfig loss;
@@ -308,6 +342,21 @@ struct TrainResult {
 // Progress: done/total steps of the whole run, status "epoch e/E loss x.xxx n.n tuples/s".
 TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>& training,
                   const ValidationSet* validation, const ProgressFn& progress = {});
+
+// PointNetVLAD: the same tuples, loss, schedule, mining, validation and output files as train()
+// (models are PointNetVLAD files; checkpoints and resume are not kept: `resume` is refused), on
+// prepared points. Augmentation: the yaw turns the points about z; the occlusion replaces the
+// points in one sector by copies of random others (the count stays num_points); jitter and
+// segment dropout do not apply. TrainConfig::network is not used.
+struct PointValidationSet {
+  SequencePoints seq;
+  std::vector<eval::Pair> pairs;
+};
+TrainResult train_pointnetvlad(const TrainConfig& config, const std::vector<SequencePoints>& training,
+                               const PointValidationSet* validation, const ProgressFn& progress = {});
+eval::PairMetrics validate(const PointNetVladMethod& method, const PointValidationSet& validation);
+// The point augmentation of train_pointnetvlad on one prepared input (num_points x 3), from `seed`.
+AugmentParams augment_points(std::vector<float>& points, const AugmentConfig& config, std::uint64_t seed);
 
 // Descriptors of frames with a model file (for validation and tools); 2 threads.
 std::vector<std::vector<float>> describe_features(const DscMethod& method,

@@ -16,6 +16,9 @@
 #ifdef DSC_HAVE_MODEL
 #include "dsc/dsc_method.hpp"
 #endif
+#ifdef DSC_HAVE_POINTNETVLAD
+#include "dsc/pointnetvlad.hpp"
+#endif
 
 namespace dsc {
 
@@ -69,7 +72,19 @@ std::vector<std::string> available_methods() {
 #ifdef DSC_HAVE_BASELINES
   for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc"}) names.push_back(n);
 #endif
+#ifdef DSC_HAVE_POINTNETVLAD
+  names.push_back("pointnetvlad");
+#endif
   return names;
+}
+
+std::filesystem::path pointnetvlad_model_path(const MethodOptions& options) {
+  if (!options.pointnetvlad_model.empty()) return options.pointnetvlad_model;
+#ifdef DSC_HAVE_POINTNETVLAD
+  return PointNetVladMethod::default_model_path();
+#else
+  return model_path("pointnetvlad.dscm");
+#endif
 }
 
 // "dsc-canon" / "dsc-nocanon" (any DSC name with that suffix): the canonical heading forced on /
@@ -140,6 +155,19 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
     throw Error("method '" + name + "' is not available in this build (src/model was not built)");
 #endif
   }
+  if (name == "pointnetvlad") {
+#ifdef DSC_HAVE_POINTNETVLAD
+    if (options.random_init_seed) return std::make_shared<PointNetVladMethod>(PointNetVladMethod::random_init(*options.random_init_seed));
+    const auto path = pointnetvlad_model_path(options);
+    if (!std::filesystem::exists(path))
+      throw file_error(path.string(), "PointNetVLAD model not found (--pointnetvlad-model FILE, "
+                                      "$DSC_POINTNETVLAD_MODEL or models/pointnetvlad.dscm; or train one with "
+                                      "`dsc train --recipe models/pointnetvlad.recipe.json`)");
+    return std::make_shared<PointNetVladMethod>(PointNetVladMethod::load(path));
+#else
+    throw Error("method 'pointnetvlad' needs LibTorch: this build has none (configure with -DDSC_BUILD_TRAINING=ON)");
+#endif
+  }
   const auto avail = available_methods();
   if (std::find(avail.begin(), avail.end(), name) == avail.end()) {
     std::string list;
@@ -164,12 +192,18 @@ std::string method_fingerprint(const Method& method, const std::string& made_fro
 }
 
 std::string method_origin(const std::string& name, const MethodOptions& options) {
+  if (name == "pointnetvlad")
+    return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
+                                    : "model " + pointnetvlad_model_path(options).string();
   if (dsc_yaw_hypotheses(name) == 0) return "default config";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)";
   return "model " + (options.model.empty() ? default_model_path() : options.model).string();
 }
 
 std::string method_made_from(const std::string& name, const MethodOptions& options) {
+  if (name == "pointnetvlad")
+    return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed)
+                                    : "model " + hex16(fnv1a(read_file(pointnetvlad_model_path(options))));
   if (dsc_yaw_hypotheses(name) == 0) return "default";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed);
   return "model " + hex16(fnv1a(read_file(options.model.empty() ? default_model_path() : options.model)));
@@ -179,6 +213,8 @@ std::vector<std::string> parse_method_list(const std::string& list) {
   if (list == "all") {  // every method that reads points alone: SSC needs per-point labels
     auto names = available_methods();
     names.erase(std::remove(names.begin(), names.end(), std::string("ssc")), names.end());
+    // PointNetVLAD needs its own model file and is named explicitly.
+    names.erase(std::remove(names.begin(), names.end(), std::string("pointnetvlad")), names.end());
     return names;
   }
   std::vector<std::string> names;

@@ -3,7 +3,7 @@
 # LibTorch network is built in too (training, random_init, the reference forward); without it a
 # model file is read straight into the fast path, giving the same descriptors bit for bit.
 if(DSC_BUILD_TRAINING)
-  add_library(dsc_model graph.cpp network.cpp fast_net.cpp model_file.cpp dsc_method.cpp)
+  add_library(dsc_model graph.cpp network.cpp fast_net.cpp model_file.cpp dsc_method.cpp pointnetvlad.cpp)
   target_link_libraries(dsc_model PUBLIC ${TORCH_LIBRARIES})
   target_compile_options(dsc_model PRIVATE ${TORCH_CXX_FLAGS})
   target_compile_definitions(dsc_model PRIVATE DSC_HAVE_TORCH=1)

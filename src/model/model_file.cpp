@@ -21,15 +21,15 @@
 #include "dsc/fnv1a.hpp"
 #include "fast_method.hpp"
 #include "method_impl.hpp"
+#include "tensor_file.hpp"
 #ifdef DSC_HAVE_TORCH
+#include "module_tensors.hpp"
 #include "network.hpp"
 #endif
 
 namespace dsc::model {
 
 namespace {
-
-constexpr char kMagic[8] = {'D', 'S', 'C', 'M', 'O', 'D', 'E', 'L'};
 
 std::uint64_t checksum_of(std::string_view bytes) { return fnv1a(bytes, kFnv1aBasisFileV1); }
 
@@ -180,33 +180,41 @@ NetworkConfig config_from_json(const std::string& text) {
   }
 }
 
-std::string encode_model(const ModelBlob& blob) {
+std::string encode_tensor_file(const TensorFileFormat& format, const nlohmann::json& config,
+                               const std::vector<NamedTensor>& tensor_list) {
   nlohmann::json tensors = nlohmann::json::array();
   std::uint64_t floats = 0;
-  for (const auto& t : blob.tensors) {
+  for (const auto& t : tensor_list) {
     tensors.push_back({{"name", t.name}, {"shape", t.shape}});
     floats += t.data.size();
   }
-  const std::string header = nlohmann::json{{"config", to_json(blob.config)}, {"tensors", tensors}}.dump();
-  std::string out(kMagic, sizeof(kMagic));
-  put<std::uint32_t>(out, NetworkConfig::kFormatVersion);
+  const std::string header = nlohmann::json{{"config", config}, {"tensors", tensors}}.dump();
+  std::string out(format.magic, sizeof(format.magic));
+  put<std::uint32_t>(out, format.version);
   put<std::uint64_t>(out, header.size());
   out += header;
   put<std::uint64_t>(out, floats);
-  for (const auto& t : blob.tensors)
+  for (const auto& t : tensor_list)
     out.append(reinterpret_cast<const char*>(t.data.data()), t.data.size() * sizeof(float));
   put<std::uint64_t>(out, checksum_of(out));
   return out;
 }
 
-ModelBlob decode_model(const std::string& in, const std::string& source) {
-  if (in.size() < sizeof(kMagic) || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0)
-    throw file_error(source, "not a dsc model file (bad magic)");
-  std::size_t pos = sizeof(kMagic);
+std::string encode_model(const ModelBlob& blob) {
+  return encode_tensor_file({{'D', 'S', 'C', 'M', 'O', 'D', 'E', 'L'}, NetworkConfig::kFormatVersion, "dsc model file"},
+                            to_json(blob.config), blob.tensors);
+}
+
+std::vector<NamedTensor> decode_tensor_file(const std::string& in, const std::string& source,
+                                            const TensorFileFormat& format,
+                                            const std::function<void(const nlohmann::json&)>& read_config) {
+  if (in.size() < sizeof(format.magic) || std::memcmp(in.data(), format.magic, sizeof(format.magic)) != 0)
+    throw file_error(source, std::string("not a ") + format.what + " (bad magic)");
+  std::size_t pos = sizeof(format.magic);
   const auto version = get<std::uint32_t>(in, pos, source);
-  if (version != NetworkConfig::kFormatVersion)
+  if (version != format.version)
     throw file_error(source, "model format version " + std::to_string(version) + ", this build reads version " +
-                                 std::to_string(NetworkConfig::kFormatVersion));
+                                 std::to_string(format.version));
   const auto header_len = get<std::uint64_t>(in, pos, source);
   if (header_len > in.size() - pos) throw file_error(source, "model file truncated (header)");
   const std::string header = in.substr(pos, header_len);
@@ -220,10 +228,10 @@ ModelBlob decode_model(const std::string& in, const std::string& source) {
   if (pos != in.size()) throw file_error(source, "model file has trailing bytes");
   if (checksum != checksum_of(std::string_view(in).substr(0, checked))) throw file_error(source, "model file corrupt (checksum mismatch)");
 
-  ModelBlob blob;
+  std::vector<NamedTensor> out;
   try {
     const auto j = nlohmann::json::parse(header);
-    blob.config = from_json(j.at("config"));
+    read_config(j.at("config"));
     std::size_t offset = 0;
     for (const auto& t : j.at("tensors")) {
       NamedTensor nt;
@@ -250,7 +258,7 @@ ModelBlob decode_model(const std::string& in, const std::string& source) {
         }
       }
       offset += count;
-      blob.tensors.push_back(std::move(nt));
+      out.push_back(std::move(nt));
     }
     if (offset != floats) throw file_error(source, "stored weights exceed the tensor shapes");
   } catch (const nlohmann::json::exception& e) {
@@ -259,6 +267,14 @@ ModelBlob decode_model(const std::string& in, const std::string& source) {
     if (std::string(e.what()).rfind(source, 0) == 0) throw;
     throw file_error(source, e.what());
   }
+  return out;
+}
+
+ModelBlob decode_model(const std::string& in, const std::string& source) {
+  ModelBlob blob;
+  blob.tensors = decode_tensor_file(in, source, {{'D', 'S', 'C', 'M', 'O', 'D', 'E', 'L'}, NetworkConfig::kFormatVersion,
+                                                 "dsc model file"},
+                                    [&](const nlohmann::json& config) { blob.config = from_json(config); });
   return blob;
 }
 
@@ -279,36 +295,46 @@ DscMethod method_from_blob(ModelBlob blob, const std::string& source) {
 }
 
 #ifdef DSC_HAVE_TORCH
-namespace {
-
-ModelBlob blob_of(DscNetImpl& net) {
-  ModelBlob blob;
-  blob.config = net.config();
+std::vector<NamedTensor> module_tensors(torch::nn::Module& module) {
+  std::vector<NamedTensor> out;
   torch::NoGradGuard no_grad;
-  for (const auto& item : net.named_parameters(true)) {
+  for (const auto& item : module.named_parameters(true)) {
     NamedTensor t;
     t.name = item.key();
     auto v = item.value().detach().to(torch::kCPU, torch::kFloat32).contiguous();
     t.shape = v.sizes().vec();
     t.data.assign(v.data_ptr<float>(), v.data_ptr<float>() + v.numel());
-    blob.tensors.push_back(std::move(t));
+    out.push_back(std::move(t));
   }
-  return blob;
+  return out;
 }
 
-DscNet network_of(const ModelBlob& blob, const std::string& source) {
-  DscNet net(blob.config);
+void load_module_tensors(torch::nn::Module& module, const std::vector<NamedTensor>& tensors, const std::string& source) {
   torch::NoGradGuard no_grad;
-  auto params = net->named_parameters(true);
-  if (params.size() != blob.tensors.size())
-    throw file_error(source, "model has " + std::to_string(blob.tensors.size()) + " tensors, its configuration implies " +
+  auto params = module.named_parameters(true);
+  if (params.size() != tensors.size())
+    throw file_error(source, "model has " + std::to_string(tensors.size()) + " tensors, its configuration implies " +
                                  std::to_string(params.size()));
-  for (const auto& t : blob.tensors) {
+  for (const auto& t : tensors) {
     const torch::Tensor* p = params.find(t.name);
     if (!p) throw file_error(source, "unexpected tensor '" + t.name + "'");
     if (p->sizes().vec() != t.shape) throw file_error(source, "tensor '" + t.name + "' has the wrong shape");
     p->copy_(torch::from_blob(const_cast<float*>(t.data.data()), t.shape, torch::kFloat32));
   }
+}
+
+namespace {
+
+ModelBlob blob_of(DscNetImpl& net) {
+  ModelBlob blob;
+  blob.config = net.config();
+  blob.tensors = module_tensors(net);
+  return blob;
+}
+
+DscNet network_of(const ModelBlob& blob, const std::string& source) {
+  DscNet net(blob.config);
+  load_module_tensors(*net, blob.tensors, source);
   return net;
 }
 

@@ -297,10 +297,12 @@ torch::Tensor DscNetImpl::head(const torch::Tensor& nodes, const GraphBatch& b) 
 torch::Tensor DscNetImpl::forward(const GraphBatch& batch) { return forward_impl(batch, false); }
 torch::Tensor DscNetImpl::forward_reference(const GraphBatch& batch) { return forward_impl(batch, true); }
 
-void DscNetImpl::reset_parameters(std::uint64_t seed) {
+void DscNetImpl::reset_parameters(std::uint64_t seed) { reset_module_parameters(*this, seed); }
+
+void reset_module_parameters(torch::nn::Module& module, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   torch::NoGradGuard no_grad;
-  const auto params = named_parameters(true);
+  const auto params = module.named_parameters(true);
   for (const auto& item : params) {
     const std::string& name = item.key();
     torch::Tensor p = item.value();

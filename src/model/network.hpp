@@ -102,6 +102,11 @@ torch::Tensor layout_pool(const torch::Tensor& h, const torch::Tensor& cells, in
 // S sectors, frequency-major (kFourierEpsilon: graph.hpp).
 torch::Tensor fourier_magnitude(const torch::Tensor& grid, const NetworkConfig& config);
 
+// Every parameter of `module` U(-1/sqrt(fan_in), 1/sqrt(fan_in)) from the library's own generator
+// seeded with `seed`, in named_parameters() order (fan_in: a 2-d tensor's second dimension; a
+// bias takes its weight's). DscNetImpl::reset_parameters and the PointNetVLAD network use it.
+void reset_module_parameters(torch::nn::Module& module, std::uint64_t seed);
+
 class DscNetImpl : public torch::nn::Module {
  public:
   explicit DscNetImpl(const NetworkConfig& config);

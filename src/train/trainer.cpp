@@ -18,19 +18,18 @@
 #include "network.hpp"
 #include "plot.hpp"
 #include "train_forward.hpp"
+#include "train_common.hpp"
 
 namespace dsc::train {
 
 namespace {
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
 
-using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-constexpr double kPi = 3.14159265358979323846;
-
-// Cosine from lr to lr * final over the whole run, as a function of the global step alone.
 double scheduled_lr(const TrainConfig& c, std::int64_t step, std::int64_t total) {
   const double t = total > 1 ? static_cast<double>(step) / static_cast<double>(total - 1) : 0.0;
   const double f = c.final_lr_fraction;
@@ -40,6 +39,119 @@ double scheduled_lr(const TrainConfig& c, std::int64_t step, std::int64_t total)
 void set_lr(torch::optim::Adam& opt, double lr) {
   for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
 }
+
+std::vector<std::size_t> epoch_queries(const TrainConfig& config, const TrainingSet& set, int epoch, int count) {
+  std::vector<std::size_t> order = set.queries();
+  std::mt19937_64 rng(mix_seed(config.seed, static_cast<std::uint64_t>(epoch), 11));
+  std::shuffle(order.begin(), order.end(), rng);
+  order.resize(static_cast<std::size_t>(count));
+  return order;
+}
+
+std::vector<std::size_t> mining_pool(const TrainConfig& config, const TrainingSet& set, int epoch) {
+  std::vector<std::size_t> pool(set.num_frames());
+  std::iota(pool.begin(), pool.end(), std::size_t{0});
+  std::mt19937_64 rng(mix_seed(config.seed, static_cast<std::uint64_t>(epoch), 14));
+  std::shuffle(pool.begin(), pool.end(), rng);
+  pool.resize(std::min<std::size_t>(pool.size(), static_cast<std::size_t>(config.mining_pool)));
+  return pool;
+}
+
+std::vector<std::vector<std::size_t>> hardest_negatives(const TrainConfig& config, const TrainingSet& set,
+                                                        const std::vector<std::size_t>& order,
+                                                        const std::vector<std::size_t>& pool,
+                                                        const std::vector<std::vector<float>>& desc) {
+  std::vector<std::vector<std::size_t>> hard(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const FrameRef q = set.frame(order[i]);
+    std::vector<std::pair<float, std::size_t>> cand;
+    for (std::size_t k = 0; k < pool.size(); ++k) {
+      if (!set.is_negative(q, set.frame(pool[k]))) continue;
+      const auto& a = desc[i];
+      const auto& b = desc[order.size() + k];
+      float d = 0;
+      for (std::size_t c = 0; c < a.size(); ++c) d += (a[c] - b[c]) * (a[c] - b[c]);
+      cand.emplace_back(d, pool[k]);
+    }
+    const std::size_t keep = std::min<std::size_t>(cand.size(), static_cast<std::size_t>(2 * config.tuples.hard_negatives));
+    std::partial_sort(cand.begin(), cand.begin() + static_cast<std::ptrdiff_t>(keep), cand.end());
+    for (std::size_t k = 0; k < keep; ++k) hard[i].push_back(cand[k].second);
+  }
+  return hard;
+}
+
+void optimise(torch::optim::Adam& opt, const torch::Tensor& losses, Clock::time_point forward_start, EpochStats& st,
+              StepTally& tally, std::vector<float>& step_losses) {
+  const torch::Tensor loss = losses.mean();
+  const auto backward_start = Clock::now();
+  st.forward_seconds += std::chrono::duration<double>(backward_start - forward_start).count();
+  opt.zero_grad();
+  loss.backward();
+  opt.step();
+  st.backward_seconds += seconds_since(backward_start);
+  const double l = loss.item<double>();
+  if (!std::isfinite(l)) throw Error("training diverged: loss is " + std::to_string(l), Error::Kind::Internal);
+  tally.loss_sum += losses.sum().item<double>();
+  tally.active += static_cast<int>((losses > 0).sum().item<std::int64_t>());
+  tally.tuples += static_cast<int>(losses.size(0));
+  step_losses.push_back(static_cast<float>(l));
+}
+
+void report_step(const ProgressFn& progress, const TrainConfig& config, int epoch, std::int64_t global_step,
+                 std::int64_t total_steps, const StepTally& tally, Clock::time_point train_start) {
+  char status[160];
+  std::snprintf(status, sizeof status, "epoch %d/%d loss %.3f %.2f tuples/s", epoch + 1, config.epochs,
+                tally.loss_sum / tally.tuples, tally.tuples / std::max(1e-9, seconds_since(train_start)));
+  report(progress, static_cast<std::size_t>(global_step + 1), static_cast<std::size_t>(total_steps), status);
+}
+
+void close_epoch(EpochStats& st, const StepTally& tally, Clock::time_point train_start) {
+  st.train_seconds = seconds_since(train_start);
+  st.loss = tally.loss_sum / std::max(1, tally.tuples);
+  st.active = static_cast<double>(tally.active) / std::max(1, tally.tuples);
+  st.tuples_per_s = tally.tuples / std::max(1e-9, st.train_seconds);
+}
+
+bool stop_before_epoch(const TrainConfig& config, int epoch, int first_epoch, Clock::time_point run_start,
+                       double last_epoch_seconds) {
+  if (config.stop_after_epochs > 0 && epoch - first_epoch >= config.stop_after_epochs) return true;
+  return config.time_budget_s > 0 && epoch > first_epoch &&
+         seconds_since(run_start) + last_epoch_seconds > config.time_budget_s;
+}
+
+std::vector<std::vector<std::size_t>> mine_hard_negatives(
+    const TrainConfig& config, const TrainingSet& set, int epoch, const std::vector<std::size_t>& order,
+    const std::function<std::vector<std::vector<float>>(const std::vector<FrameRef>&)>& describe, double& seconds) {
+  const auto start = Clock::now();
+  std::vector<std::vector<std::size_t>> hard(order.size());
+  if (epoch >= config.hard_from_epoch && config.tuples.hard_negatives > 0 && config.mining_pool > 0) {
+    const std::vector<std::size_t> pool = mining_pool(config, set, epoch);
+    std::vector<FrameRef> refs;
+    for (std::size_t q : order) refs.push_back(set.frame(q));
+    for (std::size_t p : pool) refs.push_back(set.frame(p));
+    hard = hardest_negatives(config, set, order, pool, describe(refs));
+  }
+  seconds = seconds_since(start);
+  return hard;
+}
+
+std::vector<FrameRef> tuple_frames(const Tuple& t) {
+  std::vector<FrameRef> refs{t.query};
+  refs.insert(refs.end(), t.positives.begin(), t.positives.end());
+  refs.insert(refs.end(), t.negatives.begin(), t.negatives.end());
+  refs.push_back(t.other);
+  return refs;
+}
+
+torch::Tensor tuple_loss(const torch::Tensor& descriptors, int tuples, const TrainConfig& config) {
+  const int P = config.tuples.num_positives, N = config.tuples.num_negatives;
+  const int per_tuple = P + N + 2;
+  const torch::Tensor d = descriptors.view({tuples, per_tuple, -1});
+  return lazy_quadruplet_loss(d.select(1, 0), d.slice(1, 1, 1 + P), d.slice(1, 1 + P, 1 + P + N),
+                              d.select(1, per_tuple - 1), config.loss);
+}
+
+namespace {
 
 // Everything that must match for a checkpoint to be resumed.
 std::string run_fingerprint(const TrainConfig& c, const std::vector<SequenceFeatures>& training) {
@@ -96,6 +208,8 @@ EpochStats stats_from_json(const nlohmann::json& j) {
   return e;
 }
 
+}  // namespace
+
 void write_log_csv(const fs::path& path, const std::vector<EpochStats>& epochs) {
   std::ostringstream os;
   os << "epoch,lr,loss,active,val_f1,val_ep,seconds,train_seconds,mining_seconds,val_seconds,tuples_per_s,"
@@ -111,6 +225,8 @@ void write_log_csv(const fs::path& path, const std::vector<EpochStats>& epochs) 
   }
   write_file_atomic(path, os.str());
 }
+
+namespace {
 
 std::string optimizer_bytes(torch::optim::Adam& opt) {
   torch::serialize::OutputArchive ar;
@@ -225,8 +341,7 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
   const int tuples_per_epoch = std::min<int>(config.tuples_per_epoch, static_cast<int>(queries.size()));
   const int steps_per_epoch = (tuples_per_epoch + config.tuples_per_step - 1) / config.tuples_per_step;
   const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * config.epochs;
-  const int P = config.tuples.num_positives, N = config.tuples.num_negatives;
-  const int per_tuple = P + N + 2;
+  const int per_tuple = config.tuples.num_positives + config.tuples.num_negatives + 2;
 
   fs::create_directories(config.out_dir / "checkpoint");
   const fs::path state_path = config.out_dir / "checkpoint" / "state.json";
@@ -267,60 +382,27 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
 
   const int first_epoch = ck.epochs_done;
   for (int epoch = first_epoch; epoch < config.epochs; ++epoch) {
-    if (config.stop_after_epochs > 0 && epoch - first_epoch >= config.stop_after_epochs) break;
-    if (config.time_budget_s > 0 && epoch > first_epoch &&
-        seconds_since(run_start) + last_epoch_seconds > config.time_budget_s)
-      break;
+    if (stop_before_epoch(config, epoch, first_epoch, run_start, last_epoch_seconds)) break;
     const auto epoch_start = Clock::now();
     EpochStats st;
     st.epoch = epoch + 1;
     const auto E = static_cast<std::uint64_t>(epoch);
 
     // The epoch's queries: a seeded shuffle of all queries, the first tuples_per_epoch.
-    std::vector<std::size_t> order = queries;
-    {
-      std::mt19937_64 rng(mix_seed(config.seed, E, 11));
-      std::shuffle(order.begin(), order.end(), rng);
-      order.resize(static_cast<std::size_t>(tuples_per_epoch));
-    }
+    const std::vector<std::size_t> order = epoch_queries(config, set, epoch, tuples_per_epoch);
 
     // Hard negative mining with the network as it is at the start of the epoch.
-    std::vector<std::vector<std::size_t>> hard(order.size());
-    const auto mining_start = Clock::now();
-    if (epoch >= config.hard_from_epoch && config.tuples.hard_negatives > 0 && config.mining_pool > 0) {
-      std::vector<std::size_t> pool(set.num_frames());
-      std::iota(pool.begin(), pool.end(), std::size_t{0});
-      std::mt19937_64 rng(mix_seed(config.seed, E, 14));
-      std::shuffle(pool.begin(), pool.end(), rng);
-      pool.resize(std::min<std::size_t>(pool.size(), static_cast<std::size_t>(config.mining_pool)));
+    const auto hard = mine_hard_negatives(config, set, epoch, order, [&](const std::vector<FrameRef>& refs) {
       std::vector<const SegmentFeatures*> frames;
-      for (std::size_t q : order) frames.push_back(&set.features(set.frame(q)));
-      for (std::size_t p : pool) frames.push_back(&set.features(set.frame(p)));
-      const DscMethod snapshot = model::make_method(*net);
-      const auto desc = describe_features(snapshot, frames, config.threads);
-      for (std::size_t i = 0; i < order.size(); ++i) {
-        const FrameRef q = set.frame(order[i]);
-        std::vector<std::pair<float, std::size_t>> cand;
-        for (std::size_t k = 0; k < pool.size(); ++k) {
-          if (!set.is_negative(q, set.frame(pool[k]))) continue;
-          const auto& a = desc[i];
-          const auto& b = desc[order.size() + k];
-          float d = 0;
-          for (std::size_t c = 0; c < a.size(); ++c) d += (a[c] - b[c]) * (a[c] - b[c]);
-          cand.emplace_back(d, pool[k]);
-        }
-        const std::size_t keep = std::min<std::size_t>(cand.size(), static_cast<std::size_t>(2 * config.tuples.hard_negatives));
-        std::partial_sort(cand.begin(), cand.begin() + static_cast<std::ptrdiff_t>(keep), cand.end());
-        for (std::size_t k = 0; k < keep; ++k) hard[i].push_back(cand[k].second);
-      }
-    }
-    st.mining_seconds = seconds_since(mining_start);
+      for (const FrameRef& r : refs) frames.push_back(&set.features(r));
+      return describe_features(model::make_method(*net), frames, config.threads);
+    }, st.mining_seconds);
+
 
     // Steps.
     net->train();
     const auto train_start = Clock::now();
-    double loss_sum = 0;
-    int active = 0, done_tuples = 0;
+    StepTally tally;
     double node_sum = 0;
     std::size_t graph_count = 0;
     for (int step = 0; step < steps_per_epoch; ++step) {
@@ -335,11 +417,7 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
       for (int b = b0; b < b1; ++b) {
         const auto ub = static_cast<std::size_t>(b);
         std::mt19937_64 rng(mix_seed(config.seed, E, 12, ub));
-        const Tuple t = set.make_tuple(order[ub], hard[ub], rng);
-        std::vector<FrameRef> refs{t.query};
-        refs.insert(refs.end(), t.positives.begin(), t.positives.end());
-        refs.insert(refs.end(), t.negatives.begin(), t.negatives.end());
-        refs.push_back(t.other);
+        const std::vector<FrameRef> refs = tuple_frames(set.make_tuple(order[ub], hard[ub], rng));
         for (std::size_t slot = 0; slot < refs.size(); ++slot) {
           SegmentFeatures f = set.features(refs[slot]);
           augment(f, config.augment, mix_seed(config.seed, E, 13, ub * 64 + slot));
@@ -349,34 +427,12 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
       const model::GraphBatch batch = model::collate(graphs);
       const auto forward_start = Clock::now();
       st.prep_seconds += std::chrono::duration<double>(forward_start - step_start).count();
-      const torch::Tensor d = train_forward(*net, batch).view({b1 - b0, per_tuple, -1});
-      const torch::Tensor losses = lazy_quadruplet_loss(
-          d.select(1, 0), d.slice(1, 1, 1 + P), d.slice(1, 1 + P, 1 + P + N), d.select(1, per_tuple - 1),
-          config.loss);
-      const torch::Tensor loss = losses.mean();
-      const auto backward_start = Clock::now();
-      st.forward_seconds += std::chrono::duration<double>(backward_start - forward_start).count();
-      opt.zero_grad();
-      loss.backward();
-      opt.step();
-      st.backward_seconds += seconds_since(backward_start);
-      const double l = loss.item<double>();
-      if (!std::isfinite(l)) throw Error("training diverged: loss is " + std::to_string(l), Error::Kind::Internal);
-      loss_sum += losses.sum().item<double>();
-      active += static_cast<int>((losses > 0).sum().item<std::int64_t>());
-      done_tuples += b1 - b0;
+      optimise(opt, tuple_loss(train_forward(*net, batch), b1 - b0, config), forward_start, st, tally, ck.step_losses);
       for (const auto& g : graphs) node_sum += g.num_nodes;
       graph_count += graphs.size();
-      ck.step_losses.push_back(static_cast<float>(l));
-      char status[160];
-      std::snprintf(status, sizeof status, "epoch %d/%d loss %.3f %.2f tuples/s", epoch + 1, config.epochs,
-                    loss_sum / done_tuples, done_tuples / std::max(1e-9, seconds_since(train_start)));
-      report(progress, static_cast<std::size_t>(global_step + 1), static_cast<std::size_t>(total_steps), status);
+      report_step(progress, config, epoch, global_step, total_steps, tally, train_start);
     }
-    st.train_seconds = seconds_since(train_start);
-    st.loss = loss_sum / std::max(1, done_tuples);
-    st.active = static_cast<double>(active) / std::max(1, done_tuples);
-    st.tuples_per_s = done_tuples / std::max(1e-9, st.train_seconds);
+    close_epoch(st, tally, train_start);
     st.mean_nodes = node_sum / static_cast<double>(std::max<std::size_t>(1, graph_count));
 
     // Validation and the best model.
