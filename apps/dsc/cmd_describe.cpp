@@ -6,6 +6,7 @@
 //   dsc describe --input drive.bag --topic /velodyne_points --out drive.dscd
 //   dsc describe --model my.dscm --input scan.pcd --out scan.dscd
 //   dsc describe --random-init 1 --input scan.bin --out scan.dscd    # untrained network
+//   dsc describe --method pointnetvlad --input scan.bin --out scan.dscd  # another method of dsc eval
 //
 // The model: --model FILE, else $DSC_MODEL, else share/dsc/models/dsc-default.dscm of the install
 // prefix or build tree (dsc/resources.hpp). Frames are described by --threads worker threads (each describe() runs on
@@ -23,20 +24,36 @@
 #include "dsc/descriptor_file.hpp"
 #include "dsc/dsc_method.hpp"
 #include "dsc/error.hpp"
+#include "dsc/method_registry.hpp"
 #include "dsc/resources.hpp"
 #include "dsc/sources.hpp"
 
 namespace {
 
 struct DescribeArgs {
+  std::string method = "dsc";
   std::string model;
+  std::string pointnetvlad_model;
   std::optional<std::uint64_t> random_init;
   dsc::cli::InputArgs input;
   std::string out;
   int threads = 1;
 };
 
-dsc::DscMethod open_method(const DescribeArgs& a) {
+dsc::DscMethod open_dsc(const DescribeArgs& a);
+
+dsc::MethodPtr open_method(const DescribeArgs& a) {
+  if (a.method != "dsc") {
+    dsc::MethodOptions mo;
+    mo.model = a.model;
+    mo.pointnetvlad_model = a.pointnetvlad_model;
+    mo.random_init_seed = a.random_init;
+    return dsc::make_method(a.method, mo);
+  }
+  return std::make_shared<dsc::DscMethod>(open_dsc(a));
+}
+
+dsc::DscMethod open_dsc(const DescribeArgs& a) {
   if (a.random_init) return dsc::DscMethod::random_init(*a.random_init);
   const std::filesystem::path path = a.model.empty() ? dsc::DscMethod::default_model_path() : std::filesystem::path(a.model);
   if (!std::filesystem::exists(path))
@@ -50,10 +67,10 @@ int run_describe(const DescribeArgs& a) {
   if (a.threads < 1) throw dsc::Error("describe: --threads must be at least 1");
   dsc::set_num_threads(1);
   dsc::check_output(a.out);  // before the model is loaded and every frame described
-  const dsc::DscMethod method = open_method(a);
+  const dsc::MethodPtr method = open_method(a);
   const auto t0 = std::chrono::steady_clock::now();
   dsc::io::DescriptorFile file;
-  file.method = method.name();
+  file.method = method->name();
 
   const dsc::sources::OpenedSource in = dsc::cli::open_inputs(a.input).front();
   const dsc::FrameSource& seq = *in.source;
@@ -67,7 +84,7 @@ int run_describe(const DescribeArgs& a) {
     auto work = [&] {
       for (std::size_t i; (i = next++) < seq.size();) {
         try {
-          out[i] = method.describe(seq.frame(i));
+          out[i] = method->describe(seq.frame(i));
         } catch (...) {
           std::lock_guard<std::mutex> lock(mutex);
           if (!error) error = std::current_exception();
@@ -100,6 +117,13 @@ int run_describe(const DescribeArgs& a) {
 
 DSC_COMMAND("describe", "DSC descriptors of a scan file or of every frame of a recording", [](CLI::App& sub) {
   auto a = std::make_shared<DescribeArgs>();
+  sub.add_option("--method", a->method,
+                 "dsc, or another method of dsc eval --methods (pointnetvlad: the PointNetVLAD baseline, "
+                 "docs/baselines.md)")
+      ->capture_default_str();
+  sub.add_option("--pointnetvlad-model", a->pointnetvlad_model,
+                 "PointNetVLAD model file (default: $DSC_POINTNETVLAD_MODEL, else the shipped "
+                 "share/dsc/models/pointnetvlad.dscm)");
   auto* model = sub.add_option("--model", a->model,
                                "DSC model file (default: $DSC_MODEL, else the shipped share/dsc/models/dsc-default.dscm)");
   sub.add_option("--random-init", a->random_init, "Use an untrained network with random weights from SEED")

@@ -35,7 +35,7 @@ struct PointNetVladInput {
   // num_points); all at the origin when none remains. Every draw is a function of this seed and
   // the cloud alone.
   std::uint64_t seed = 1;
-  // Coordinates are divided by max_range: the points lie in [-1, 1] horizontally (the paper
+  // Coordinates are multiplied by 1 / max_range: the points lie in [-1, 1] horizontally (the paper
   // scales its submaps to [-1, 1]).
 
   // Throws dsc::Error naming the bad field.

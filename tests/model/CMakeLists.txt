@@ -7,3 +7,10 @@ if(TARGET dsc)
   set_tests_properties(describe_cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
     ENVIRONMENT "DSC=$<TARGET_FILE:dsc>;SHARED=${DSC_SHARED_DATA}")
 endif()
+
+# PointNetVLAD (LibTorch: full builds only).
+if(TARGET dsc_train)
+  dsc_add_test(test_pointnetvlad SOURCES test_pointnetvlad.cpp LIBS dsc_model dsc_methods dsc_train)
+  target_compile_options(test_pointnetvlad PRIVATE ${TORCH_CXX_FLAGS})
+  target_include_directories(test_pointnetvlad PRIVATE ${PROJECT_SOURCE_DIR}/src/model)
+endif()
