@@ -463,7 +463,7 @@ std::function<int()> setup_train(CLI::App& sub) {
         bar.finish();
         val_points->pairs = pairs;
       }
-      dsc::cli::ProgressBar bar("features " + src.label + " (validation)");
+      dsc::cli::ProgressBar bar((pnv ? "ground truth " : "features ") + src.label + " (validation)");
       auto seq = pnv ? dsc::train::ground_truth_only(val_points->seq)
                      : dsc::train::cached_features(*src.source, src.id, fc, a->cache, cfg.threads, bar.fn(), frames);
       dsc::train::apply_ablation(seq, ablation);
@@ -484,7 +484,7 @@ std::function<int()> setup_train(CLI::App& sub) {
     const double feature_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::size_t frames = 0;
     for (const auto& s : training) frames += s.size();
-    std::fprintf(stderr, "features of %zu training frames ready in %.1f s\n", frames, feature_s);
+    std::fprintf(stderr, "%s of %zu training frames ready in %.1f s\n", pnv ? "points" : "features", frames, feature_s);
     if (cfg.epochs == 0 && a->validate_only.empty()) {
       const dsc::train::TrainingSet set(&training, cfg.tuples);
       std::size_t positives = 0;

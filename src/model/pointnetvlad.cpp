@@ -98,7 +98,10 @@ torch::Tensor PnvNetImpl::forward(const torch::Tensor& points) {
 void PnvNetImpl::reset_parameters(std::uint64_t seed) {
   reset_module_parameters(*this, seed);
   torch::NoGradGuard no_grad;
-  for (auto& layer : mlp) layer->weight.mul_(std::sqrt(6.0));
+  for (auto& layer : mlp) {
+    layer->weight.mul_(std::sqrt(6.0));
+    layer->bias.zero_();
+  }
 }
 
 std::int64_t PnvNetImpl::num_parameters() const {

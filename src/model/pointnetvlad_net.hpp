@@ -24,8 +24,10 @@ class PnvNetImpl : public torch::nn::Module {
   explicit PnvNetImpl(const PointNetVladConfig& config);
   torch::Tensor forward(const torch::Tensor& points);
   // reset_module_parameters, then the MLP weights scaled by sqrt(6) (He-uniform bounds,
-  // sqrt(6 / fan_in)): without PointNet's BatchNorm the ReLU layers would otherwise shrink the
-  // features layer by layer until every scan gets nearly the same descriptor.
+  // sqrt(6 / fan_in)) and its biases 0: without PointNet's BatchNorm the ReLU layers would
+  // otherwise shrink the features layer by layer, and biases of U(-1/sqrt(3), 1/sqrt(3)) would
+  // swamp the first layer's input (coordinates / 60 m, mostly below 0.3), until every scan gets
+  // nearly the same descriptor.
   void reset_parameters(std::uint64_t seed);
   const PointNetVladConfig& config() const { return config_; }
   std::int64_t num_parameters() const;
