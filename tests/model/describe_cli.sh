@@ -25,5 +25,17 @@ echo "not a model" > "$T/model.pt"
 [ $? -eq 2 ] && [ ! -e "$T/bad3" ] || fail "missing input"
 DSC_MODEL="$T/nothing.pt" "$DSC" describe --input "$SCAN" --out "$T/bad4" 2>/dev/null
 [ $? -eq 2 ] && [ ! -e "$T/bad4" ] || fail "missing default model"
+# PointNetVLAD (--method): 28 + len("pointnetvlad") + 1 x (8 + 256 x 4) bytes; a DSC model file
+# given as its model is refused naming the file. Builds without LibTorch refuse the name.
+if "$DSC" describe --method pointnetvlad --random-init 1 --input "$SCAN" --out "$T/pnv.dscd" 2>"$T/pnv.err"; then
+  [ "$(wc -c < "$T/pnv.dscd")" -eq 1072 ] || fail "size of pnv.dscd"
+  cp "$T/model.pt" "$T/pnv.dscm"
+  "$DSC" describe --method pointnetvlad --pointnetvlad-model "$T/pnv.dscm" --input "$SCAN" --out "$T/bad5" 2>"$T/bad5.err"
+  [ $? -eq 2 ] && [ ! -e "$T/bad5" ] && grep -q "$T/pnv.dscm" "$T/bad5.err" || fail "corrupt PointNetVLAD model"
+  rm -f "$T/bad5.err"
+else
+  grep -q "needs LibTorch" "$T/pnv.err" || fail "pointnetvlad in a build without LibTorch"
+fi
+rm -f "$T/pnv.err"
 [ -z "$(ls "$T" | grep tmp)" ] || fail "temporary file left behind"
 echo "describe_cli: ok"
