@@ -22,30 +22,26 @@ point-to-plane).
     (F R C: min_fitness, max_rmse, min_constraint of GICP, then of point-to-plane; the latter
     default to GICP's)
 """
+import csv
 import math
 import sys
 
-MAX_T = 2.75
+from choose_verification_thresholds import accepted as passes
+from choose_verification_thresholds import candidate
 
 
 def load(path):
-    import csv
     frames = {}
     with open(path) as f:
         for r in csv.DictReader(f):
             if r["true_distance_m"] == "":
                 continue
-            frames.setdefault(r["query_frame"], []).append(
-                dict(dist=float(r["distance"]), fit=float(r["fitness"]), rmse=float(r["rmse"]),
-                     con=float(r["constraint"]), est_t=float(r.get("revisit_offset_m", r.get("est_translation_m"))),
-                     tdist=float(r["true_distance_m"]), err=float(r["error_m"]), err_deg=float(r["error_deg"]),
-                     coarse=float(r["coarse_fitness"])))
+            frames.setdefault(r["query_frame"], []).append(candidate(r))
     return frames
 
 
 def accepted(x, th):
-    f, r, c = th
-    return x["fit"] >= f and x["rmse"] <= r and x["con"] >= c and x["est_t"] <= MAX_T
+    return passes(x, *th)
 
 
 def replay(frames, th, gate=math.inf, coarse=0.0):

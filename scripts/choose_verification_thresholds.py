@@ -26,6 +26,23 @@ import sys
 MAX_T = 2.75
 
 
+def candidate(r):
+    """One row of `dsc loop --registrations-out` (with ground truth) as the replays read it; the
+    descriptor distance, rotation error and coarse fitness where the row has them."""
+    x = dict(fit=float(r["fitness"]), rmse=float(r["rmse"]), con=float(r["constraint"]),
+             tdist=float(r["true_distance_m"]), est_t=float(r.get("revisit_offset_m", r.get("est_translation_m"))),
+             err=float(r["error_m"]))
+    for key, column in (("dist", "distance"), ("err_deg", "error_deg"), ("coarse", "coarse_fitness")):
+        if r.get(column, "") != "":
+            x[key] = float(r[column])
+    return x
+
+
+def accepted(x, f, r, c):
+    """dsc loop's acceptance: fitness, RMSE, constraint and the revisit offset."""
+    return x["fit"] >= f and x["rmse"] <= r and x["con"] >= c and x["est_t"] <= MAX_T
+
+
 def load(paths):
     frames = {}  # (file, query) -> list of candidate dicts in order
     for p in paths:
@@ -33,10 +50,7 @@ def load(paths):
             for r in csv.DictReader(f):
                 if r["true_distance_m"] == "":
                     continue
-                frames.setdefault((p, r["query_frame"]), []).append(
-                    dict(fit=float(r["fitness"]), rmse=float(r["rmse"]), con=float(r["constraint"]),
-                         tdist=float(r["true_distance_m"]), est_t=float(r.get("revisit_offset_m", r.get("est_translation_m"))),
-                         err=float(r["error_m"])))
+                frames.setdefault((p, r["query_frame"]), []).append(candidate(r))
     return frames
 
 
@@ -44,7 +58,7 @@ def replay(frames, f, r, c):
     true_acc = false_acc = 0
     for cands in frames.values():
         for x in cands:
-            if x["fit"] >= f and x["rmse"] <= r and x["con"] >= c and x["est_t"] <= MAX_T:
+            if accepted(x, f, r, c):
                 if x["tdist"] < 3.0:
                     true_acc += 1
                 else:
