@@ -15,8 +15,12 @@ namespace dsc {
 #ifdef DSC_HAVE_CERES
 namespace {
 
-// The residual of Ceres' pose_graph_3d example: [p_ab - p_ab_measured, 2 vec(q_ab_measured *
-// q_ab^-1)], whitened by the square root of the information.
+// The residual of g2o's EDGE_SE3:QUAT: the error pose E = measured^-1 * (T_a^-1 T_b), as
+// [translation of E, 2 vec(q_E)], whitened by the square root of the information. To first order
+// it is the right perturbation [rho, phi] of the measurement (T_ab = measured * exp([rho, phi])),
+// in the second vertex's frame: the frame in which registration gives a loop's information
+// (Registration::information). Ceres' pose_graph_3d example measures both parts in the first
+// vertex's frame instead; the two agree only for information that is isotropic per block.
 struct RelativePoseError {
   Eigen::Vector3d p;
   Eigen::Quaterniond q;
@@ -29,9 +33,10 @@ struct RelativePoseError {
     const Eigen::Quaternion<T> q_a_inv = q_a.conjugate();
     const Eigen::Quaternion<T> q_ab = q_a_inv * q_b;
     const Eigen::Matrix<T, 3, 1> p_ab = q_a_inv * (p_b - p_a);
-    const Eigen::Quaternion<T> dq = q.template cast<T>() * q_ab.conjugate();
+    const Eigen::Quaternion<T> q_m_inv = q.conjugate().template cast<T>();
+    const Eigen::Quaternion<T> dq = q_m_inv * q_ab;
     Eigen::Map<Eigen::Matrix<T, 6, 1>> res(r);
-    res.template head<3>() = p_ab - p.template cast<T>();
+    res.template head<3>() = q_m_inv * (p_ab - p.template cast<T>());
     res.template tail<3>() = T(2.0) * dq.vec();
     res.applyOnTheLeft(sqrt_info.template cast<T>());
     return true;

@@ -71,6 +71,49 @@ TEST(PoseGraph, ConsistentGraphStays) {
   EXPECT_LT(max_position_error(g.poses, truth), 1e-6);
 }
 
+// A loop's information is given in the query (second) vertex's frame, as registration gives it:
+// the right perturbation [rho, phi] of the measured relative pose. Two edges join vertex 0 (fixed,
+// at the origin) and vertex 1, both measured turned 90 degrees about z. Edge A is exact but sure
+// only of x (and z) in vertex 1's frame; edge B is unsure and says vertex 1 stands at (1, 1, 0).
+// Vertex 1's x axis is the world's y axis, so A pins world y at 0 and leaves world x to B: the
+// optimum is (1, 0, 0). Read in the first vertex's frame, A would pin world x instead: (0, 1, 0).
+TEST(PoseGraph, LoopInformationIsInTheSecondVertexFrame) {
+  const Eigen::Matrix4d turned = pose(0, 0, 0, M_PI / 2);
+  dsc::Information6 sure_of_x = dsc::Information6::Identity() * 1e6;
+  sure_of_x(1, 1) = 1e-4;
+  dsc::PoseGraph g;
+  g.poses = {Eigen::Matrix4d::Identity(), pose(0.3, 0.4, 0.1, 1.4)};
+  g.edges.push_back({0, 1, turned, sure_of_x, false});
+  dsc::Information6 unsure = dsc::Information6::Identity();
+  unsure.bottomRightCorner<3, 3>() *= 1e6;
+  g.edges.push_back({0, 1, pose(1, 1, 0, M_PI / 2), unsure, false});
+  dsc::optimize_pose_graph(g);
+  EXPECT_NEAR(g.poses[1](0, 3), 1.0, 1e-3);
+  EXPECT_NEAR(g.poses[1](1, 3), 0.0, 1e-3);
+  EXPECT_NEAR(g.poses[1](2, 3), 0.0, 1e-3);
+
+  // The same for rotation: A is sure of the turn about vertex 1's x axis (the world's y) and not
+  // of the turn about its y axis; B says vertex 1 is tilted 0.05 rad about both. The optimum keeps
+  // B's tilt about vertex 1's y axis only.
+  dsc::Information6 sure_of_roll = dsc::Information6::Identity() * 1e6;
+  sure_of_roll(4, 4) = 1e-4;
+  Eigen::Matrix4d tilted = turned;
+  tilted.topLeftCorner<3, 3>() *=
+      Eigen::AngleAxisd(0.05 * std::sqrt(2.0), Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  dsc::Information6 unsure_rotation = dsc::Information6::Identity() * 1e6;
+  unsure_rotation.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity();
+  dsc::PoseGraph h;
+  h.poses = {Eigen::Matrix4d::Identity(), turned};
+  h.edges.push_back({0, 1, turned, sure_of_roll, false});
+  h.edges.push_back({0, 1, tilted, unsure_rotation, false});
+  dsc::optimize_pose_graph(h);
+  const Eigen::AngleAxisd e(Eigen::Matrix3d(turned.topLeftCorner<3, 3>().transpose() * h.poses[1].topLeftCorner<3, 3>()));
+  const Eigen::Vector3d phi = e.angle() * e.axis();
+  EXPECT_NEAR(phi.x(), 0.0, 1e-3);
+  EXPECT_NEAR(phi.y(), 0.05, 1e-3);
+  EXPECT_NEAR(phi.z(), 0.0, 1e-3);
+}
+
 TEST(PoseGraph, BadEdgesAreErrors) {
   dsc::PoseGraph g = dsc::odometry_graph(square(), dsc::odometry_information(0.05, 0.01));
   g.edges.push_back({0, 99, Eigen::Matrix4d::Identity(), dsc::Information6::Identity(), true});
