@@ -15,7 +15,9 @@
 
 namespace dsc {
 
-using Information6 = Eigen::Matrix<double, 6, 6>;  // order x y z, rotation x y z (g2o's)
+// Order x y z, rotation x y z (g2o's), on the right perturbation of an edge's measurement: the
+// error [translation, rotation vector] of measurement^-1 * (T_from^-1 T_to), in the frame of `to`.
+using Information6 = Eigen::Matrix<double, 6, 6>;
 
 struct PoseEdge {
   std::size_t from = 0, to = 0;

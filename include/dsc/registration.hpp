@@ -94,8 +94,8 @@ struct RegistrationResult {
   // stage's, constraint and information 0.
   double coarse_fitness = 0.0;
   bool coarse_rejected = false;
-  // 6x6 information of `pose`, order x y z, then rotation about x y z (g2o's EDGE_SE3:QUAT order,
-  // the rotation part on a right perturbation of the pose).
+  // 6x6 information of `pose`, order x y z, then rotation about x y z (g2o's EDGE_SE3:QUAT order),
+  // on a right perturbation of the pose (pose * exp([rho, phi])): in the query scan's frame.
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
   bool accepted = false;
 };
