@@ -195,6 +195,7 @@ struct PyLoopClosure {
   dsc::MethodPtr method;
   dsc::LoopClosure closure;
   bool verify = false;
+  double threshold = 0.0;
 };
 
 dsc::MethodPtr method_of(const py::object& o) {
@@ -361,25 +362,31 @@ PYBIND11_MODULE(dsc, m) {
   py::class_<PyLoopClosure>(m, "LoopClosure",
                             "Online loop closure: each scan queries the frames older than exclude_seconds, "
                             "then joins the map.")
-      .def(py::init([](const py::object& method, double exclude_seconds, double threshold, double positive_distance,
-                       bool verify, int verify_candidates) {
+      .def(py::init([](const py::object& method, double exclude_seconds, std::optional<double> threshold,
+                       double positive_distance, bool verify, int verify_candidates) {
              dsc::LoopClosureConfig c;
              c.exclude_seconds = exclude_seconds;
-             c.threshold = threshold;
              c.positive_distance_m = positive_distance;
              c.verify = verify;
              c.verify_candidates = verify_candidates;
              if (verify && !dsc::registration_available())
                throw dsc::Error("LoopClosure: verify needs Open3D, and this dsc was built without it");
              auto mp = method_of(method);
-             return PyLoopClosure{mp, dsc::LoopClosure(mp, c), verify};
+             // As `dsc loop`: verifying without a threshold uses the method's own gate (the shipped
+             // DSC model's file holds one); otherwise every frame's best match is reported.
+             c.threshold = threshold ? *threshold : verify ? mp->loop_threshold().value_or(kInf) : kInf;
+             return PyLoopClosure{mp, dsc::LoopClosure(mp, c), verify, c.threshold};
            }),
-           "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = kInf, "positive_distance"_a = 3.0,
+           "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3,
-           "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported; positive_distance "
-           "(m): a match this close to the query's pose counts as correct; verify: report a match only when "
-           "registering the two scans (Open3D point-to-plane ICP) accepts it, trying the best verify_candidates "
-           "within threshold (dsc loop's default gate for the shipped model is 0.67; here give it).")
+           "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported (None: with verify "
+           "the method's verification gate, as dsc loop uses, 0.67 for the shipped model; without verify no "
+           "bound, every frame's best match); positive_distance (m): a match this close to the query's pose "
+           "counts as correct; verify: report a match only when registering the two scans (Open3D "
+           "point-to-plane ICP) accepts it, trying the best verify_candidates within threshold.")
+      .def_property_readonly(
+          "threshold", [](const PyLoopClosure& lc) { return lc.threshold; },
+          "The distance bound in use (the method's gate where verify was given no threshold).")
       .def(
           "process",
           [](PyLoopClosure& lc, const py::array& points, dsc::FrameId frame, double time,
@@ -401,13 +408,14 @@ PYBIND11_MODULE(dsc, m) {
               out["fitness"] = r.fitness;
               out["rmse"] = r.rmse;
               out["accepted"] = r.accepted;
+              out["information"] = r.information;
             }
             return py::object(std::move(out));
           },
           "points"_a, "frame"_a, "time"_a, "camera_pose"_a = py::none(),
           "Describes the scan, looks it up among frames older than exclude_seconds, adds it. Returns the best "
           "match as a dict (query, match, distance, reported, yaw; with verify also pose: the query scan in the "
-          "match scan's frame, fitness, rmse, accepted) or None when there is no candidate yet. "
+          "match scan's frame, fitness, rmse, accepted, information: its 6x6 information, x y z then rotation) or None when there is no candidate yet. "
           "camera_pose: the KITTI camera-0 pose (4x4), for the summary's correctness.")
       .def(
           "summary",

@@ -216,6 +216,31 @@ def test_verified_loop_closure_reports_the_cli_pairs(cli, sim_sequence, net, tmp
     assert got == [row[:2] for row in expected] and len(got) >= 5
 
 
+def test_verified_loop_closure_takes_the_method_gate(cli, sim_sequence, net, tmp_path):
+    if not dsc.registration_available():
+        pytest.skip("this build has no Open3D")
+    # dsc loop verifying with the shipped model and no --threshold uses the model's gate (0.67);
+    # so does LoopClosure(verify=True) without a threshold
+    expected = cli_loops(cli, sim_sequence, tmp_path / "gated.csv")
+    ungated = cli_loops(cli, sim_sequence, tmp_path / "ungated.csv", "--threshold", "inf")
+    seq = dsc.KittiSequence(sim_sequence)
+    lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True)
+    assert lc.threshold == pytest.approx(0.67, abs=0.005)
+    assert dsc.LoopClosure(net).threshold == math.inf
+    assert dsc.LoopClosure(net, verify=True, threshold=0.5).threshold == 0.5
+    got, proposed = [], 0
+    for i in range(len(seq)):
+        m = lc.process(seq[i], frame=i, time=seq.times[i], camera_pose=seq.camera_poses[i])
+        if m and m["distance"] <= 0.67:
+            proposed += 1
+        if m and m["reported"]:
+            info = m["information"]
+            assert info.shape == (6, 6) and np.allclose(info, info.T) and np.all(np.linalg.eigvalsh(info) > 0)
+            got.append([str(m["query"]), str(m["match"])])
+    assert got == [row[:2] for row in expected] and len(got) <= proposed
+    assert len(ungated) >= len(expected)
+
+
 def test_metrics_on_hand_made_scores():
     scores, labels = [0.9, 0.8, 0.7, 0.6], [1, 0, 1, 0]
     m = dsc.pair_metrics(scores, labels)
