@@ -76,7 +76,7 @@ struct LoopArgs {
   std::optional<std::uint64_t> simulate_drift;
   std::string g2o, out_trajectory, out_odometry, plot;
   bool optimize = false;
-  double odometry_sigma_t = 0.02, odometry_sigma_r = 0.001;
+  std::optional<double> odometry_sigma_t, odometry_sigma_r;
   std::optional<double> min_fitness, max_rmse, min_constraint, min_coarse_fitness;
   std::string registrations_out, relocalised;
 };
@@ -474,7 +474,15 @@ int run_loop(const LoopArgs& a) {
 
   // The pose graph.
   if (!want_graph) return 0;
-  dsc::PoseGraph g = dsc::odometry_graph(odometry, dsc::odometry_information(a.odometry_sigma_t, a.odometry_sigma_r));
+  // Odometry edges: the drift model's own information where the drift is simulated (and no sigma
+  // given), else the given or default sigmas per step.
+  const bool drift_model = a.simulate_drift && !a.odometry_sigma_t && !a.odometry_sigma_r;
+  const auto odometry_graph = [&] {
+    return drift_model ? dsc::odometry_graph(odometry, dsc::DriftConfig{})
+                       : dsc::odometry_graph(odometry, dsc::odometry_information(a.odometry_sigma_t.value_or(0.02),
+                                                                                 a.odometry_sigma_r.value_or(0.001)));
+  };
+  dsc::PoseGraph g = odometry_graph();
   for (const auto& l : session_loops) g.edges.push_back({l.match, l.query, l.pose, l.information, true});
   if (!a.out_odometry.empty()) write_trajectory(a.out_odometry, odometry);
   if (!a.g2o.empty()) {
@@ -499,7 +507,7 @@ int run_loop(const LoopArgs& a) {
                  after.horizontal, before.vertical, after.vertical);
     // The same graph with each loop's measured pose replaced by its true one: what loops at
     // these frames can give at best (the rest is drift between and beyond them).
-    dsc::PoseGraph exact = dsc::odometry_graph(odometry, dsc::odometry_information(a.odometry_sigma_t, a.odometry_sigma_r));
+    dsc::PoseGraph exact = odometry_graph();
     for (const auto& l : session_loops)
       exact.edges.push_back({l.match, l.query, truth[l.match].inverse() * truth[l.query], l.information, true});
     dsc::optimize_pose_graph(exact, {});
@@ -581,9 +589,11 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--simulate-drift", a->simulate_drift,
                              "odometry = the source's poses (the simulator's: those it rendered at) with drift from this "
                              "seed (docs/loop_closure.md)");
-              sub.add_option("--odometry-sigma", a->odometry_sigma_t, "metres, sigma of an odometry step")->capture_default_str();
-              sub.add_option("--odometry-sigma-rotation", a->odometry_sigma_r, "radians, sigma of an odometry step")
-                  ->capture_default_str();
+              sub.add_option("--odometry-sigma", a->odometry_sigma_t,
+                             "metres, sigma of an odometry step (default 0.02; with --simulate-drift and neither sigma "
+                             "given, each step is weighed by the drift model's own sigmas)");
+              sub.add_option("--odometry-sigma-rotation", a->odometry_sigma_r,
+                             "radians, sigma of an odometry step (default 0.001)");
               sub.add_option("--g2o", a->g2o, "write the pose graph (odometry + loop edges) as g2o");
               sub.add_flag("--optimize", a->optimize, "optimise the pose graph (Ceres, Huber loss on loops)");
               sub.add_option("--out-trajectory", a->out_trajectory, "the optimised trajectory, in the odometry's convention");

@@ -84,6 +84,13 @@ struct DriftConfig {
 };
 std::vector<Eigen::Matrix4d> simulate_drift(const std::vector<Eigen::Matrix4d>& poses, const DriftConfig& config,
                                             std::uint64_t seed);
+// The information of one odometry step `step` (P_{i-1}^-1 P_i) under the model simulate_drift
+// draws from, in PoseEdge's order and frame: translation sigmas of the fraction of its length
+// (at least min_sigma_m, for a standing vehicle), the rotation sigmas (at least 1e-6 rad; the yaw
+// bias left out).
+Information6 drift_information(const Eigen::Matrix4d& step, const DriftConfig& config, double min_sigma_m = 1e-3);
+// A chain of odometry edges each weighed by drift_information of its measured step.
+PoseGraph odometry_graph(const std::vector<Eigen::Matrix4d>& poses, const DriftConfig& model);
 
 // Absolute trajectory error: RMSE of positions after the SE(3) alignment (Umeyama, no scale)
 // of `estimate` onto `truth`. Same sizes, >= 3 poses.

@@ -1,4 +1,5 @@
 // Drifting odometry made from ground truth, and the absolute trajectory error.
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -29,6 +30,23 @@ std::vector<Eigen::Matrix4d> simulate_drift(const std::vector<Eigen::Matrix4d>& 
     out.push_back(out.back() * D * E);
   }
   return out;
+}
+
+Information6 drift_information(const Eigen::Matrix4d& step, const DriftConfig& c, double min_sigma_m) {
+  const double len = step.topRightCorner<3, 1>().norm();
+  const auto sq = [](double s) { return s * s; };
+  const double t = sq(std::max(c.translation_fraction * len, min_sigma_m));
+  const double z = sq(std::max(c.vertical_fraction * len, min_sigma_m));
+  const double r = sq(std::max(c.rotation_sigma, 1e-6)), yaw = sq(std::max(c.yaw_sigma, 1e-6));
+  Information6 I = Information6::Zero();
+  I.diagonal() << 1.0 / t, 1.0 / t, 1.0 / z, 1.0 / r, 1.0 / r, 1.0 / yaw;
+  return I;
+}
+
+PoseGraph odometry_graph(const std::vector<Eigen::Matrix4d>& poses, const DriftConfig& model) {
+  PoseGraph g = odometry_graph(poses, Information6::Identity());
+  for (auto& e : g.edges) e.information = drift_information(e.measurement, model);
+  return g;
 }
 
 AteParts ate_parts(const std::vector<Eigen::Matrix4d>& estimate, const std::vector<Eigen::Matrix4d>& truth) {

@@ -220,3 +220,35 @@ TEST(Drift, AtePartsHorizontalAndVertical) {
     EXPECT_DOUBLE_EQ(p.rmse, dsc::ate_rmse(est, truth));
   }
 }
+
+// The drift model's information: exact on a 2 m step and a standing one, and it whitens what
+// simulate_drift draws: over 20 000 steps of a straight drive (no yaw bias), every component of
+// the whitened step error has mean square 1 within 5 %.
+TEST(Drift, InformationOfTheDriftModelWhitensItsSteps) {
+  dsc::DriftConfig c;
+  c.yaw_bias_sigma = 0;
+  const dsc::Information6 I = dsc::drift_information(pose(2, 0, 0, 0.1), c);
+  EXPECT_DOUBLE_EQ(I(0, 0), 1 / (0.02 * 0.02));
+  EXPECT_DOUBLE_EQ(I(1, 1), 1 / (0.02 * 0.02));
+  EXPECT_DOUBLE_EQ(I(2, 2), 1 / (0.004 * 0.004));
+  EXPECT_DOUBLE_EQ(I(3, 3), 1 / (1e-4 * 1e-4));
+  EXPECT_DOUBLE_EQ(I(5, 5), 1 / (3e-4 * 3e-4));
+  EXPECT_EQ((I - dsc::Information6(I.diagonal().asDiagonal())).norm(), 0.0);
+  EXPECT_DOUBLE_EQ(dsc::drift_information(Eigen::Matrix4d::Identity(), c)(2, 2), 1e6);  // 1 mm floor
+
+  std::vector<Eigen::Matrix4d> truth;
+  for (int i = 0; i <= 20000; ++i) truth.push_back(pose(1.5 * i, 0, 0, 0));
+  const auto odo = dsc::simulate_drift(truth, c, 11);
+  Eigen::Matrix<double, 6, 1> ms = Eigen::Matrix<double, 6, 1>::Zero();
+  for (std::size_t i = 1; i < truth.size(); ++i) {
+    const Eigen::Matrix4d D = truth[i - 1].inverse() * truth[i], M = odo[i - 1].inverse() * odo[i];
+    const Eigen::Matrix4d E = D.inverse() * M;  // the step's error, a right perturbation
+    const Eigen::AngleAxisd r(Eigen::Matrix3d(E.topLeftCorner<3, 3>()));
+    Eigen::Matrix<double, 6, 1> e;
+    e << E.topRightCorner<3, 1>(), r.angle() * r.axis();
+    const dsc::Information6 W = dsc::drift_information(M, c);
+    ms += (W.diagonal().cwiseSqrt().cwiseProduct(e)).cwiseAbs2();
+  }
+  ms /= double(truth.size() - 1);
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(ms(k), 1.0, 0.05) << "component " << k;
+}
