@@ -3,7 +3,8 @@
 // turned 4 degrees, 120 s later). Pass 1 is rendered with its poses and saved as a map; pass 2 is
 // rendered, its poses.txt deleted (it has nothing but its scans), and streamed against the map.
 // Every pass-2 frame the map verifies must come out (--relocalised, TUM) at its true LiDAR pose in
-// the map's frame, and most frames must be verified.
+// the map's frame, and most frames must be verified. The same drive as one sequence exercises the
+// pose graph: drifting odometry, g2o, optimised trajectory.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -126,6 +127,40 @@ TEST_F(LoopCli, SecondSessionIsRelocalisedInTheMapsFrame) {
     // The map's frame, not the second session's own: y = 0.8 m, yaw 4 degrees.
     EXPECT_NEAR(relocalised.poses[i](1, 3), 0.8, 0.1);
   }
+}
+
+// The pose-graph path end to end: both passes as one drive, drifting odometry, the loops between
+// the passes verified, the graph written as g2o and optimised. The g2o file holds every frame and
+// the loops (match vertex -> query vertex, 120 s apart); the optimised trajectory (KITTI camera-0
+// poses, as the input's) lies closer to the truth than the drifting odometry it started from.
+TEST_F(LoopCli, DriftingOdometryIsCorrectedByTheVerifiedLoops) {
+  ASSERT_EQ(run_dsc("simulate --poses " + q("drive/poses.txt") + " --times " + q("drive/times.txt") + " --calib " +
+                    q("drive/calib.txt") + " --sim-seed 3 --out " + q("both")),
+            0)
+      << last_log_;
+  ASSERT_EQ(run_dsc("loop --input " + q("both") + " --simulate-drift 4 --optimize --out " + q("loops.csv") +
+                    " --g2o " + q("graph.g2o") + " --out-odometry " + q("odometry.txt") + " --out-trajectory " +
+                    q("optimised.txt")),
+            0)
+      << last_log_;
+  const dsc::PoseGraph g = dsc::read_g2o(root_ / "graph.g2o");
+  ASSERT_EQ(g.poses.size(), std::size_t(2 * kFrames));
+  std::size_t loops = 0;
+  for (const auto& e : g.edges)
+    if (e.loop) {
+      ++loops;
+      EXPECT_LT(e.from, std::size_t(kFrames)) << "a loop edge starts at its match, a frame of the first pass";
+      EXPECT_GE(e.to, std::size_t(kFrames));
+    }
+  EXPECT_EQ(g.edges.size() - loops, std::size_t(2 * kFrames - 1));
+  EXPECT_GE(loops, std::size_t(kFrames * 3 / 4)) << last_log_;
+  const auto truth = dsc::io::read_poses(root_ / "both" / "poses.txt");
+  const auto odometry = dsc::io::read_poses(root_ / "odometry.txt");
+  const auto optimised = dsc::io::read_poses(root_ / "optimised.txt");
+  ASSERT_EQ(optimised.size(), truth.size());
+  const double before = dsc::ate_rmse(odometry, truth), after = dsc::ate_rmse(optimised, truth);
+  EXPECT_GT(before, 0.01) << "the drift must be visible";
+  EXPECT_LT(after, 0.5 * before) << before << " -> " << after << "\n" << last_log_;
 }
 
 }  // namespace
