@@ -3,8 +3,9 @@
 // full). SSC needs labels: it runs on the labelled real reverse revisit of KITTI 08 (describe of
 // 001500, 126 458 points; similarity 001500 vs 000720, the full two-step ICP).
 // PointNetVLAD (full build): describe() of the same frame with the shipped model (ground removal,
-// sampling to 4096 points and the LibTorch forward), and the time of one training tuple (P = 2,
-// N = 6: 10 scans forward + backward) for MLP output widths 128 .. 1024, the sizing rule of
+// sampling to 4096 points and the torch-free fast path), the same with the LibTorch forward
+// instead (pointnetvlad_describe_torch), and the time of one training tuple (P = 2, N = 6: 10
+// scans forward + backward) for MLP output widths 128 .. 1024, the sizing rule of
 // docs/baselines.md.
 // Run single-threaded: build-*/bench/bench_baselines [--benchmark_filter=sc]
 #include <benchmark/benchmark.h>
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "dsc/baselines.hpp"
@@ -19,7 +21,7 @@
 #include "../src/baselines/polar.hpp"  // internal: the reference arithmetic, for comparison
 #ifdef DSC_BENCH_POINTNETVLAD
 #include "dsc/pointnetvlad.hpp"
-#include "../src/model/pointnetvlad_net.hpp"  // internal: the training forward
+#include "../src/model/pointnetvlad_net.hpp"  // internal: the LibTorch network
 #endif
 
 namespace {
@@ -104,17 +106,35 @@ BENCHMARK_CAPTURE(similarity, iris, "iris")->Unit(benchmark::kMicrosecond);
 BENCHMARK(ssc_similarity)->Unit(benchmark::kMicrosecond);
 
 #ifdef DSC_BENCH_POINTNETVLAD
-void pointnetvlad_describe(benchmark::State& state) {
+// The shipped model (one thread), or none after SkipWithError.
+std::optional<dsc::PointNetVladMethod> pointnetvlad_model(benchmark::State& state) {
   dsc::set_num_threads(1);
   const auto path = dsc::PointNetVladMethod::default_model_path();
   if (!std::filesystem::exists(path)) {
     state.SkipWithError("no PointNetVLAD model");
-    return;
+    return std::nullopt;
   }
-  const auto m = dsc::PointNetVladMethod::load(path);
+  return dsc::PointNetVladMethod::load(path);
+}
+
+void pointnetvlad_describe(benchmark::State& state) {
+  const auto m = pointnetvlad_model(state);
+  if (!m) return;
   const auto& cloud = scan(0);
-  for (auto _ : state) benchmark::DoNotOptimize(m.describe(cloud));
+  for (auto _ : state) benchmark::DoNotOptimize(m->describe(cloud));
   state.counters["points"] = double(cloud.size());
+}
+
+// describe() with the LibTorch forward of the same weights in place of the fast path.
+void pointnetvlad_describe_torch(benchmark::State& state) {
+  const auto m = pointnetvlad_model(state);
+  if (!m) return;
+  auto net = dsc::model::pointnetvlad_network(*m);
+  const auto& cloud = scan(0);
+  for (auto _ : state) {
+    const auto input = dsc::pointnetvlad_input(cloud, m->config().input);
+    benchmark::DoNotOptimize(dsc::model::torch_describe_inputs(*net, {input.data()}));
+  }
 }
 
 void pointnetvlad_prepare(benchmark::State& state) {
@@ -138,6 +158,7 @@ void pointnetvlad_train_tuple(benchmark::State& state) {
   state.counters["parameters"] = double(net->num_parameters());
 }
 BENCHMARK(pointnetvlad_describe)->Unit(benchmark::kMillisecond);
+BENCHMARK(pointnetvlad_describe_torch)->Unit(benchmark::kMillisecond);
 BENCHMARK(pointnetvlad_prepare)->Unit(benchmark::kMillisecond);
 BENCHMARK(pointnetvlad_train_tuple)->ArgsProduct({{128, 256, 1024}, {2}})->Unit(benchmark::kMillisecond)->Iterations(3);
 #endif

@@ -20,8 +20,8 @@ struct MethodOptions {
   // must be set (an untrained network: only good for testing the pipeline).
   std::filesystem::path model;
   std::optional<std::uint64_t> random_init_seed;  // DSC: random weights from this seed, ignores model
-  // PointNetVLAD ("pointnetvlad", builds with LibTorch): its model file. Empty:
-  // PointNetVladMethod::default_model_path(). random_init_seed applies to it too.
+  // PointNetVLAD ("pointnetvlad"): its model file. Empty: PointNetVladMethod::default_model_path().
+  // random_init_seed applies to it too (builds with LibTorch only).
   std::filesystem::path pointnetvlad_model;
 };
 
@@ -33,7 +33,7 @@ std::filesystem::path pointnetvlad_model_path(const MethodOptions& options);
 std::filesystem::path default_model_path();
 
 // Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris",
-// "ssc" (when the baselines are built), "pointnetvlad" (with LibTorch).
+// "ssc" (when the baselines are built), "pointnetvlad" (with the model library).
 std::vector<std::string> available_methods();
 
 // "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)

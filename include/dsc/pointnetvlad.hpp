@@ -6,8 +6,10 @@
 //   dsc::PointNetVladMethod m = dsc::PointNetVladMethod::load("models/pointnetvlad.dscm");
 //   dsc::Descriptor d = m.describe(cloud);          // 1 x 256, unit norm
 //
-// The input preparation (pointnetvlad_input) is torch-free; the network needs LibTorch (the full
-// build): without it the method name "pointnetvlad" is refused with an error saying so.
+// Inference is torch-free in every build: describe() runs the network on a fast path (OpenBLAS
+// sgemm and plain loops, src/model/fast_pnv.hpp) that computes the LibTorch network's function
+// (tested to 1e-5 per value), so a build without LibTorch loads and runs model files. Training
+// and random_init need LibTorch (the full build).
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -63,9 +65,10 @@ struct PointNetVladConfig {
 
 class PointNetVladMethod : public Method {
  public:
-  struct Impl;  // the LibTorch network (src/model)
+  struct Impl;  // the weights and their fast inference path (src/model)
 
-  // Deterministic random weights from `seed`.
+  // Deterministic random weights from `seed` (the LibTorch network's initialisation; a build
+  // without LibTorch throws dsc::Error saying so).
   static PointNetVladMethod random_init(std::uint64_t seed, const PointNetVladConfig& config = {});
   // Reads a file written by save() (magic "DSCPNVLD"): throws dsc::Error naming the file when it
   // is missing, truncated, corrupt (checksum), of another format version, or its weights do not
@@ -82,7 +85,7 @@ class PointNetVladMethod : public Method {
   Descriptor describe(const PointCloud& cloud) const override;
   // The same from a prepared input (pointnetvlad_input's num_points x 3 floats).
   std::vector<float> describe_input(const std::vector<float>& input) const;
-  // Several prepared inputs in one batched forward (rows in order).
+  // Several prepared inputs, one after another on the calling thread (rows in order).
   std::vector<std::vector<float>> describe_inputs(const std::vector<const float*>& inputs) const;
   // -L2 distance between the unit vectors.
   double similarity(const Descriptor& a, const Descriptor& b) const override;

@@ -15,8 +15,6 @@
 #endif
 #ifdef DSC_HAVE_MODEL
 #include "dsc/dsc_method.hpp"
-#endif
-#ifdef DSC_HAVE_POINTNETVLAD
 #include "dsc/pointnetvlad.hpp"
 #endif
 
@@ -72,7 +70,7 @@ std::vector<std::string> available_methods() {
 #ifdef DSC_HAVE_BASELINES
   for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc"}) names.push_back(n);
 #endif
-#ifdef DSC_HAVE_POINTNETVLAD
+#ifdef DSC_HAVE_MODEL
   names.push_back("pointnetvlad");
 #endif
   return names;
@@ -80,7 +78,7 @@ std::vector<std::string> available_methods() {
 
 std::filesystem::path pointnetvlad_model_path(const MethodOptions& options) {
   if (!options.pointnetvlad_model.empty()) return options.pointnetvlad_model;
-#ifdef DSC_HAVE_POINTNETVLAD
+#ifdef DSC_HAVE_MODEL
   return PointNetVladMethod::default_model_path();
 #else
   return model_path("pointnetvlad.dscm");
@@ -156,7 +154,7 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
 #endif
   }
   if (name == "pointnetvlad") {
-#ifdef DSC_HAVE_POINTNETVLAD
+#ifdef DSC_HAVE_MODEL
     if (options.random_init_seed) return std::make_shared<PointNetVladMethod>(PointNetVladMethod::random_init(*options.random_init_seed));
     const auto path = pointnetvlad_model_path(options);
     if (!std::filesystem::exists(path))
@@ -165,7 +163,7 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
                                       "`dsc train --recipe models/pointnetvlad.recipe.json`)");
     return std::make_shared<PointNetVladMethod>(PointNetVladMethod::load(path));
 #else
-    throw Error("method 'pointnetvlad' needs LibTorch: this build has none (configure with -DDSC_BUILD_TRAINING=ON)");
+    throw Error("method 'pointnetvlad' is not available in this build (src/model was not built)");
 #endif
   }
   const auto avail = available_methods();

@@ -12,33 +12,12 @@ namespace dsc::model {
 
 namespace {
 
-const std::vector<float>& weight(const NamedWeights& w, const std::string& name, std::size_t size) {
-  auto it = w.find(name);
-  if (it == w.end()) throw Error("dsc model: weight '" + name + "' missing");
-  if (it->second.size() != size)
-    throw Error("dsc model: weight '" + name + "' has " + std::to_string(it->second.size()) + " values, expected " +
-                std::to_string(size));
-  return it->second;
-}
-
-// Row-major C[m x n] = A[m x k] * B[k x n] (+ C when beta = 1).
-void gemm(int m, int n, int k, const float* A, const float* B, float* C, float beta = 0.f) {
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, m, n, k, 1.f, A, k, B, n, beta, C, n);
-}
-
-void normalize(float* v, std::size_t n) {
-  double s = 0;
-  for (std::size_t i = 0; i < n; ++i) s += static_cast<double>(v[i]) * v[i];
-  const float inv = 1.f / std::max(static_cast<float>(std::sqrt(s)), 1e-12f);
-  for (std::size_t i = 0; i < n; ++i) v[i] *= inv;
-}
-
 // LeakyReLU with the configured slope (monotone for slope in [0, 1)).
 inline float leaky(float z, float slope) { return z > 0.f ? z : slope * z; }
 
 // Per-thread scratch, so forward() allocates nothing after the first call on a thread.
 struct Scratch {
-  std::vector<float> a, b, y, nodes, assign, vlad, input;
+  std::vector<float> a, b, y, nodes, vlad, input;
   std::vector<float> pool, re, im;  // layout pooling grid and its DFT (LayoutReadout::Fourier)
   std::vector<char> seen;  // layout pooling: whether a cell has a node yet
 };
@@ -64,8 +43,8 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
       L.in = in;
       L.out = widths[l];
       const std::string name = prefix + std::to_string(l) + ".linear.";
-      const auto& W = weight(w, name + "weight", static_cast<std::size_t>(L.out) * 2 * static_cast<std::size_t>(in));
-      L.bias = weight(w, name + "bias", static_cast<std::size_t>(L.out));
+      const auto& W = named_weight(w, name + "weight", static_cast<std::size_t>(L.out) * 2 * static_cast<std::size_t>(in));
+      L.bias = named_weight(w, name + "bias", static_cast<std::size_t>(L.out));
       // W is [out, 2 in] = [W1 | W2]; uw[c_in, c] = U[c, c_in] = W1 + W2, uw[c_in, out + c] = W1[c, c_in].
       L.uw.assign(static_cast<std::size_t>(in) * 2 * static_cast<std::size_t>(L.out), 0.f);
       for (int c = 0; c < L.out; ++c)
@@ -83,22 +62,12 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
   euclidean_ = layers(config_.euclidean_widths, "euclidean", config_.euclidean_input_dim());
   euclidean_.front().polar = config_.euclidean_frame == EdgeFrame::Polar;
   eigen_ = layers(config_.eigen_widths, "eigen", 3);
-  dim_ = config_.node_feature_dim();
-  clusters_ = config_.netvlad_clusters;
-  const std::size_t D = static_cast<std::size_t>(dim_), K = static_cast<std::size_t>(clusters_);
-  const auto& aw = weight(w, "netvlad.assign.weight", K * D);  // [K, D]
-  assign_wt_.resize(D * K);
-  for (std::size_t k = 0; k < K; ++k)
-    for (std::size_t d = 0; d < D; ++d) assign_wt_[d * K + k] = aw[k * D + d];
-  assign_b_ = weight(w, "netvlad.assign.bias", K);
-  centroids_ = weight(w, "netvlad.centroids", K * D);
+  netvlad_ = FastNetVlad(config_.node_feature_dim(), config_.netvlad_clusters, w, "netvlad.");
+  const std::size_t D = static_cast<std::size_t>(config_.node_feature_dim());
   if (config_.has_layout()) {
     const std::size_t C = static_cast<std::size_t>(config_.layout_width);
-    const auto& lw = weight(w, "layout.weight", C * D);  // [C, D]
-    layout_wt_.resize(D * C);
-    for (std::size_t c = 0; c < C; ++c)
-      for (std::size_t d = 0; d < D; ++d) layout_wt_[d * C + c] = lw[c * D + d];
-    layout_b_ = weight(w, "layout.bias", C);
+    layout_wt_ = transposed(named_weight(w, "layout.weight", C * D), C, D);  // [C, D] -> [D, C]
+    layout_b_ = named_weight(w, "layout.bias", C);
     if (config_.layout_readout == LayoutReadout::Fourier) {
       const int S = config_.layout_sectors;
       for (int t = 0; t < S; ++t) {
@@ -109,8 +78,8 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
     }
   }
   const std::size_t out = static_cast<std::size_t>(config_.output_dim);
-  fc_w_ = weight(w, "fc.weight", out * static_cast<std::size_t>(config_.fc_input_dim()));
-  fc_b_ = weight(w, "fc.bias", out);
+  fc_w_ = named_weight(w, "fc.weight", out * static_cast<std::size_t>(config_.fc_input_dim()));
+  fc_b_ = named_weight(w, "fc.bias", out);
 }
 
 void FastNet::polar_layer(const Layer& L, const float* x, const std::int32_t* knn, int k, int n, float* dst,
@@ -251,11 +220,11 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
   if (g.k_euclidean != config_.k_euclidean || g.k_eigen != config_.k_eigen)
     throw Error("dsc model: graph built with other k than the network's", Error::Kind::Internal);
   Scratch& s = scratch();
-  const int n = g.num_nodes, D = dim_, K = clusters_;
+  const int n = g.num_nodes, D = netvlad_.dim();
   const std::size_t nD = static_cast<std::size_t>(n) * static_cast<std::size_t>(D);
   s.nodes.resize(std::max<std::size_t>(nD, 1));
   float* X = s.nodes.data();
-  const std::size_t KD = static_cast<std::size_t>(K) * static_cast<std::size_t>(D);
+  const std::size_t KD = netvlad_.output_dim();
   const int fc_in = config_.fc_input_dim();
   s.vlad.assign(static_cast<std::size_t>(fc_in), 0.f);  // [NetVLAD K*D | layout cells*width]
   float* V = s.vlad.data();
@@ -274,36 +243,8 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
     }
     edge_branch(euclidean_, xe, g.knn_euclidean.data(), g.k_euclidean, n, X, D);
     edge_branch(eigen_, g.eigen.data(), g.knn_eigen.data(), g.k_eigen, n, X + config_.euclidean_widths.back(), D);
-
-    // NetVLAD soft assignment: A = softmax(X W^T + b) [n, K].
-    s.assign.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(K));
-    float* A = s.assign.data();
-    for (int i = 0; i < n; ++i) std::copy(assign_b_.begin(), assign_b_.end(), A + static_cast<std::ptrdiff_t>(i) * K);
-    gemm(n, K, D, X, assign_wt_.data(), A, 1.f);
-    std::vector<float> mass(static_cast<std::size_t>(K), 0.f);
-    for (int i = 0; i < n; ++i) {
-      float* a = A + static_cast<std::ptrdiff_t>(i) * K;
-      float mx = a[0];
-      for (int k = 1; k < K; ++k) mx = std::max(mx, a[k]);
-      float sum = 0.f;
-      for (int k = 0; k < K; ++k) {
-        a[k] = std::exp(a[k] - mx);
-        sum += a[k];
-      }
-      const float inv = 1.f / sum;
-      for (int k = 0; k < K; ++k) {
-        a[k] *= inv;
-        mass[static_cast<std::size_t>(k)] += a[k];
-      }
-    }
-    // V = A^T X - mass * centroids  [K, D].
-    cblas_sgemm(CblasRowMajor, CblasTrans, CblasNoTrans, K, D, n, 1.f, A, K, X, D, 0.f, V, D);
-    for (int k = 0; k < K; ++k)
-      for (int d = 0; d < D; ++d)
-        V[k * D + d] -= mass[static_cast<std::size_t>(k)] * centroids_[static_cast<std::size_t>(k * D + d)];
   }
-  for (int k = 0; k < K; ++k) normalize(V + static_cast<std::ptrdiff_t>(k) * D, static_cast<std::size_t>(D));
-  normalize(V, KD);
+  netvlad_.forward(X, n, V);
   if (config_.has_layout()) {
     // Per node h = LeakyReLU(W x + b) [n, C], max per cell (an empty cell stays 0), L2-normalised.
     const int C = config_.layout_width;
@@ -332,11 +273,11 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
       }
     }
     if (fourier) fourier_magnitude(s.pool.data(), V + KD);
-    normalize(V + KD, static_cast<std::size_t>(config_.layout_output_dim()));
+    l2_normalize(V + KD, static_cast<std::size_t>(config_.layout_output_dim()));
   }
   std::vector<float> out(fc_b_);
   cblas_sgemv(CblasRowMajor, CblasNoTrans, config_.output_dim, fc_in, 1.f, fc_w_.data(), fc_in, V, 1, 1.f, out.data(), 1);
-  normalize(out.data(), out.size());
+  l2_normalize(out.data(), out.size());
   return out;
 }
 

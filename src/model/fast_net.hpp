@@ -14,17 +14,14 @@
 //  * The polar first layer (EdgeFrame::Polar) is not separable that way: its edge (i, j) is
 //    c_i P_j + s_i Q_j + Z_j - q_i (model::PolarTerms), three per-node products and a
 //    per-edge weighted max, N x k x 3 C_out multiply-adds.
-#include <map>
 #include <string>
 #include <vector>
 
 #include "dsc/dsc_method.hpp"
+#include "fast_netvlad.hpp"
 #include "graph.hpp"
 
 namespace dsc::model {
-
-// Weights by parameter name (as DscNetImpl::named_parameters()), row-major, torch shapes.
-using NamedWeights = std::map<std::string, std::vector<float>>;
 
 class FastNet {
  public:
@@ -51,10 +48,7 @@ class FastNet {
 
   NetworkConfig config_;
   std::vector<Layer> euclidean_, eigen_;
-  int dim_ = 0, clusters_ = 0;
-  std::vector<float> assign_wt_;  // [D, K] (transposed assign weight)
-  std::vector<float> assign_b_;   // [K]
-  std::vector<float> centroids_;  // [K, D]
+  FastNetVlad netvlad_;
   std::vector<float> layout_wt_;  // [D, layout_width] (transposed layout weight), has_layout() only
   std::vector<float> layout_b_;   // [layout_width]
   std::vector<float> twiddle_cos_, twiddle_sin_;  // cos / sin(2 pi t / layout_sectors), Fourier only

@@ -4,6 +4,7 @@
 //   PnvNet net(config);  net->reset_parameters(seed);
 //   torch::Tensor d = net->forward(points);     // points [B, N, 3] -> [B, output_dim], unit rows
 //   dsc::PointNetVladMethod m = make_pointnetvlad_method(*net);   // a snapshot of the weights
+//   PnvNet ref = pointnetvlad_network(m);      // back: the torch network of a method's weights
 //
 // Shared per-point MLP (Linear + ReLU per layer: PointNet's 1x1 convolutions, without its
 // BatchNorm and input T-net), NetVLAD (the DSC network's module, every point valid), FC, L2
@@ -45,7 +46,13 @@ TORCH_MODULE(PnvNet);
 std::string serialize_pointnetvlad(PnvNetImpl& net);
 // Atomic.
 void save_pointnetvlad(const std::filesystem::path& path, PnvNetImpl& net);
-// A method describing with a copy of the network's current weights.
+// A method describing with a copy of the network's current weights (on the fast path, FastPnv).
 PointNetVladMethod make_pointnetvlad_method(PnvNetImpl& net);
+// A network (eval mode) holding a copy of the method's weights: the reference the fast path is
+// tested against.
+PnvNet pointnetvlad_network(const PointNetVladMethod& method);
+// The torch forward of prepared inputs (num_points x 3 floats each) in one batch, without grad;
+// rows in order. The module is only read: concurrent calls are safe.
+std::vector<std::vector<float>> torch_describe_inputs(PnvNetImpl& net, const std::vector<const float*>& inputs);
 
 }  // namespace dsc::model

@@ -6,6 +6,7 @@
 
 #include "dsc/distance.hpp"
 #include "dsc/error.hpp"
+#include "dsc/eval/harness.hpp"
 #include "dsc/splitmix64.hpp"
 #include "dsc/train.hpp"
 #include "plot.hpp"
@@ -17,15 +18,12 @@ namespace dsc::train {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-// Descriptors of prepared inputs in batches of 32 (the torch forward uses config.threads).
+// Descriptors of prepared inputs on the method's fast path, on as many threads as the torch
+// forward uses (set_num_threads).
 std::vector<std::vector<float>> describe_all(const PointNetVladMethod& m, const std::vector<const float*>& inputs) {
-  std::vector<std::vector<float>> out;
-  out.reserve(inputs.size());
-  for (std::size_t i = 0; i < inputs.size(); i += 32) {
-    const std::vector<const float*> batch(inputs.begin() + static_cast<std::ptrdiff_t>(i),
-                                          inputs.begin() + static_cast<std::ptrdiff_t>(std::min(inputs.size(), i + 32)));
-    for (auto& d : m.describe_inputs(batch)) out.push_back(std::move(d));
-  }
+  std::vector<std::vector<float>> out(inputs.size());
+  eval::parallel_for(inputs.size(), torch::get_num_threads(),
+                     [&](std::size_t i) { out[i] = std::move(m.describe_inputs({inputs[i]}).front()); });
   return out;
 }
 }  // namespace

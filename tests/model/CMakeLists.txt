@@ -8,9 +8,9 @@ if(TARGET dsc)
     ENVIRONMENT "DSC=$<TARGET_FILE:dsc>;SHARED=${DSC_SHARED_DATA}")
 endif()
 
-# PointNetVLAD (LibTorch: full builds only).
+# PointNetVLAD: its fast path against the LibTorch network, and its training (full builds only).
 if(TARGET dsc_train)
-  dsc_add_test(test_pointnetvlad SOURCES test_pointnetvlad.cpp LIBS dsc_model dsc_methods dsc_train)
+  dsc_add_test(test_pointnetvlad SOURCES test_pointnetvlad.cpp LIBS dsc_model dsc_methods dsc_train dsc_io)
   target_compile_options(test_pointnetvlad PRIVATE ${TORCH_CXX_FLAGS})
   target_include_directories(test_pointnetvlad PRIVATE ${PROJECT_SOURCE_DIR}/src/model)
 endif()

@@ -25,16 +25,20 @@ echo "not a model" > "$T/model.pt"
 [ $? -eq 2 ] && [ ! -e "$T/bad3" ] || fail "missing input"
 DSC_MODEL="$T/nothing.pt" "$DSC" describe --input "$SCAN" --out "$T/bad4" 2>/dev/null
 [ $? -eq 2 ] && [ ! -e "$T/bad4" ] || fail "missing default model"
-# PointNetVLAD (--method): 28 + len("pointnetvlad") + 1 x (8 + 256 x 4) bytes; a DSC model file
-# given as its model is refused naming the file. Builds without LibTorch refuse the name.
-if "$DSC" describe --method pointnetvlad --random-init 1 --input "$SCAN" --out "$T/pnv.dscd" 2>"$T/pnv.err"; then
-  [ "$(wc -c < "$T/pnv.dscd")" -eq 1072 ] || fail "size of pnv.dscd"
-  cp "$T/model.pt" "$T/pnv.dscm"
-  "$DSC" describe --method pointnetvlad --pointnetvlad-model "$T/pnv.dscm" --input "$SCAN" --out "$T/bad5" 2>"$T/bad5.err"
-  [ $? -eq 2 ] && [ ! -e "$T/bad5" ] && grep -q "$T/pnv.dscm" "$T/bad5.err" || fail "corrupt PointNetVLAD model"
-  rm -f "$T/bad5.err"
+# PointNetVLAD (--method), in every build from the shipped model: 28 + len("pointnetvlad") + 1 x
+# (8 + 256 x 4) bytes; a DSC model file given as its model is refused naming the file. Random
+# weights are the LibTorch network's: a build without it refuses --random-init saying so.
+"$DSC" describe --method pointnetvlad --input "$SCAN" --out "$T/pnv.dscd" || fail "pointnetvlad, shipped model"
+[ "$(wc -c < "$T/pnv.dscd")" -eq 1072 ] || fail "size of pnv.dscd"
+cp "$T/model.pt" "$T/pnv.dscm"
+"$DSC" describe --method pointnetvlad --pointnetvlad-model "$T/pnv.dscm" --input "$SCAN" --out "$T/bad5" 2>"$T/bad5.err"
+[ $? -eq 2 ] && [ ! -e "$T/bad5" ] && grep -q "$T/pnv.dscm" "$T/bad5.err" || fail "corrupt PointNetVLAD model"
+rm -f "$T/bad5.err"
+if "$DSC" describe --method pointnetvlad --random-init 1 --input "$SCAN" --out "$T/pnvr.dscd" 2>"$T/pnv.err"; then
+  [ "$(wc -c < "$T/pnvr.dscd")" -eq 1072 ] || fail "size of pnvr.dscd"
 else
-  grep -q "needs LibTorch" "$T/pnv.err" || fail "pointnetvlad in a build without LibTorch"
+  [ $? -eq 2 ] && [ ! -e "$T/pnvr.dscd" ] && grep -q "needs the LibTorch network" "$T/pnv.err" ||
+    fail "pointnetvlad --random-init in a build without LibTorch"
 fi
 rm -f "$T/pnv.err"
 [ -z "$(ls "$T" | grep tmp)" ] || fail "temporary file left behind"

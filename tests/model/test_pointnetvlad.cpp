@@ -1,22 +1,29 @@
 // Tests of the PointNetVLAD baseline: input preparation on hand-made clouds, the network's
-// output, invariance to the point order, model file round trips and failures, the registry, the
-// point augmentation and the point cache.
+// output, the torch-free fast path against the LibTorch forward, the shipped model's golden
+// descriptor, invariance to the point order, model file round trips and failures, the registry,
+// the point augmentation and the point cache.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <random>
 #include <set>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "dsc/method_registry.hpp"
 #include "dsc/pointnetvlad.hpp"
 #include "dsc/train.hpp"
+#include "fast_pnv.hpp"
 #include "pointnetvlad_net.hpp"
+#include "test_clouds.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -58,6 +65,39 @@ std::vector<float> random_input(int n, std::uint64_t seed) {
   std::vector<float> v(3 * static_cast<std::size_t>(n));
   for (auto& x : v) x = static_cast<float>(g() >> 40) * (2.0f / 16777216.0f) - 1.f;
   return v;
+}
+
+// A prepared input of n points from a fixed formula (no randomness, no file): a spiral of walls
+// in the network's scaled coordinates, |x|, |y| < 0.9, z in [-0.03, 0.07].
+std::vector<float> spiral_input(int n) {
+  std::vector<float> v;
+  const double kTwoPi = 6.283185307179586;
+  for (int i = 0; i < n; ++i) {
+    const double t = double(i) / n, a = kTwoPi * 37 * t, r = 0.1 + 0.8 * t;
+    v.push_back(static_cast<float>(r * std::cos(a)));
+    v.push_back(static_cast<float>(r * std::sin(a)));
+    v.push_back(static_cast<float>(0.02 + 0.05 * std::sin(kTwoPi * 11 * t)));
+  }
+  return v;
+}
+
+std::vector<float> permuted_rows(const std::vector<float>& x, std::uint64_t seed) {
+  const std::size_t n = x.size() / 3;
+  std::vector<std::size_t> perm(n);
+  std::iota(perm.begin(), perm.end(), std::size_t{0});
+  std::mt19937_64 g(seed);
+  std::shuffle(perm.begin(), perm.end(), g);
+  std::vector<float> y(x.size());
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < 3; ++k) y[3 * i + k] = x[3 * perm[i] + k];
+  return y;
+}
+
+double max_gap(const std::vector<float>& a, const std::vector<float>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double gap = 0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) gap = std::max(gap, double(std::abs(a[i] - b[i])));
+  return gap;
 }
 
 TEST(PointNetVladInput, GroundLevelIsTheFlatGroundAndGroundPointsAreDropped) {
@@ -146,23 +186,11 @@ TEST(PointNetVladNetwork, TheDefaultHasThePapersShape) {
 TEST(PointNetVladNetwork, InvariantToThePointOrder) {
   const auto m = PointNetVladMethod::random_init(5, small_config());
   const auto x = random_input(256, 7);
-  std::vector<std::size_t> perm(256);
-  std::iota(perm.begin(), perm.end(), std::size_t{0});
-  std::mt19937_64 g(11);
-  std::shuffle(perm.begin(), perm.end(), g);
-  std::vector<float> y(x.size());
-  for (std::size_t i = 0; i < 256; ++i)
-    for (std::size_t k = 0; k < 3; ++k) y[3 * i + k] = x[3 * perm[i] + k];
-  const auto a = m.describe_input(x), b = m.describe_input(y);
+  const auto a = m.describe_input(x);
   ASSERT_EQ(a.size(), 32u);
-  double diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) diff = std::max(diff, double(std::abs(a[i] - b[i])));
-  EXPECT_LT(diff, 1e-5);  // sums in another order: float rounding only
+  EXPECT_LT(max_gap(a, m.describe_input(permuted_rows(x, 11))), 1e-5);  // sums in another order: float rounding only
   // A different scan is not the same descriptor.
-  const auto c = m.describe_input(random_input(256, 8));
-  double other = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) other = std::max(other, double(std::abs(a[i] - c[i])));
-  EXPECT_GT(other, 1e-3);
+  EXPECT_GT(max_gap(a, m.describe_input(random_input(256, 8))), 1e-3);
 }
 
 TEST(PointNetVladNetwork, BatchedAndSingleDescribeAgree) {
@@ -170,10 +198,148 @@ TEST(PointNetVladNetwork, BatchedAndSingleDescribeAgree) {
   const auto x = random_input(256, 1), y = random_input(256, 2);
   const auto both = m.describe_inputs({x.data(), y.data()});
   const auto a = m.describe_input(x), b = m.describe_input(y);
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_NEAR(both[0][i], a[i], 1e-6);
-    EXPECT_NEAR(both[1][i], b[i], 1e-6);
+  EXPECT_EQ(both[0], a);  // the same forward, row by row
+  EXPECT_EQ(both[1], b);
+}
+
+// The largest |fast path - LibTorch forward| over every value of the inputs' descriptors.
+double fast_torch_gap(const PointNetVladMethod& m, dsc::model::PnvNetImpl& net, const std::vector<std::vector<float>>& inputs) {
+  std::vector<const float*> rows;
+  for (const auto& x : inputs) rows.push_back(x.data());
+  const auto fast = m.describe_inputs(rows);
+  const auto ref = dsc::model::torch_describe_inputs(net, rows);
+  EXPECT_EQ(fast.size(), inputs.size());
+  EXPECT_EQ(ref.size(), inputs.size());
+  double gap = 0;
+  for (std::size_t b = 0; b < std::min(fast.size(), ref.size()); ++b) gap = std::max(gap, max_gap(fast[b], ref[b]));
+  return gap;
+}
+
+TEST(PointNetVladFastPath, EqualsTheTorchForwardOnRandomNetworks) {
+  PointNetVladConfig tiny;  // odd sizes: 10 points, one layer of 5, 3 clusters, 7 outputs
+  tiny.input.num_points = 10;
+  tiny.mlp_widths = {5};
+  tiny.netvlad_clusters = 3;
+  tiny.output_dim = 7;
+  PointNetVladConfig shipped_shape;  // 4096 points, 3-64-64-64-128-128, 64 clusters, 256
+  shipped_shape.mlp_widths.back() = 128;
+  std::uint64_t seed = 21;
+  for (const PointNetVladConfig& c : {tiny, small_config(), shipped_shape}) {
+    dsc::model::PnvNet net(c);
+    net->reset_parameters(++seed);
+    const auto m = dsc::model::make_pointnetvlad_method(*net);
+    const int n = c.input.num_points;
+    const double gap = fast_torch_gap(m, *net, {random_input(n, seed), random_input(n, seed + 100), spiral_input(n)});
+    std::printf("random network, %d points, last width %d: max |fast - torch| = %.3g\n", n, c.mlp_widths.back(), gap);
+    EXPECT_LT(gap, 1e-5);
+    // The method's weights make the same torch network back.
+    auto back = dsc::model::pointnetvlad_network(m);
+    EXPECT_EQ(fast_torch_gap(m, *back, {random_input(n, seed)}), fast_torch_gap(m, *net, {random_input(n, seed)}));
   }
+}
+
+const PointNetVladMethod& shipped() {
+  static const PointNetVladMethod m = PointNetVladMethod::load(dsc::test::source_dir() / "models/pointnetvlad.dscm");
+  return m;
+}
+
+TEST(PointNetVladFastPath, EqualsTheTorchForwardOnTheShippedModel) {
+  auto net = dsc::model::pointnetvlad_network(shipped());
+  const double hand_made = fast_torch_gap(shipped(), *net, {spiral_input(4096)});
+  std::printf("shipped model, spiral input: max |fast - torch| = %.3g\n", hand_made);
+  EXPECT_LT(hand_made, 1e-5);
+  DSC_REQUIRE_SHARED_DATA();
+  const auto real = dsc::pointnetvlad_input(dsc::test::kitti_scan("00", 0), shipped().config().input);
+  const double gap = fast_torch_gap(shipped(), *net, {real});
+  std::printf("shipped model, KITTI 00/0 prepared: max |fast - torch| = %.3g\n", gap);
+  EXPECT_LT(gap, 1e-5);
+}
+
+// Golden descriptors of spiral_input: (1) the shipped model's; its constants belong to one model
+// file (kGoldenModel: dsc::hex16(dsc::fnv1a(the file's bytes))) and with another file that test
+// is skipped, saying so; (2) the random network of seed 2024 in small_config(), whatever the
+// shipped model. After replacing models/pointnetvlad.dscm (or deliberately changing the network
+// function), print the new constants with
+//   build/tests/model/test_pointnetvlad --gtest_also_run_disabled_tests
+//       --gtest_filter='PointNetVladGolden.DISABLED_PrintConstants'
+// (one command line) and paste its lines over these.
+constexpr const char* kGoldenModel = "3b304c3c5ed7e3fe";
+constexpr float kGoldenShipped[8] = {0.0054123546f, 0.079825222f, 0.0034730348f, 0.0039900797f, 0.055898238f, -0.18094836f, 0.036790866f, 0.015167387f};
+constexpr double kGoldenShippedSums[2] = {-0.9641407504, -0.7948480351};
+constexpr float kGoldenRandom[8] = {-0.2568098f, 0.33402812f, 0.34379545f, 0.016960664f, 0.040407892f, 0.012868766f, -0.37415722f, 0.018849434f};
+constexpr double kGoldenRandomSums[2] = {0.7994145295, 0.3133495743};
+
+std::vector<float> shipped_golden_descriptor() { return shipped().describe_input(spiral_input(4096)); }
+std::vector<float> random_golden_descriptor() {
+  return PointNetVladMethod::random_init(2024, small_config()).describe_input(spiral_input(256));
+}
+// {sum of the values, sum of (i / size) x value i}.
+std::array<double, 2> sums_of(const std::vector<float>& d) {
+  std::array<double, 2> s{0, 0};
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    s[0] += d[i];
+    s[1] += double(i) / double(d.size()) * d[i];
+  }
+  return s;
+}
+void expect_golden(const std::vector<float>& d, const float (&first)[8], const double (&sums)[2]) {
+  ASSERT_GE(d.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) EXPECT_NEAR(d[i], first[i], 1e-5) << "value " << i;
+  const auto s = sums_of(d);
+  EXPECT_NEAR(s[0], sums[0], 1e-4);
+  EXPECT_NEAR(s[1], sums[1], 1e-4);
+  double sq = 0;
+  for (float v : d) sq += double(v) * v;
+  EXPECT_NEAR(sq, 1.0, 1e-5);
+}
+std::string shipped_model_hash() {
+  return dsc::hex16(dsc::fnv1a(dsc::read_file(dsc::test::source_dir() / "models/pointnetvlad.dscm")));
+}
+
+TEST(PointNetVladGolden, ShippedModelOnAHandMadeInput) {
+  const std::string hash = shipped_model_hash();
+  if (hash != kGoldenModel)
+    GTEST_SKIP() << "models/pointnetvlad.dscm (FNV-1a " << hash << ") is not the model the golden descriptor was "
+                 << "recorded from (" << kGoldenModel << "): regenerate the constants (command in the comment above "
+                 << "kGoldenModel, tests/model/test_pointnetvlad.cpp)";
+  const auto d = shipped_golden_descriptor();
+  ASSERT_EQ(d.size(), 256u);
+  expect_golden(d, kGoldenShipped, kGoldenShippedSums);
+}
+
+TEST(PointNetVladGolden, RandomNetworkOnAHandMadeInput) {
+  const auto d = random_golden_descriptor();
+  ASSERT_EQ(d.size(), 32u);
+  expect_golden(d, kGoldenRandom, kGoldenRandomSums);
+}
+
+TEST(PointNetVladGolden, DISABLED_PrintConstants) {
+  std::printf("constexpr const char* kGoldenModel = \"%s\";\n", shipped_model_hash().c_str());
+  const auto print = [](const char* name, const std::vector<float>& d) {
+    std::printf("constexpr float kGolden%s[8] = {", name);
+    for (std::size_t i = 0; i < 8; ++i) std::printf("%s%.8gf", i ? ", " : "", double(d[i]));
+    const auto s = sums_of(d);
+    std::printf("};\nconstexpr double kGolden%sSums[2] = {%.10g, %.10g};\n", name, s[0], s[1]);
+  };
+  print("Shipped", shipped_golden_descriptor());
+  print("Random", random_golden_descriptor());
+}
+
+TEST(PointNetVladFastPath, ShippedModelInvariantToThePointOrder) {
+  const auto x = spiral_input(4096);
+  const double gap = max_gap(shipped().describe_input(x), shipped().describe_input(permuted_rows(x, 3)));
+  EXPECT_LT(gap, 1e-5);  // sums in another order: float rounding only
+}
+
+TEST(PointNetVladFastPath, ConcurrentDescribesAgreeWithOneThread) {
+  const auto x = spiral_input(4096), y = random_input(4096, 5);
+  const auto dx = shipped().describe_input(x), dy = shipped().describe_input(y);
+  std::vector<std::vector<float>> got(8);
+  std::vector<std::thread> pool;
+  for (std::size_t t = 0; t < got.size(); ++t)
+    pool.emplace_back([&, t] { got[t] = shipped().describe_input(t % 2 ? y : x); });
+  for (auto& th : pool) th.join();
+  for (std::size_t t = 0; t < got.size(); ++t) EXPECT_EQ(got[t], t % 2 ? dy : dx) << "thread " << t;
 }
 
 TEST(PointNetVladModelFile, RoundTripGivesTheSameDescriptorBitForBit) {
@@ -216,6 +382,24 @@ TEST(PointNetVladModelFile, CorruptTruncatedAndForeignFilesNameTheFile) {
   dsc::write_file_atomic(dir / "dsc.dscm", dsc_magic);
   expect_error_naming(dir / "dsc.dscm", "not a PointNetVLAD model file");
   expect_error_naming(dir / "missing.dscm", "");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PointNetVladModelFile, TensorsThatDoNotFitTheConfigurationNameTheFile) {
+  const auto dir = dsc::test::temp_dir("pnv_shapes");
+  const auto m = PointNetVladMethod::random_init(9, small_config());
+  const auto& tensors = dsc::model::pointnetvlad_tensors(m);  // 2 x 2 MLP + 3 NetVLAD + 2 FC
+  PointNetVladConfig other = small_config();
+  other.mlp_widths = {16, 31};
+  dsc::write_file_atomic(dir / "shape.dscm", dsc::model::encode_pointnetvlad(other, tensors));
+  expect_error_naming(dir / "shape.dscm", "tensor 'mlp1.weight' has the wrong shape");
+  other.mlp_widths = {16, 32, 32};
+  dsc::write_file_atomic(dir / "count.dscm", dsc::model::encode_pointnetvlad(other, tensors));
+  expect_error_naming(dir / "count.dscm", "model has 9 tensors, its configuration implies 11");
+  auto renamed = tensors;
+  renamed[0].name = "mlp9.weight";
+  dsc::write_file_atomic(dir / "name.dscm", dsc::model::encode_pointnetvlad(small_config(), renamed));
+  expect_error_naming(dir / "name.dscm", "unexpected tensor 'mlp9.weight'");
   std::filesystem::remove_all(dir);
 }
 
