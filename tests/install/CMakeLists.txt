@@ -3,9 +3,9 @@
 #                         shipped model and data by itself; examples/consumer is built against it
 #                         with find_package(dsc) and with pkg-config, and gives the CLI's bytes.
 #  light_build_identical  the torch-free configuration (`make light`: no LibTorch, Embree, cairo,
-#                         FAISS) gives the same descriptors and loop closures bit for bit
-#                         and, installed, as a library without LibTorch (skipped when that
-#                         build is absent).
+#                         FAISS) gives the same descriptors (DSC, PointNetVLAD) and loop closures
+#                         bit for bit and, installed, as a library without LibTorch (skipped
+#                         when that build is absent).
 if(TARGET dsc)
   add_test(NAME install_consumer COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE ENVIRONMENT

@@ -1,6 +1,7 @@
 #!/bin/sh
 # FULL=<dsc of the full build> LIGHT=<dsc of the light build> SRC=<source dir> light_build.sh:
-# the same bytes out of both, from the CLIs and from the light build installed as a library.
+# the same bytes out of both (DSC, Scan Context and PointNetVLAD), from the CLIs and from the light
+# build installed as a library.
 set -u
 [ -x "$LIGHT" ] || { echo "no light build ($LIGHT; make light builds it): skipped"; exit 77; }
 T=$(mktemp -d) || exit 1
@@ -27,6 +28,9 @@ run() {  # run NAME BINARY
     > /dev/null 2>&1 || fail "$b loop dsc"
   "$b" loop --input "$T/sim" --method sc --threshold 2 --exclude-seconds 0 --no-verify --out "$T/$n.sc.csv" \
     > /dev/null 2>&1 || fail "$b loop sc"
+  # PointNetVLAD from the shipped model: the same fast path in both builds.
+  "$b" describe --method pointnetvlad --input "$T/sim" --threads 2 --out "$T/$n.pnv.dscd" > /dev/null 2>&1 ||
+    fail "$b describe --method pointnetvlad"
   if [ -d "$SHARED/kitti/sequences/00/velodyne" ]; then
     "$b" describe --input "$SHARED/kitti/sequences/00" --allow-sparse --out "$T/$n.real.dscd" > /dev/null 2>&1 ||
       fail "$b describe real"
@@ -38,8 +42,12 @@ run light "$LIGHT"
 "$LIGHT" loop --input "$T/sim" --method sc --out "$T/refused.csv" > /dev/null 2> "$T/refused.txt"
 [ $? -eq 2 ] && grep -q -- "--no-verify" "$T/refused.txt" && [ ! -e "$T/refused.csv" ] ||
   { cat "$T/refused.txt"; fail "light loop without --no-verify: not refused with exit 2"; }
+"$LIGHT" describe --method pointnetvlad --random-init 1 --input "$T/sim" --out "$T/refused.dscd" > /dev/null \
+  2> "$T/refused.txt"
+[ $? -eq 2 ] && grep -q "needs the LibTorch network" "$T/refused.txt" && [ ! -e "$T/refused.dscd" ] ||
+  { cat "$T/refused.txt"; fail "light pointnetvlad --random-init: not refused with exit 2"; }
 F=full L=light
-for k in sim.dscd one.dscd loop.csv sc.csv; do
+for k in sim.dscd one.dscd loop.csv sc.csv pnv.dscd; do
   [ -s "$T/$F.$k" ] || fail "empty $k"
   cmp "$T/$F.$k" "$T/$L.$k" || fail "$k differs between the builds"
 done
