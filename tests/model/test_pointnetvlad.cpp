@@ -456,6 +456,27 @@ TEST(PointNetVladAugment, YawKeepsRangesAndOcclusionEmptiesTheSector) {
   EXPECT_EQ(z, y);  // a function of the seed
 }
 
+TEST(PointNetVladValidation, SameScanPairsScoreAboveOthersOnAnyNumberOfThreads) {
+  // Frames 0 and 2 are the same scan, 1 and 3 two others: the positive (2, 0) scores 0, above
+  // every negative, so F1max is 1 however many threads describe the frames.
+  dsc::train::PointValidationSet v;
+  v.seq.num_points = 256;
+  for (const auto& x : {random_input(256, 1), random_input(256, 2), random_input(256, 1), random_input(256, 3)}) {
+    v.seq.points.insert(v.seq.points.end(), x.begin(), x.end());
+    v.seq.positions.push_back({0.0, 0.0});
+    v.seq.times.push_back(double(v.seq.times.size()));
+  }
+  v.pairs = {{2, 0, 1}, {1, 0, 0}, {3, 0, 0}, {3, 1, 0}, {3, 2, 0}};
+  const auto m = PointNetVladMethod::random_init(5, small_config());
+  for (int threads : {1, 2, 3}) {
+    dsc::set_num_threads(threads);
+    const auto r = dsc::train::validate(m, v);
+    EXPECT_EQ(r.f1_max, 1.0) << threads << " threads";
+    EXPECT_EQ(r.f1_threshold, 0.0) << threads << " threads";
+  }
+  dsc::set_num_threads(1);
+}
+
 TEST(PointCache, RoundTripAndKeyMismatch) {
   const auto dir = dsc::test::temp_dir("pnv_cache");
   dsc::train::SequencePoints s;
