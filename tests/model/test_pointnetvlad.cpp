@@ -263,9 +263,9 @@ TEST(PointNetVladFastPath, EqualsTheTorchForwardOnTheShippedModel) {
 //   build/tests/model/test_pointnetvlad --gtest_also_run_disabled_tests
 //       --gtest_filter='PointNetVladGolden.DISABLED_PrintConstants'
 // (one command line) and paste its lines over these.
-constexpr const char* kGoldenModel = "3b304c3c5ed7e3fe";
-constexpr float kGoldenShipped[8] = {0.0054123546f, 0.079825222f, 0.0034730348f, 0.0039900797f, 0.055898238f, -0.18094836f, 0.036790866f, 0.015167387f};
-constexpr double kGoldenShippedSums[2] = {-0.9641407504, -0.7948480351};
+constexpr const char* kGoldenModel = "1907dd468c1530a1";
+constexpr float kGoldenShipped[8] = {-0.051501993f, -0.013538749f, -0.0015745763f, 0.017202472f, 0.029291386f, -0.087132744f, 0.045038525f, -0.047985863f};
+constexpr double kGoldenShippedSums[2] = {-0.1726171383, -0.4196677925};
 constexpr float kGoldenRandom[8] = {-0.2568098f, 0.33402812f, 0.34379545f, 0.016960664f, 0.040407892f, 0.012868766f, -0.37415722f, 0.018849434f};
 constexpr double kGoldenRandomSums[2] = {0.7994145295, 0.3133495743};
 
