@@ -133,10 +133,11 @@ Header parse_header(std::string_view bytes, const std::string& name) {
       }
       h.elements.back().props.push_back(std::move(p));
     } else if (w[0] == "comment" || w[0] == "obj_info") {
-      // "comment timestamp 1566535.123" (seconds): the scan's time.
+      // "comment timestamp 1566535.123" (seconds): the scan's time. A comment is free text: one
+      // whose word is not a finite number (other prose, or 6e17357645) gives no time.
       if (w.size() >= 3 && (w[1] == "timestamp" || w[1] == "time" || w[1] == "stamp")) {
         double t = 0;
-        if (parse_double(w[2], t)) {
+        if (parse_double(w[2], t) && std::isfinite(t)) {
           h.have_time = true;
           h.time = t;
         }

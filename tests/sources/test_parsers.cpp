@@ -217,6 +217,23 @@ TEST(Parsers, PlyListCountMustBeASize) {
   EXPECT_EQ(dsc::io::parse_ply(z, "zero.ply").size(), 1u);
 }
 
+// A timestamp comment is read only as a finite number: one that overflows a double (a fuzzer
+// found "comment timestamp 06e17357645", which strtod makes infinite) or is not a number gives no
+// time, and the scan is read as without one.
+TEST(Parsers, PlyTimestampMustBeFinite) {
+  const std::string body = "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
+  for (const char* word : {"06e17357645", "-1e400", "noon"}) {
+    double t = -7;
+    const auto c = dsc::io::parse_ply(std::string("ply\nformat ascii 1.0\ncomment timestamp ") + word + "\n" + body,
+                                      "t.ply", &t);
+    EXPECT_EQ(t, -7) << word;  // untouched: no time
+    EXPECT_EQ(c.size(), 1u);
+  }
+  double t = 0;
+  dsc::io::parse_ply("ply\nformat ascii 1.0\ncomment timestamp 1e300\n" + body, "t.ply", &t);
+  EXPECT_EQ(t, 1e300);
+}
+
 TEST(Parsers, PlyAscii) {
   const std::string s =
       "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
