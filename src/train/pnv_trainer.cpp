@@ -170,14 +170,9 @@ TrainResult train_pointnetvlad(const TrainConfig& config, const std::vector<Sequ
       st.val_ep = m.ep;
     }
     st.val_seconds = seconds_since(val_start);
-    if (validation ? st.val_f1 > result.best_val_f1 : true) {
-      result.best_val_f1 = st.val_f1;
-      result.best_epoch = st.epoch;
-      model::save_pointnetvlad(result.best_model, *net);
-    }
-    model::save_pointnetvlad(result.last_model, *net);
-    st.seconds = seconds_since(epoch_start);
-    last_epoch_seconds = st.seconds;
+    keep_best_and_last(st, validation != nullptr, result.best_val_f1, result.best_epoch, result.best_model,
+                       result.last_model, [&](const fs::path& p) { model::save_pointnetvlad(p, *net); }, epoch_start,
+                       last_epoch_seconds);
     result.epochs.push_back(st);
     write_log_csv(config.out_dir / "train_log.csv", result.epochs);
     write_curve_png(config.out_dir / "train_curve.png", result.epochs, step_losses);

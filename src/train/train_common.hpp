@@ -59,6 +59,14 @@ void report_step(const ProgressFn& progress, const TrainConfig& config, int epoc
 // The epoch's train time, mean loss, active fraction and tuples per second.
 void close_epoch(EpochStats& st, const StepTally& tally, Clock::time_point train_start);
 
+// The epoch's end: the network is saved (save(path)) as the best model when there is no
+// validation or its validation F1max beats best_f1 (best_f1 and best_epoch then take the
+// epoch's), and as the last model every epoch; st.seconds and last_epoch_seconds take the
+// epoch's time since epoch_start.
+void keep_best_and_last(EpochStats& st, bool validated, double& best_f1, int& best_epoch, const fs::path& best,
+                        const fs::path& last, const std::function<void(const fs::path&)>& save,
+                        Clock::time_point epoch_start, double& last_epoch_seconds);
+
 void write_log_csv(const fs::path& path, const std::vector<EpochStats>& epochs);
 
 }  // namespace dsc::train

@@ -112,6 +112,19 @@ void close_epoch(EpochStats& st, const StepTally& tally, Clock::time_point train
   st.tuples_per_s = tally.tuples / std::max(1e-9, st.train_seconds);
 }
 
+void keep_best_and_last(EpochStats& st, bool validated, double& best_f1, int& best_epoch, const fs::path& best,
+                        const fs::path& last, const std::function<void(const fs::path&)>& save,
+                        Clock::time_point epoch_start, double& last_epoch_seconds) {
+  if (!validated || st.val_f1 > best_f1) {
+    best_f1 = st.val_f1;
+    best_epoch = st.epoch;
+    save(best);
+  }
+  save(last);
+  st.seconds = seconds_since(epoch_start);
+  last_epoch_seconds = st.seconds;
+}
+
 bool stop_before_epoch(const TrainConfig& config, int epoch, int first_epoch, Clock::time_point run_start,
                        double last_epoch_seconds) {
   if (config.stop_after_epochs > 0 && epoch - first_epoch >= config.stop_after_epochs) return true;
@@ -463,15 +476,8 @@ TrainResult train(const TrainConfig& config, const std::vector<SequenceFeatures>
     }
     st.averaged = ck.averaged;
     st.val_seconds = seconds_since(val_start);
-    const bool best = validation ? st.val_f1 > ck.best_f1 : true;
-    if (best) {
-      ck.best_f1 = st.val_f1;
-      ck.best_epoch = st.epoch;
-      model::save_network(result.best_model, *net);
-    }
-    model::save_network(result.last_model, *net);
-    st.seconds = seconds_since(epoch_start);
-    last_epoch_seconds = st.seconds;
+    keep_best_and_last(st, validation != nullptr, ck.best_f1, ck.best_epoch, result.best_model, result.last_model,
+                       [&](const fs::path& p) { model::save_network(p, *net); }, epoch_start, last_epoch_seconds);
     ck.epochs.push_back(st);
     ck.epochs_done = epoch + 1;
 
