@@ -194,8 +194,6 @@ struct PyMethod {
 struct PyLoopClosure {
   dsc::MethodPtr method;
   dsc::LoopClosure closure;
-  bool verify = false;
-  double threshold = 0.0;
 };
 
 dsc::MethodPtr method_of(const py::object& o) {
@@ -375,7 +373,7 @@ PYBIND11_MODULE(dsc, m) {
              // As `dsc loop`: verifying without a threshold uses the method's own gate (the shipped
              // DSC model's file holds one); otherwise every frame's best match is reported.
              c.threshold = threshold ? *threshold : verify ? mp->loop_threshold().value_or(kInf) : kInf;
-             return PyLoopClosure{mp, dsc::LoopClosure(mp, c), verify, c.threshold};
+             return PyLoopClosure{mp, dsc::LoopClosure(mp, c)};
            }),
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3,
@@ -385,7 +383,7 @@ PYBIND11_MODULE(dsc, m) {
            "counts as correct; verify: report a match only when registering the two scans (Open3D "
            "point-to-plane ICP) accepts it, trying the best verify_candidates within threshold.")
       .def_property_readonly(
-          "threshold", [](const PyLoopClosure& lc) { return lc.threshold; },
+          "threshold", [](const PyLoopClosure& lc) { return lc.closure.config().threshold; },
           "The distance bound in use (the method's gate where verify was given no threshold).")
       .def(
           "process",
@@ -396,7 +394,7 @@ PYBIND11_MODULE(dsc, m) {
             {
               py::gil_scoped_release release;
               std::optional<dsc::FrameGeometry> geometry;
-              if (lc.verify) geometry = lc.closure.prepare(cloud);
+              if (lc.closure.config().verify) geometry = lc.closure.prepare(cloud);
               match = lc.closure.process(lc.method->describe(cloud), frame, time, camera_pose, std::move(geometry));
             }
             if (!match) return py::none();

@@ -133,6 +133,7 @@ class LoopClosure {
   const Database& database() const;  // throws before the first frame of an empty start
   const std::vector<LoopOutcome>& outcomes() const noexcept { return outcomes_; }
   LoopSummary summary() const { return summarise_loops(outcomes_, config_.threshold); }
+  const LoopClosureConfig& config() const noexcept { return config_; }
   // Registrations run and the seconds they took (wall clock, and CPU time of the calling thread:
   // with RegistrationConfig::threads = 1 the work itself, whatever else loads the machine), over
   // all frames, the candidates' scan preparation included.
