@@ -245,7 +245,8 @@ std::function<int()> setup_train(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--layout-readout", a->layout_readout,
                  "grid (anchored at the heading) | fourier (DFT magnitude along the sectors: yaw-invariant "
-                 "with --edge-frame polar)")
+                 "with --edge-frame polar) | fourier-phase (those magnitudes and the relative phase of neighbouring rings, "
+                 "as invariant)")
       ->capture_default_str();
   sub.add_option("--layout-width", c.network.layout_width, "width of the layout pooling's per-node feature")
       ->capture_default_str();

@@ -61,9 +61,16 @@ enum class LayoutReadout {
   // descriptor is then invariant to such turns, and close to invariant to any other (nodes move
   // between cells only at cell borders). docs/model.md.
   Fourier,
+  // The Fourier magnitudes, and the relative phase of neighbouring rings: for frequencies
+  // 1 .. sectors / 4 and rings r = 0 .. rings - 2, p = X_r(f) conj(X_r+1(f)) scaled to
+  // p / sqrt(|p|) (kPhaseEpsilon, model/graph.hpp), as its real and imaginary parts. A turn by
+  // whole sectors multiplies every ring's X(f) by the same unit factor, so p is invariant, as the
+  // magnitudes are; unlike them it keeps how the rings' patterns are turned against each other,
+  // which magnitudes taken ring by ring discard. docs/model.md.
+  FourierPhase,
 };
 const char* to_string(LayoutReadout r);
-LayoutReadout layout_readout_from_string(const std::string& s);  // "grid" | "fourier"
+LayoutReadout layout_readout_from_string(const std::string& s);  // "grid" | "fourier" | "fourier-phase"
 
 struct NetworkConfig {
   // Version of the model file layout written by DscMethod::save (see docs/model.md).
@@ -159,8 +166,16 @@ struct NetworkConfig {
   int euclidean_input_dim() const { return has_max_height() ? 4 : 3; }
   int layout_cells() const { return has_layout() ? layout_sectors * layout_rings : 0; }
   // Width of the layout vector entering the FC: cells * width (Grid), or
-  // (sectors / 2 + 1) * rings * width Fourier magnitudes (Fourier).
+  // (sectors / 2 + 1) * rings * width Fourier magnitudes (Fourier), and with FourierPhase
+  // 2 * phase_frequencies() * (rings - 1) * width more.
   int layout_output_dim() const;
+  bool fourier_readout() const {
+    return layout_readout == LayoutReadout::Fourier || layout_readout == LayoutReadout::FourierPhase;
+  }
+  // Frequencies 1 .. this carry the rings' relative phase (FourierPhase: sectors / 4; else 0).
+  int phase_frequencies() const {
+    return layout_readout == LayoutReadout::FourierPhase && has_layout() ? layout_sectors / 4 : 0;
+  }
   // Width of the vector entering the FC: clusters * node_feature_dim (+ cells * layout_width).
   int fc_input_dim() const;
 };

@@ -68,7 +68,7 @@ FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(c
     const std::size_t C = static_cast<std::size_t>(config_.layout_width);
     layout_wt_ = transposed(named_weight(w, "layout.weight", C * D), C, D);  // [C, D] -> [D, C]
     layout_b_ = named_weight(w, "layout.bias", C);
-    if (config_.layout_readout == LayoutReadout::Fourier) {
+    if (config_.fourier_readout()) {
       const int S = config_.layout_sectors;
       for (int t = 0; t < S; ++t) {
         const double a = 6.283185307179586476925 * t / S;
@@ -152,6 +152,12 @@ void FastNet::fourier_magnitude(const float* grid, float* spectrum) const {
   const std::size_t RC = static_cast<std::size_t>(R) * static_cast<std::size_t>(C);
   Scratch& s = scratch();
   const int F = S / 2 + 1;
+  // FourierPhase: after the F * R * C magnitudes, the real then the imaginary parts of the ring
+  // pairs' scaled p = X_r(f) conj(X_r+1(f)), [P, R-1, C] each, f = 1 .. P.
+  const int P = R > 1 ? config_.phase_frequencies() : 0;
+  const std::size_t pairs = static_cast<std::size_t>(R - 1) * static_cast<std::size_t>(C);
+  float* phase_re = spectrum + static_cast<std::size_t>(F) * RC;
+  float* phase_im = phase_re + static_cast<std::size_t>(P) * pairs;
   for (int f = 0; f < F; ++f) {
     float* out = spectrum + static_cast<std::size_t>(f) * RC;
     s.re.assign(RC, 0.f);
@@ -166,6 +172,15 @@ void FastNet::fourier_magnitude(const float* grid, float* spectrum) const {
       }
     }
     for (std::size_t m = 0; m < RC; ++m) out[m] = std::sqrt(s.re[m] * s.re[m] + s.im[m] * s.im[m] + kFourierEpsilon);
+    if (f < 1 || f > P) continue;
+    const std::size_t base = static_cast<std::size_t>(f - 1) * pairs;
+    for (std::size_t m = 0; m < pairs; ++m) {  // ring r, channel c at m = r * C + c; ring r + 1 at m + C
+      const float ar = s.re[m], ai = s.im[m], br = s.re[m + static_cast<std::size_t>(C)], bi = s.im[m + static_cast<std::size_t>(C)];
+      const float pr = ar * br + ai * bi, pi = ai * br - ar * bi;
+      const float scale = 1.f / std::sqrt(std::sqrt(pr * pr + pi * pi + kPhaseEpsilon));
+      phase_re[base + m] = pr * scale;
+      phase_im[base + m] = pi * scale;
+    }
   }
 }
 
@@ -248,7 +263,7 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
   if (config_.has_layout()) {
     // Per node h = LeakyReLU(W x + b) [n, C], max per cell (an empty cell stays 0), L2-normalised.
     const int C = config_.layout_width;
-    const bool fourier = config_.layout_readout == LayoutReadout::Fourier;
+    const bool fourier = config_.fourier_readout();
     if (fourier) s.pool.assign(static_cast<std::size_t>(config_.layout_cells()) * static_cast<std::size_t>(C), 0.f);
     float* Lv = fourier ? s.pool.data() : V + KD;  // the pooled grid
     if (n > 0) {

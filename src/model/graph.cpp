@@ -80,16 +80,24 @@ int NetworkConfig::fc_input_dim() const {
 
 int NetworkConfig::layout_output_dim() const {
   if (!has_layout()) return 0;
-  return layout_readout == LayoutReadout::Fourier ? (layout_sectors / 2 + 1) * layout_rings * layout_width
-                                                  : layout_cells() * layout_width;
+  if (!fourier_readout()) return layout_cells() * layout_width;
+  return ((layout_sectors / 2 + 1) * layout_rings + 2 * phase_frequencies() * (layout_rings - 1)) * layout_width;
 }
 
-const char* to_string(LayoutReadout r) { return r == LayoutReadout::Fourier ? "fourier" : "grid"; }
+const char* to_string(LayoutReadout r) {
+  switch (r) {
+    case LayoutReadout::Fourier: return "fourier";
+    case LayoutReadout::FourierPhase: return "fourier-phase";
+    case LayoutReadout::Grid: break;
+  }
+  return "grid";
+}
 
 LayoutReadout layout_readout_from_string(const std::string& s) {
   if (s == "grid") return LayoutReadout::Grid;
   if (s == "fourier") return LayoutReadout::Fourier;
-  throw Error("network config: unknown layout_readout '" + s + "' (grid or fourier)");
+  if (s == "fourier-phase") return LayoutReadout::FourierPhase;
+  throw Error("network config: unknown layout_readout '" + s + "' (grid, fourier or fourier-phase)");
 }
 
 }  // namespace dsc

@@ -40,6 +40,10 @@ std::vector<std::int32_t> knn_graph(const std::vector<float>& points, int n, int
 // LayoutReadout::Fourier: a Fourier magnitude is sqrt(re^2 + im^2 + kFourierEpsilon), which keeps
 // the gradient finite at a zero coefficient (the torch path and FastNet use the same value).
 constexpr float kFourierEpsilon = 1e-12f;
+// LayoutReadout::FourierPhase: the relative phase term p = a conj(b) of two rings is read out as
+// p / sqrt(sqrt(|p|^2 + kPhaseEpsilon)): of the magnitudes' scale (sqrt(|a| |b|)), and with a
+// gradient bounded by 1 / kPhaseEpsilon^(1/4) = 10 where p vanishes.
+constexpr float kPhaseEpsilon = 1e-4f;
 
 // The layout cell (NetworkConfig::layout_*) of a node whose Euclidean feature is (x, y, .), i.e.
 // centroid / Lmax: sector * layout_rings + ring, sector = floor(azimuth / (2 pi / layout_sectors))

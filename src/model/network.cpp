@@ -238,7 +238,15 @@ torch::Tensor fourier_magnitude(const torch::Tensor& grid, const NetworkConfig& 
   // Cells are sector-major (model::layout_cell): [B, S, R, C]; real DFT along the sectors.
   auto spec = torch::fft::rfft(grid.reshape({B, S, R, C}), S, 1);  // [B, S/2+1, R, C] complex
   auto re = torch::real(spec), im = torch::imag(spec);
-  return torch::sqrt(re * re + im * im + kFourierEpsilon).reshape({B, -1});
+  auto magnitude = torch::sqrt(re * re + im * im + kFourierEpsilon).reshape({B, -1});
+  const std::int64_t P = config.phase_frequencies();
+  if (P == 0 || R < 2) return magnitude;
+  // LayoutReadout::FourierPhase: p = a conj(b) for ring pairs (r, r + 1), frequencies 1 .. P.
+  auto ar = re.narrow(1, 1, P).narrow(2, 0, R - 1), ai = im.narrow(1, 1, P).narrow(2, 0, R - 1);
+  auto br = re.narrow(1, 1, P).narrow(2, 1, R - 1), bi = im.narrow(1, 1, P).narrow(2, 1, R - 1);
+  auto pr = ar * br + ai * bi, pi = ai * br - ar * bi;
+  auto scale = torch::rsqrt(torch::sqrt(pr * pr + pi * pi + kPhaseEpsilon));
+  return torch::cat({magnitude, (pr * scale).reshape({B, -1}), (pi * scale).reshape({B, -1})}, 1);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -288,7 +296,7 @@ torch::Tensor DscNetImpl::head(const torch::Tensor& nodes, const GraphBatch& b) 
   if (config_.has_layout()) {
     auto h = F::leaky_relu(layout->forward(nodes), F::LeakyReLUFuncOptions().negative_slope(config_.leaky_relu_slope));
     auto l = layout_pool(h, layout_cells(b, config_), config_.layout_cells());
-    if (config_.layout_readout == LayoutReadout::Fourier) l = fourier_magnitude(l, config_);
+    if (config_.fourier_readout()) l = fourier_magnitude(l, config_);
     v = torch::cat({v, F::normalize(l, unit)}, 1);
   }
   return F::normalize(fc->forward(v), unit);

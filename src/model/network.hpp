@@ -99,7 +99,10 @@ torch::Tensor layout_pool(const torch::Tensor& h, const torch::Tensor& cells, in
 
 // LayoutReadout::Fourier: the pooled grid [B, cells * C] (cell-major, cells sector-major) ->
 // [B, (S/2+1) * R * C] magnitudes sqrt(re^2 + im^2 + kFourierEpsilon) of its real DFT along the
-// S sectors, frequency-major (kFourierEpsilon: graph.hpp).
+// S sectors, frequency-major (kFourierEpsilon: graph.hpp). LayoutReadout::FourierPhase appends
+// the relative phase of neighbouring rings, [P, R-1, C] real parts then [P, R-1, C] imaginary
+// parts of p / sqrt(sqrt(|p|^2 + kPhaseEpsilon)), p = X_r(f) conj(X_r+1(f)), f = 1 .. P
+// (P = config.phase_frequencies()).
 torch::Tensor fourier_magnitude(const torch::Tensor& grid, const NetworkConfig& config);
 
 // Every parameter of `module` U(-1/sqrt(fan_in), 1/sqrt(fan_in)) from the library's own generator

@@ -126,12 +126,14 @@ model::GraphInput permute(const model::GraphInput& g, const std::vector<int>& pe
 // Every ModelTest runs for the paper's sensor frame, for the yaw-invariant polar frame, for
 // the sensor frame with layout pooling (8 x 6 cells), and for that with the segment height input.
 // The last variant is the one-pass yaw-invariant network: polar frame, height, layout pooling
-// read out as Fourier magnitudes along the sectors.
+// read out as Fourier magnitudes along the sectors; the one after it adds the rings' relative
+// phase (FourierPhase).
 struct Variant {
   dsc::EdgeFrame frame;
   bool layout;
   bool height = false;
   bool fourier = false;
+  bool phase = false;
 };
 class ModelTest : public ::testing::TestWithParam<Variant> {
  protected:
@@ -145,6 +147,7 @@ class ModelTest : public ::testing::TestWithParam<Variant> {
     }
     if (GetParam().height) config.max_height_unit = 2.f;
     if (GetParam().fourier) config.layout_readout = dsc::LayoutReadout::Fourier;
+    if (GetParam().phase) config.layout_readout = dsc::LayoutReadout::FourierPhase;
     net = model::DscNet(config);
     net->reset_parameters(42);
     fast = std::make_unique<model::FastNet>(config, weights_of(*net));
@@ -320,6 +323,13 @@ TEST(Config, LayoutPoolingRoundTripAndValidation) {
   EXPECT_EQ(f.layout_output_dim(), 13 * 12 * 8);
   EXPECT_EQ(f.fc_input_dim(), 16 * 128 + 13 * 12 * 8);
   EXPECT_EQ(model::config_from_json(model::config_to_json(f)).layout_readout, dsc::LayoutReadout::Fourier);
+  // With the rings' relative phase: frequencies 1 .. 6, 11 ring pairs, real and imaginary parts.
+  EXPECT_EQ(f.phase_frequencies(), 0);
+  f.layout_readout = dsc::LayoutReadout::FourierPhase;
+  EXPECT_EQ(f.phase_frequencies(), 6);
+  EXPECT_EQ(f.layout_output_dim(), (13 * 12 + 2 * 6 * 11) * 8);
+  EXPECT_EQ(model::config_from_json(model::config_to_json(f)).layout_readout, dsc::LayoutReadout::FourierPhase);
+  EXPECT_EQ(dsc::layout_readout_from_string("fourier-phase"), dsc::LayoutReadout::FourierPhase);
   EXPECT_THROW(model::config_from_json("{\"layout_sectors\": 8, \"layout_rings\": 6, \"layout_readout\": \"fft\"}"),
                dsc::Error);
   EXPECT_THROW(model::config_from_json("{\"layout_sectors\": -1, \"layout_rings\": -1}"), dsc::Error);
@@ -593,14 +603,69 @@ TEST_P(ModelTest, PolarFrameOnARotatedCloud) {
 
 std::string variant_name(const ::testing::TestParamInfo<Variant>& p) {
   return std::string(dsc::to_string(p.param.frame)) + (p.param.layout ? "_layout" : "") +
-         (p.param.height ? "_height" : "") + (p.param.fourier ? "_fourier" : "");
+         (p.param.height ? "_height" : "") + (p.param.fourier ? "_fourier" : "") +
+         (p.param.phase ? "_phase" : "");
 }
 INSTANTIATE_TEST_SUITE_P(Frames, ModelTest,
                          ::testing::Values(Variant{dsc::EdgeFrame::Sensor, false}, Variant{dsc::EdgeFrame::Polar, false},
                                            Variant{dsc::EdgeFrame::Sensor, true},
                                            Variant{dsc::EdgeFrame::Sensor, true, true},
-                                           Variant{dsc::EdgeFrame::Polar, true, true, true}),
+                                           Variant{dsc::EdgeFrame::Polar, true, true, true},
+                                           Variant{dsc::EdgeFrame::Polar, true, true, true, true}),
                          variant_name);
+
+// A grid of 8 sectors x 2 rings x 1 channel whose rings hold cos(2 pi (t - k_r) / 8): the same
+// pattern, ring 1 turned by k sectors against ring 0.
+torch::Tensor turned_rings(int k, int turn_both = 0) {
+  auto g = torch::zeros({1, 8 * 2});
+  for (int t = 0; t < 8; ++t)
+    for (int r = 0; r < 2; ++r) {
+      const int shift = (r == 1 ? k : 0) + turn_both;
+      g[0][t * 2 + r] = static_cast<float>(std::cos(2 * M_PI * (t - shift) / 8.0));
+    }
+  return g;
+}
+
+TEST(Layout, FourierPhaseKeepsHowTheRingsAreTurnedAgainstEachOther) {
+  NetworkConfig c;
+  c.layout_sectors = 8;
+  c.layout_rings = 2;
+  c.layout_width = 1;
+  c.layout_readout = dsc::LayoutReadout::FourierPhase;
+  ASSERT_EQ(c.phase_frequencies(), 2);
+  ASSERT_EQ(c.layout_output_dim(), 5 * 2 + 2 * 2 * 1);
+  // X_0(1) = 4, X_1(1) = 4 exp(-i 2 pi k / 8): p = 16 exp(i 2 pi k / 8) read out as
+  // p / sqrt(|p|) = 4 exp(i 2 pi k / 8); at f = 2 both rings are 0. Layout of the output:
+  // magnitudes [f 0..4][r 0..1], then Re p (f = 1, 2), then Im p (f = 1, 2).
+  const auto aligned = model::fourier_magnitude(turned_rings(0), c);
+  const auto quarter = model::fourier_magnitude(turned_rings(2), c);
+  const std::vector<float> magnitudes = {0, 0, 4, 4, 0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_NEAR(aligned[0][i].item<float>(), magnitudes[static_cast<std::size_t>(i)], 1e-5f) << i;
+    EXPECT_NEAR(quarter[0][i].item<float>(), magnitudes[static_cast<std::size_t>(i)], 1e-5f) << i;
+  }
+  // Ring by ring the two grids have the same magnitudes; the phase tells them apart.
+  EXPECT_NEAR(aligned[0][10].item<float>(), 4.f, 1e-4f);
+  EXPECT_NEAR(aligned[0][12].item<float>(), 0.f, 1e-4f);
+  EXPECT_NEAR(quarter[0][10].item<float>(), 0.f, 1e-4f);
+  EXPECT_NEAR(quarter[0][12].item<float>(), 4.f, 1e-4f);
+  for (int i : {11, 13}) {
+    EXPECT_NEAR(aligned[0][i].item<float>(), 0.f, 1e-4f);
+    EXPECT_NEAR(quarter[0][i].item<float>(), 0.f, 1e-4f);
+  }
+  // Turning the whole grid by whole sectors changes nothing.
+  for (int turn : {1, 3, 6})
+    EXPECT_LT((model::fourier_magnitude(turned_rings(2, turn), c) - quarter).abs().max().item<float>(), 1e-5f) << turn;
+  // Plain Fourier readout: the first 10 values, the same for both grids.
+  c.layout_readout = dsc::LayoutReadout::Fourier;
+  EXPECT_LT((model::fourier_magnitude(turned_rings(0), c) - model::fourier_magnitude(turned_rings(2), c)).abs().max().item<float>(),
+            1e-5f);
+  // The gradient stays finite where p vanishes (an empty grid).
+  c.layout_readout = dsc::LayoutReadout::FourierPhase;
+  auto zero = torch::zeros({1, 16}, torch::requires_grad());
+  model::fourier_magnitude(zero, c).sum().backward();
+  EXPECT_TRUE(torch::isfinite(zero.grad()).all().item<bool>());
+}
 
 TEST(Method, RandomInitIsDeterministicFromTheSeed) {
   const PointCloud cloud = synthetic_scene(11);
