@@ -8,7 +8,7 @@
 # files by the independent writers of the dsc_sources fixtures). Each harness links only the
 # libraries it reads with; the fuzz build builds nothing else (dsc_sources without the simulator).
 set(DSC_FUZZ_HARNESSES scan_bin pcd ply ground_truth stamped_poses eval_text descriptor_file model_file database
-  cache_entry method_points pointcloud2 rosbag ros2_db3 mcap)
+  cache_entry method_points pointcloud2 rosbag ros2_db3 mcap pnv_model_file)
 set(DSC_FUZZ_LIBS_scan_bin dsc_io)
 set(DSC_FUZZ_LIBS_pcd dsc_io)
 set(DSC_FUZZ_LIBS_ply dsc_io)
@@ -21,6 +21,7 @@ set(DSC_FUZZ_LIBS_ground_truth dsc_io)
 set(DSC_FUZZ_LIBS_eval_text dsc_eval_core)
 set(DSC_FUZZ_LIBS_descriptor_file dsc_io)
 set(DSC_FUZZ_LIBS_model_file dsc_model)
+set(DSC_FUZZ_LIBS_pnv_model_file dsc_model)
 set(DSC_FUZZ_LIBS_database dsc_index)
 set(DSC_FUZZ_LIBS_cache_entry dsc_eval_core)
 set(DSC_FUZZ_LIBS_method_points dsc_baselines)

@@ -20,6 +20,7 @@
 #include "dsc/eval/harness.hpp"
 #include "dsc/eval/metrics.hpp"
 #include "dsc/io.hpp"
+#include "fast_pnv.hpp"
 #include "method_impl.hpp"
 
 namespace fs = std::filesystem;
@@ -205,6 +206,32 @@ int main(int argc, char** argv) {
     blob.tensors.push_back({"empty", {0, 3}, {}});
     write_file_atomic(d / "tiny_layout.dscm", model::encode_model(blob));
     raw(d / "config.json", model::config_to_json(blob.config));
+  }
+  // PointNetVLAD model files: a tiny network whose weights fit its configuration, and one with
+  // the last MLP layer's bias missing.
+  {
+    const fs::path d = dir("pnv_model_file");
+    PointNetVladConfig c;
+    c.input.num_points = 16;
+    c.mlp_widths = {4, 8};
+    c.netvlad_clusters = 2;
+    c.output_dim = 4;
+    const std::vector<std::pair<std::string, std::vector<std::int64_t>>> shapes = {
+        {"mlp0.weight", {4, 3}}, {"mlp0.bias", {4}},  {"mlp1.weight", {8, 4}},          {"mlp1.bias", {8}},
+        {"netvlad.centroids", {2, 8}}, {"netvlad.assign.weight", {2, 8}}, {"netvlad.assign.bias", {2}},
+        {"fc.weight", {4, 16}}, {"fc.bias", {4}}};
+    std::vector<model::NamedTensor> tensors;
+    int k = 0;
+    for (const auto& [name, shape] : shapes) {
+      std::size_t n = 1;
+      for (auto e : shape) n *= static_cast<std::size_t>(e);
+      std::vector<float> v(n);
+      for (auto& x : v) x = 0.1f * static_cast<float>((k++ % 11) - 5);
+      tensors.push_back({name, shape, v});
+    }
+    write_file_atomic(d / "tiny.dscm", model::encode_pointnetvlad(c, tensors));
+    tensors.erase(tensors.begin() + 3);
+    write_file_atomic(d / "missing_bias.dscm", model::encode_pointnetvlad(c, tensors));
   }
   // Database files.
   {
