@@ -378,7 +378,7 @@ PYBIND11_MODULE(dsc, m) {
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3,
            "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported (None: with verify "
-           "the method's verification gate, as dsc loop uses, 0.67 for the shipped model; without verify no "
+           "the method's verification gate, as dsc loop uses, 0.71 for the shipped model; without verify no "
            "bound, every frame's best match); positive_distance (m): a match this close to the query's pose "
            "counts as correct; verify: report a match only when registering the two scans (Open3D "
            "point-to-plane ICP) accepts it, trying the best verify_candidates within threshold.")

@@ -23,13 +23,12 @@ echo "== 1. Evaluation on the simulated demo drive (DSC vs Scan Context, ISC, M2
   --pairs generated --rotate --occlude --out "$OUT/eval"
 
 echo
-# Threshold 0.67 (DSC's distance: L2 between unit descriptors + 0.5 x the yaw signatures'
-# distance): the best-F1 distance `dsc loop` reports for the shipped model on the validation city
-# drive (`dsc loop --sim val-city --sim-root data --sim-seed 2 --no-verify`: 0.669; 0.513 for
-# `dsc-nosig`); a real deployment picks it from a run with ground truth.
+# No --threshold: dsc loop registers only candidates within the model's own gate (the shipped
+# model's file holds 0.71, chosen on the validation city drive: docs/loop_closure.md); a real
+# deployment checks it on a run with ground truth.
 echo "== 2. Online loop closure (dsc loop, DSC descriptors in the exact database) =="
 "$DSC" loop --sim demo --sim-root data --method dsc "${MODEL_ARGS[@]}" \
-  --threshold 0.67 --out "$OUT/loops.csv" --save-db "$OUT/demo.dscdb"
+  --out "$OUT/loops.csv" --save-db "$OUT/demo.dscdb"
 echo "loop closures: $OUT/loops.csv ($(($(wc -l < "$OUT/loops.csv") - 1)) lines)"
 
 echo

@@ -557,7 +557,7 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--threshold", a->threshold,
                              "verify / report only candidates whose distance (L2 of keys; -similarity for re-ranking "
                              "methods and the shipped dsc model) is <= this. Default with verification: the method's "
-                             "gate (the shipped model's file holds 0.67; other methods have none); with --no-verify: "
+                             "gate (the shipped model's file holds 0.71; other methods have none); with --no-verify: "
                              "every frame's best match. inf: no gate");
               sub.add_option("--exclude-seconds", a->exclude_seconds,
                              "only frames at least this much older than the query are candidates")

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Online loop closure over a KITTI-layout folder with the shipped DSC model.
 
-    python3 examples/python/loop_closure.py RECORDING [--threshold 0.67] [--exclude-seconds 30] [--verify]
+    python3 examples/python/loop_closure.py RECORDING [--threshold 0.71] [--exclude-seconds 30] [--verify]
 
 Prints the reported loop closures as CSV (query_frame,match_frame,distance) and, where the
 recording has poses, their precision and recall on stderr. RECORDING is anything `dsc describe
@@ -18,7 +18,7 @@ import dsc
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("recording", help="KITTI-layout folder, folder of scans, bag, ...")
-    ap.add_argument("--threshold", type=float, default=0.67, help="report matches this close (DSC distance)")
+    ap.add_argument("--threshold", type=float, default=0.71, help="report matches this close (DSC distance)")
     ap.add_argument("--exclude-seconds", type=float, default=30.0, help="only frames this much older are candidates")
     ap.add_argument("--allow-sparse", action="store_true", help="KITTI: accept a folder holding only some scans")
     ap.add_argument("--verify", action="store_true", help="verify every candidate by registration")

@@ -70,7 +70,7 @@ TEST(TrainCli, TheDocumentedCommandIsTheDefaultRecipe) {
       "--sensor hdl64e,vlp16,os1-64,hdl64e,random,random --revisit-passes 2 --positive-min-time 30 "
       "--val val-city --val-seed 2 --epochs 40 --tuples-per-epoch 1024 --batch 4 --lr 6e-4 --final-lr 0.05 "
       "--yaw-prob 1 --yaw-max 180 --occlusion-prob 0.5 --mining-pool 2048 --seed 7 --threads 2 --time-budget 3300 "
-      "--edge-frame polar --positive farthest --layout 24x12 --layout-width 8 --layout-readout fourier "
+      "--edge-frame polar --positive farthest --layout 24x12 --layout-width 8 --layout-readout fourier-phase "
       "--near-negatives 3 --near-negative-max 30 --max-height-unit 4 --max-height-elevation 2 --signature-weight 0.5");
   const Json want = recipe_file();
   for (const auto& [k, v] : want.items()) {

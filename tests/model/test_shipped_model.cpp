@@ -140,6 +140,6 @@ TEST(ShippedModel, CarriesItsVerificationGate) {
   const auto m = DscMethod::load(dsc::test::source_dir() / "models/dsc-default.dscm");
   EXPECT_EQ(m.signature_weight(), 0.5);
   ASSERT_TRUE(m.loop_threshold());
-  EXPECT_EQ(*m.loop_threshold(), double(0.67f));
+  EXPECT_EQ(*m.loop_threshold(), double(0.71f));
   EXPECT_FALSE(m.with_signature_weight(0.0).loop_threshold());  // dsc-nosig: no gate chosen
 }

@@ -219,19 +219,19 @@ def test_verified_loop_closure_reports_the_cli_pairs(cli, sim_sequence, net, tmp
 def test_verified_loop_closure_takes_the_method_gate(cli, sim_sequence, net, tmp_path):
     if not dsc.registration_available():
         pytest.skip("this build has no Open3D")
-    # dsc loop verifying with the shipped model and no --threshold uses the model's gate (0.67);
+    # dsc loop verifying with the shipped model and no --threshold uses the model's gate (0.71);
     # so does LoopClosure(verify=True) without a threshold
     expected = cli_loops(cli, sim_sequence, tmp_path / "gated.csv")
     ungated = cli_loops(cli, sim_sequence, tmp_path / "ungated.csv", "--threshold", "inf")
     seq = dsc.KittiSequence(sim_sequence)
     lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True)
-    assert lc.threshold == pytest.approx(0.67, abs=0.005)
+    assert lc.threshold == pytest.approx(0.71, abs=0.005)
     assert dsc.LoopClosure(net).threshold == math.inf
     assert dsc.LoopClosure(net, verify=True, threshold=0.5).threshold == 0.5
     got, proposed = [], 0
     for i in range(len(seq)):
         m = lc.process(seq[i], frame=i, time=seq.times[i], camera_pose=seq.camera_poses[i])
-        if m and m["distance"] <= 0.67:
+        if m and m["distance"] <= 0.71:
             proposed += 1
         if m and m["reported"]:
             info = m["information"]
