@@ -36,14 +36,15 @@ def main():
         sys.exit(f"{src}: checksum mismatch")
     (j,) = struct.unpack("<Q", b[12:20])
     header = json.loads(b[20:20 + j])
-    header["config"]["loop_threshold"] = t
+    # The library keeps the gate as a float32: store that value, as DscMethod::save writes it.
+    header["config"]["loop_threshold"] = struct.unpack("<f", struct.pack("<f", t))[0]
     text = json.dumps(header, sort_keys=True, separators=(",", ":")).encode()
     body = b[:12] + struct.pack("<Q", len(text)) + text + b[20 + j:-8]
     tmp = dst + ".tmp"
     with open(tmp, "wb") as f:
         f.write(body + struct.pack("<Q", fnv1a(body)))
     os.replace(tmp, dst)
-    print(f"{dst}: loop_threshold {t}")
+    print(f"{dst}: loop_threshold {header['config']['loop_threshold']}")
 
 
 if __name__ == "__main__":

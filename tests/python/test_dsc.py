@@ -288,3 +288,33 @@ def test_example_script_runs(sim_sequence):
     lines = r.stdout.splitlines()
     assert lines[0] == "query_frame,match_frame,distance" and len(lines) == 12
     assert "12 frames" in r.stderr
+
+
+def test_set_loop_threshold_writes_the_gate_and_keeps_the_weights(net, tmp_path):
+    script = ROOT / "scripts" / "set_loop_threshold.py"
+    shipped = pathlib.Path(dsc.model_path())
+    run = lambda *a: subprocess.run([sys.executable, str(script), *map(str, a)], capture_output=True, text=True)
+    # The shipped gate written again gives the shipped file byte for byte (header and checksum).
+    same = tmp_path / "same.dscm"
+    assert run(shipped, same, 0.71).returncode == 0
+    assert same.read_bytes() == shipped.read_bytes()
+    # Another gate: the same descriptors, the new gate.
+    gated = tmp_path / "gated.dscm"
+    assert run(shipped, gated, 0.5).returncode == 0
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0, 2 * np.pi, 4000)
+    r = rng.uniform(3, 50, 4000)
+    points = np.stack([r * np.cos(a), r * np.sin(a), rng.uniform(-1.5, 3, 4000)], axis=1).astype(np.float32)
+    other = dsc.DSC(model=str(gated))
+    assert np.array_equal(other.describe(points), net.describe(points))
+    if dsc.registration_available():
+        assert dsc.LoopClosure(other, verify=True).threshold == pytest.approx(0.5)
+    # A corrupt file is refused naming it, and nothing is written.
+    bad = tmp_path / "bad.dscm"
+    data = bytearray(shipped.read_bytes())
+    data[100] ^= 0xFF
+    bad.write_bytes(bytes(data))
+    out = tmp_path / "out.dscm"
+    res = run(bad, out, 0.5)
+    assert res.returncode != 0 and "checksum" in res.stderr and str(bad) in res.stderr
+    assert not out.exists()
