@@ -216,13 +216,9 @@ int main(int argc, char** argv) {
     c.mlp_widths = {4, 8};
     c.netvlad_clusters = 2;
     c.output_dim = 4;
-    const std::vector<std::pair<std::string, std::vector<std::int64_t>>> shapes = {
-        {"mlp0.weight", {4, 3}}, {"mlp0.bias", {4}},  {"mlp1.weight", {8, 4}},          {"mlp1.bias", {8}},
-        {"netvlad.centroids", {2, 8}}, {"netvlad.assign.weight", {2, 8}}, {"netvlad.assign.bias", {2}},
-        {"fc.weight", {4, 16}}, {"fc.bias", {4}}};
     std::vector<model::NamedTensor> tensors;
     int k = 0;
-    for (const auto& [name, shape] : shapes) {
+    for (const auto& [name, shape] : model::pointnetvlad_tensor_shapes(c)) {
       std::size_t n = 1;
       for (auto e : shape) n *= static_cast<std::size_t>(e);
       std::vector<float> v(n);

@@ -35,6 +35,8 @@ std::filesystem::path model_path(const std::string& name = "dsc-default.dscm");
 
 // One line naming where models are looked for, for error messages.
 std::string model_search_description();
+// The same for the shipped data (shipped_data_dir()).
+std::string data_search_description();
 
 // The folders shipped_resource_dir() looks in, in order (for messages and tests).
 std::vector<std::filesystem::path> resource_search_roots();

@@ -75,11 +75,21 @@ std::filesystem::path model_path(const std::string& name) {
   return roots.empty() ? std::filesystem::path(name) : roots.front() / "models" / name;
 }
 
-std::string model_search_description() {
-  std::string s = "pass --model FILE or set DSC_MODEL; the shipped models are looked for in";
+namespace {
+// `lead` followed by every search root's `sub` folder.
+std::string search_description(std::string lead, const char* sub) {
   const auto roots = resource_search_roots();
-  for (std::size_t i = 0; i < roots.size(); ++i) s += (i ? ", " : " ") + (roots[i] / "models").string();
-  return s;
+  for (std::size_t i = 0; i < roots.size(); ++i) lead += (i ? ", " : " ") + (roots[i] / sub).string();
+  return lead;
+}
+}  // namespace
+
+std::string model_search_description() {
+  return search_description("pass --model FILE or set DSC_MODEL; the shipped models are looked for in", "models");
+}
+
+std::string data_search_description() {
+  return search_description("set DSC_DATA; the shipped data is looked for in", "data");
 }
 
 }  // namespace dsc

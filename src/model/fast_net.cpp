@@ -174,8 +174,9 @@ void FastNet::fourier_magnitude(const float* grid, float* spectrum) const {
     for (std::size_t m = 0; m < RC; ++m) out[m] = std::sqrt(s.re[m] * s.re[m] + s.im[m] * s.im[m] + kFourierEpsilon);
     if (f < 1 || f > P) continue;
     const std::size_t base = static_cast<std::size_t>(f - 1) * pairs;
-    for (std::size_t m = 0; m < pairs; ++m) {  // ring r, channel c at m = r * C + c; ring r + 1 at m + C
-      const float ar = s.re[m], ai = s.im[m], br = s.re[m + static_cast<std::size_t>(C)], bi = s.im[m + static_cast<std::size_t>(C)];
+    const std::size_t next_ring = static_cast<std::size_t>(C);
+    for (std::size_t m = 0; m < pairs; ++m) {  // ring r, channel c at m = r * C + c
+      const float ar = s.re[m], ai = s.im[m], br = s.re[m + next_ring], bi = s.im[m + next_ring];
       const float pr = ar * br + ai * bi, pi = ai * br - ar * bi;
       const float scale = 1.f / std::sqrt(std::sqrt(pr * pr + pi * pi + kPhaseEpsilon));
       phase_re[base + m] = pr * scale;

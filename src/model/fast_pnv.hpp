@@ -5,7 +5,9 @@
 // (tests/model/test_pointnetvlad.cpp checks it to 1e-5 per value). Immutable after construction,
 // so forward() may be called from several threads at once. What PointNetVladMethod describes
 // with, in every build; the LibTorch network (pointnetvlad_net.hpp) is for training.
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dsc/pointnetvlad.hpp"
@@ -38,6 +40,9 @@ class FastPnv {
   std::vector<float> fc_w_;  // [output_dim, K * D]
   std::vector<float> fc_b_;  // [output_dim]
 };
+
+// name -> shape of every tensor `config` implies, in PnvNetImpl::named_parameters() order.
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> pointnetvlad_tensor_shapes(const PointNetVladConfig& config);
 
 // The PointNetVLAD model file's bytes (magic "DSCPNVLD", the container of docs/model.md).
 std::string encode_pointnetvlad(const PointNetVladConfig& config, const std::vector<NamedTensor>& tensors);

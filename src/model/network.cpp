@@ -242,8 +242,8 @@ torch::Tensor fourier_magnitude(const torch::Tensor& grid, const NetworkConfig& 
   const std::int64_t P = config.phase_frequencies();
   if (P == 0 || R < 2) return magnitude;
   // LayoutReadout::FourierPhase: p = a conj(b) for ring pairs (r, r + 1), frequencies 1 .. P.
-  auto ar = re.narrow(1, 1, P).narrow(2, 0, R - 1), ai = im.narrow(1, 1, P).narrow(2, 0, R - 1);
-  auto br = re.narrow(1, 1, P).narrow(2, 1, R - 1), bi = im.narrow(1, 1, P).narrow(2, 1, R - 1);
+  auto rp = re.narrow(1, 1, P), ip = im.narrow(1, 1, P);
+  auto ar = rp.narrow(2, 0, R - 1), ai = ip.narrow(2, 0, R - 1), br = rp.narrow(2, 1, R - 1), bi = ip.narrow(2, 1, R - 1);
   auto pr = ar * br + ai * bi, pi = ai * br - ar * bi;
   auto scale = torch::rsqrt(torch::sqrt(pr * pr + pi * pi + kPhaseEpsilon));
   return torch::cat({magnitude, (pr * scale).reshape({B, -1}), (pi * scale).reshape({B, -1})}, 1);

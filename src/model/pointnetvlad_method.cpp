@@ -75,10 +75,7 @@ void PointNetVladConfig::validate() const {
 
 namespace model {
 
-namespace {
-
-// name -> shape of every tensor the configuration implies, in named_parameters() order.
-std::vector<std::pair<std::string, std::vector<std::int64_t>>> tensor_shapes(const PointNetVladConfig& c) {
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> pointnetvlad_tensor_shapes(const PointNetVladConfig& c) {
   std::vector<std::pair<std::string, std::vector<std::int64_t>>> s;
   std::int64_t in = 3;
   for (std::size_t l = 0; l < c.mlp_widths.size(); ++l) {
@@ -95,6 +92,8 @@ std::vector<std::pair<std::string, std::vector<std::int64_t>>> tensor_shapes(con
   s.push_back({"fc.bias", {c.output_dim}});
   return s;
 }
+
+namespace {
 
 // The error of `what` about a model, naming `source` when there is one.
 Error model_error(const std::string& source, const std::string& what) {
@@ -119,7 +118,7 @@ namespace model {
 
 PointNetVladMethod pointnetvlad_from_tensors(const PointNetVladConfig& config, std::vector<NamedTensor> tensors,
                                              const std::string& source) {
-  const auto shapes = tensor_shapes(config);
+  const auto shapes = pointnetvlad_tensor_shapes(config);
   if (tensors.size() != shapes.size())
     throw model_error(source, "model has " + std::to_string(tensors.size()) + " tensors, its configuration implies " +
                                   std::to_string(shapes.size()));

@@ -93,15 +93,13 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
 #ifdef DSC_HAVE_SIM
   auto dir = options.root / sequence;
   if (!std::filesystem::exists(dir / "poses.txt")) {
-    const auto builtin = builtin_data() / sequence;
-    if (!std::filesystem::exists(builtin / "poses.txt")) {
-      const auto shipped = builtin_data();
+    const auto shipped = builtin_data();
+    const auto builtin = shipped / sequence;
+    if (!std::filesystem::exists(builtin / "poses.txt"))
       throw file_error((dir / "poses.txt").string(),
                        "no trajectory to simulate along (see --sim-root; " +
-                           (shipped.empty() ? std::string("no share/dsc/data found beside this program or library")
-                                            : "the built-in ones are in " + shipped.string()) +
+                           (shipped.empty() ? data_search_description() : "the built-in ones are in " + shipped.string()) +
                            ")");
-    }
     dir = builtin;
   }
   if (options.world_profile != "kitti" && options.world_profile != "none" && options.world_profile != "random")
