@@ -70,6 +70,7 @@ struct LoopArgs {
   int threads = 2;
   // Verification and the pose graph.
   bool no_verify = false;
+  bool reverse_yaw = false;
   int verify_candidates = 3;
   std::string registration = "point-to-plane";
   std::string odometry, odometry_format = "kitti";
@@ -168,6 +169,7 @@ int run_loop(const LoopArgs& a) {
     throw dsc::Error("loop: --plot needs cairo, and this dsc was built without it (DSC_BUILD_PLOTS=OFF)");
   lc_config.verify = verify;
   lc_config.verify_candidates = a.verify_candidates;
+  lc_config.reverse_yaw = a.reverse_yaw;
   if (a.registration == "gicp") lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
   else if (a.registration == "point-to-plane")
     lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::PointToPlane;
@@ -582,6 +584,9 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--verify-candidates", a->verify_candidates,
                              "register up to this many best candidates a frame; the first accepted is the loop")
                   ->capture_default_str();
+              sub.add_flag("--reverse-yaw", a->reverse_yaw,
+                           "register a rejected candidate once more from the descriptor's yaw turned by 180 degrees "
+                           "(streets whose yaw signature matches them turned around; docs/loop_closure.md)");
               sub.add_option("--registration", a->registration, "point-to-plane or gicp (Open3D's generalized ICP)")->capture_default_str();
               sub.add_option("--odometry", a->odometry,
                              "odometry poses, one per frame: KITTI camera-0 poses (as poses.txt) or TUM (--odometry-format)");
@@ -607,7 +612,8 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
                              "reject a registration whose fitness at the coarse stage's pose is below this without "
                              "running the fine stage (default 0.75; 0 runs every fine stage)");
               sub.add_option("--registrations-out", a->registrations_out,
-                             "CSV of every registration run (fitness, rmse, constraint, accepted, ground truth)");
+                             "CSV of every candidate registered (fitness, rmse, constraint, accepted, ground truth; of the accepted yaw "
+                             "hypothesis, else the descriptor's)");
               sub.add_option("--relocalised", a->relocalised,
                              "TUM file: each verified frame's LiDAR pose in the frame of its match's map entry "
                              "(multi-session: the loaded map's frame)");

@@ -45,6 +45,11 @@ struct LoopClosureConfig {
   // (prepare()); candidates stored without it are never accepted.
   bool verify = false;
   int verify_candidates = 3;
+  // A candidate whose registration from the descriptor's yaw is rejected is registered once more
+  // from that yaw turned by 180 degrees: a yaw signature (like Scan Context's column shift) can
+  // match a street turned around. Only where the yaw comes from a descriptor. Off by default: on
+  // the validation drives it found no loop more (docs/loop_closure.md).
+  bool reverse_yaw = false;
   RegistrationConfig registration;
   // A query's scan is made ready for registration (normals, dsc/registration.hpp) once for all
   // its candidates, and the prepared scans of this many map frames are kept between queries,
@@ -59,12 +64,14 @@ struct LoopMatch {
   std::size_t match_index = 0;  // database index of the match
   double distance = 0.0;
   double match_time = 0.0;
-  std::optional<double> yaw;    // radians: the method's (Method::relative_yaw), else the yaw method's
+  // radians: the method's (Method::relative_yaw), else the yaw method's; turned by 180 degrees
+  // where the registration accepted started from the yaw turned around (reverse_yaw)
+  std::optional<double> yaw;
   bool reported = false;        // distance <= threshold (and, with verify, registration accepted)
   // With verify: the registration of this candidate (the accepted one, else the best-ranked
   // candidate's), pose = the query scan's pose in the match scan's LiDAR frame.
   std::optional<RegistrationResult> registration;
-  int registrations = 0;        // candidates registered for this frame
+  int registrations = 0;        // registrations run for this frame (a candidate tried from both yaws: 2)
   struct Tried {
     FrameId frame = 0;
     std::size_t index = 0;

@@ -246,12 +246,22 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       if (query_scan.empty())
         query_scan = geometry->prepared.empty() ? prepare_registration(geometry->scan, config_.registration)
                                                 : geometry->prepared;
-      m.registration = register_scans(query_scan, prepared_entry(r.index), yaw_pose(yaw0.value_or(0.0)),
-                                      config_.registration);
-      registration_cpu_seconds_ += thread_cpu_seconds() - c0;
-      registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const PreparedScan& match_scan = prepared_entry(r.index);
+      m.registration = register_scans(query_scan, match_scan, yaw_pose(yaw0.value_or(0.0)), config_.registration);
       ++registrations_;
       ++count;
+      if (!m.registration->accepted && yaw0 && config_.reverse_yaw) {
+        // The descriptor's yaw turned around (a street matched end to end): one more hypothesis.
+        const RegistrationResult turned = register_scans(query_scan, match_scan, yaw_pose(*yaw0 + M_PI), config_.registration);
+        ++registrations_;
+        ++count;
+        if (turned.accepted) {
+          m.registration = turned;
+          if (m.yaw) m.yaw = std::remainder(*m.yaw + M_PI, 2.0 * M_PI);
+        }
+      }
+      registration_cpu_seconds_ += thread_cpu_seconds() - c0;
+      registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       tried.push_back({m.match, m.match_index, m.distance, *m.registration});
       m.reported = m.registration->accepted;
       if (m.reported) {

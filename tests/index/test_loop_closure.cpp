@@ -347,6 +347,48 @@ TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
   std::filesystem::remove_all(path.parent_path());
 }
 
+// The same reverse revisit, with the descriptor's yaw turned around (-10 degrees for a 170-degree
+// turn: a yaw signature matching the street end to end). From that yaw alone registration fails;
+// the second hypothesis, the yaw + 180 degrees, recovers the pose and reports the yaw it started
+// from. Off (reverse_yaw = false, the default), the candidate is registered once and rejected.
+TEST(LoopClosure, ARejectedCandidateIsRegisteredOnceMoreFromTheYawTurnedAround) {
+  const auto a = dsc::test::scene_points(1);
+  const double heading = 170.0 * M_PI / 180.0;
+  const Eigen::Matrix4d query_pose = dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, heading);
+  auto method = std::make_shared<AuxYawMethod>();
+  auto run = [&](bool reverse_yaw) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    EXPECT_FALSE(cfg.reverse_yaw);
+    cfg.reverse_yaw = reverse_yaw;
+    dsc::LoopClosure lc(method, cfg);
+    dsc::Descriptor map_frame = desc({0.0f}), query = desc({0.1f});
+    map_frame.aux = {0.0f};
+    query.aux = {float(heading - M_PI)};
+    EXPECT_FALSE(lc.process(map_frame, 0, 0.0, at(0, 0),
+                            lc.prepare(dsc::test::scan_from(a, Eigen::Matrix4d::Identity(), 0.01, 1))));
+    return lc.process(query, 1, 80.0, at(1, 0), lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
+  };
+  const auto m = run(true);
+  ASSERT_TRUE(m);
+  ASSERT_TRUE(m->reported);
+  EXPECT_EQ(m->registrations, 2);
+  ASSERT_EQ(m->tried.size(), 1u);
+  EXPECT_TRUE(m->tried[0].registration.accepted);
+  ASSERT_TRUE(m->yaw);
+  EXPECT_NEAR(std::remainder(*m->yaw + heading, 2.0 * M_PI), 0.0, 1e-5);  // the match's yaw in the query's frame
+  const Eigen::Matrix4d E = query_pose.inverse() * m->registration->pose;
+  EXPECT_LT((E.topRightCorner<3, 1>().norm()), 0.05);
+  EXPECT_LT(std::fabs(std::atan2(E(1, 0), E(0, 0))), 0.5 * M_PI / 180.0);
+
+  const auto off = run(false);
+  ASSERT_TRUE(off);
+  EXPECT_FALSE(off->reported);
+  EXPECT_EQ(off->registrations, 1);
+  ASSERT_TRUE(off->yaw);
+  EXPECT_NEAR(std::remainder(*off->yaw + heading - M_PI, 2.0 * M_PI), 0.0, 1e-5);  // the descriptor's, unturned
+}
+
 // The cache of prepared map scans changes no result: a drive past streets A and B and back,
 // with candidates registered against map frames again and again, gives the same loops, poses
 // and fitness bit for bit with the cache off, with one slot (evicting all the time), with the
