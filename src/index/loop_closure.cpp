@@ -246,15 +246,16 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       if (query_scan.empty())
         query_scan = geometry->prepared.empty() ? prepare_registration(geometry->scan, config_.registration)
                                                 : geometry->prepared;
-      const PreparedScan& match_scan = prepared_entry(r.index);
-      m.registration = register_scans(query_scan, match_scan, yaw_pose(yaw0.value_or(0.0)), config_.registration);
-      ++registrations_;
-      ++count;
-      if (!m.registration->accepted && yaw0 && config_.reverse_yaw) {
-        // The descriptor's yaw turned around (a street matched end to end): one more hypothesis.
-        const RegistrationResult turned = register_scans(query_scan, match_scan, yaw_pose(*yaw0 + M_PI), config_.registration);
+      const PreparedScan match_scan = prepared_entry(r.index);
+      auto register_from = [&](double yaw) {
         ++registrations_;
         ++count;
+        return register_scans(query_scan, match_scan, yaw_pose(yaw), config_.registration);
+      };
+      m.registration = register_from(yaw0.value_or(0.0));
+      if (!m.registration->accepted && yaw0 && config_.reverse_yaw) {
+        // The descriptor's yaw turned around (a street matched end to end): one more hypothesis.
+        const RegistrationResult turned = register_from(*yaw0 + M_PI);
         if (turned.accepted) {
           m.registration = turned;
           if (m.yaw) m.yaw = std::remainder(*m.yaw + M_PI, 2.0 * M_PI);
