@@ -55,10 +55,15 @@ struct PoseGraphSummary {
 bool pose_graph_optimizer_available() noexcept;
 PoseGraphSummary optimize_pose_graph(PoseGraph& g, const PoseGraphConfig& config = {});
 
-// g2o: "VERTEX_SE3:QUAT id x y z qx qy qz qw" per pose, "EDGE_SE3:QUAT from to x y z qx qy qz qw"
-// + the 21 upper-triangular information values per edge. Written atomically; reading checks
-// every line (dsc::Error naming the file and line). read_g2o marks no edge as a loop unless
-// `loop_if_not_consecutive` (|from - to| != 1).
+// g2o: "VERTEX_SE3:QUAT id x y z qx qy qz qw" per pose (id = the index in g.poses), "FIX 0",
+// "EDGE_SE3:QUAT from to x y z qx qy qz qw" + the 21 upper-triangular information values per
+// edge, row by row. The information is in g2o's own units: its error is [translation, vec(q)]
+// (w >= 0), about half the rotation vector, so the file holds D I D with D = diag(1,1,1,2,2,2)
+// (rotation block x4, translation-rotation blocks x2) and g2o's chi2 is the chi2 per radian.
+// read_g2o divides it back (exactly: powers of two). Written atomically; reading checks every
+// line (dsc::Error naming the file and line) and accepts "FIX 0" only (the vertex
+// optimize_pose_graph holds). read_g2o marks no edge as a loop unless `loop_if_not_consecutive`
+// (|from - to| != 1).
 void write_g2o(const std::filesystem::path& path, const PoseGraph& g);
 PoseGraph read_g2o(const std::filesystem::path& path, bool loop_if_not_consecutive = true);
 

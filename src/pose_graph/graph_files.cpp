@@ -40,6 +40,19 @@ Error line_error(const std::filesystem::path& path, std::size_t line, const std:
   return file_error(path.string(), "line " + std::to_string(line) + ": " + what);
 }
 
+// g2o's EDGE_SE3:QUAT error is [translation, vec(q)] of measured^-1 * (T_from^-1 T_to), the
+// quaternion taken with w >= 0: vec(q) = sin(theta/2) axis, half the rotation vector phi to first
+// order. PoseEdge's information is per radian of phi, so chi2 = [t, phi]' I [t, phi]
+// = [t, vec q]' (D I D) [t, vec q] with D = diag(1, 1, 1, 2, 2, 2): g2o's information is D I D
+// (rotation block x4, translation-rotation blocks x2). Scaling by powers of two is exact.
+Information6 g2o_scaling(const Information6& I, double rotation_factor) {
+  Information6 out = I;
+  out.topRightCorner<3, 3>() *= rotation_factor;
+  out.bottomLeftCorner<3, 3>() *= rotation_factor;
+  out.bottomRightCorner<3, 3>() *= rotation_factor * rotation_factor;
+  return out;
+}
+
 }  // namespace
 
 void write_g2o(const std::filesystem::path& path, const PoseGraph& g) {
@@ -51,11 +64,13 @@ void write_g2o(const std::filesystem::path& path, const PoseGraph& g) {
     put_pose(o, g.poses[i]);
     o << '\n';
   }
+  if (!g.poses.empty()) o << "FIX 0\n";  // optimize_pose_graph holds vertex 0
   for (const PoseEdge& e : g.edges) {
     o << "EDGE_SE3:QUAT " << e.from << ' ' << e.to << ' ';
     put_pose(o, e.measurement);
+    const Information6 info = g2o_scaling(e.information, 2.0);
     for (int r = 0; r < 6; ++r)
-      for (int c = r; c < 6; ++c) o << ' ' << e.information(r, c);
+      for (int c = r; c < 6; ++c) o << ' ' << info(r, c);
     o << '\n';
   }
   f.commit();
@@ -93,12 +108,25 @@ PoseGraph read_g2o(const std::filesystem::path& path, bool loop_if_not_consecuti
       e.to = std::size_t(b);
       e.measurement = pose_of(v);
       int k = 7;
+      Information6 info;
       for (int r = 0; r < 6; ++r)
-        for (int c = r; c < 6; ++c) e.information(r, c) = e.information(c, r) = v[k++];
+        for (int c = r; c < 6; ++c) info(r, c) = info(c, r) = v[k++];
+      e.information = g2o_scaling(info, 0.5);
       e.loop = loop_if_not_consecutive && (a > b ? a - b : b - a) != 1;
       g.edges.push_back(e);
+    } else if (tag == "FIX") {
+      // g2o's "FIX id ...": the vertices held constant. optimize_pose_graph holds vertex 0 only.
+      long long id = -1;
+      int count = 0;
+      while (in >> id) {
+        if (id != 0)
+          throw line_error(path, ln, "FIX " + std::to_string(id) + ": only vertex 0 can be fixed (optimize_pose_graph "
+                                     "holds vertex 0)");
+        ++count;
+      }
+      if (count == 0 || !in.eof()) throw line_error(path, ln, "FIX needs vertex ids");
     } else {
-      throw line_error(path, ln, "unknown record '" + tag + "' (this reader knows VERTEX_SE3:QUAT and EDGE_SE3:QUAT)");
+      throw line_error(path, ln, "unknown record '" + tag + "' (this reader knows VERTEX_SE3:QUAT, EDGE_SE3:QUAT and FIX)");
     }
   }
   for (std::size_t i = 0; i < seen.size(); ++i)

@@ -16,9 +16,10 @@ namespace dsc {
 namespace {
 
 // The residual of g2o's EDGE_SE3:QUAT: the error pose E = measured^-1 * (T_a^-1 T_b), as
-// [translation of E, 2 vec(q_E)], whitened by the square root of the information. To first order
-// it is the right perturbation [rho, phi] of the measurement (T_ab = measured * exp([rho, phi])),
-// in the second vertex's frame: the frame in which registration gives a loop's information
+// [translation of E, 2 vec(q_E)] (q_E with w >= 0, as g2o's), whitened by the square root of the
+// information: g2o's error with the rotation part doubled, so per radian. To first order it is
+// the right perturbation [rho, phi] of the measurement (T_ab = measured * exp([rho, phi])), in the
+// second vertex's frame: the frame in which registration gives a loop's information
 // (Registration::information). Ceres' pose_graph_3d example measures both parts in the first
 // vertex's frame instead; the two agree only for information that is isotropic per block.
 struct RelativePoseError {
@@ -37,7 +38,11 @@ struct RelativePoseError {
     const Eigen::Quaternion<T> dq = q_m_inv * q_ab;
     Eigen::Map<Eigen::Matrix<T, 6, 1>> res(r);
     res.template head<3>() = q_m_inv * (p_ab - p.template cast<T>());
-    res.template tail<3>() = T(2.0) * dq.vec();
+    // g2o's quaternion has w >= 0 (q and -q are one rotation): without it an error pose whose
+    // quaternion lands in the other hemisphere (vertex headings either side of +-180 degrees)
+    // flips the sign of the rotation residual against the translation's, and with it the
+    // translation-rotation part of the information.
+    res.template tail<3>() = (dq.w() < T(0) ? T(-2.0) : T(2.0)) * dq.vec();
     res.applyOnTheLeft(sqrt_info.template cast<T>());
     return true;
   }

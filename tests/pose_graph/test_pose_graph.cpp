@@ -1,5 +1,9 @@
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
 
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
@@ -152,9 +156,132 @@ TEST(PoseGraphFiles, G2oRoundTrip) {
   int count = 0;
   while (ls >> tok) ++count;
   EXPECT_EQ(count, 1 + 2 + 7 + 21);
+  // g2o's units: rotation block x4, translation-rotation blocks x2 (i04 of 0.25 is 0.5, i33 12).
+  std::vector<double> values;
+  std::istringstream vs(last.substr(std::string("EDGE_SE3:QUAT 2 30 ").size()));
+  for (double v; vs >> v;) values.push_back(v);
+  ASSERT_EQ(values.size(), 7u + 21u);
+  EXPECT_EQ(values[7 + 0], 3.0);   // i00
+  EXPECT_EQ(values[7 + 4], 0.5);   // i04
+  EXPECT_EQ(values[7 + 6], 3.0);   // i11
+  EXPECT_EQ(values[7 + 15], 12.0);  // i33
+  EXPECT_EQ(values[7 + 20], 12.0);  // i55
   std::ofstream(dir / "bad.g2o") << "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nEDGE_SE3:QUAT 0 1 0 0 0 0 0 0 1\n";
   EXPECT_THROW(dsc::read_g2o(dir / "bad.g2o"), dsc::Error);
   std::filesystem::remove_all(dir);
+}
+
+// A hand-made g2o file in g2o's units: read back per radian (rotation block / 4, translation-
+// rotation blocks / 2); FIX 0 is accepted, FIX of another vertex or of nothing is an error.
+TEST(PoseGraphFiles, G2oReadsG2osUnitsAndFix) {
+  const auto dir = dsc::test::temp_dir("g2o_units");
+  const std::string vertices = "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nVERTEX_SE3:QUAT 1 1 0 0 0 0 0 1\n";
+  // Upper triangle row by row: diagonal 1 2 3 4 8 12, (0,3) = 2, (3,5) = 4.
+  const std::string edge = "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1  1 0 0 2 0 0  2 0 0 0 0  3 0 0 0  4 0 4  8 0  12\n";
+  std::ofstream(dir / "g.g2o") << vertices << "FIX 0\n" << edge;
+  const auto g = dsc::read_g2o(dir / "g.g2o");
+  ASSERT_EQ(g.edges.size(), 1u);
+  dsc::Information6 expected = dsc::Information6::Zero();
+  expected.diagonal() << 1, 2, 3, 1, 2, 3;
+  expected(0, 3) = expected(3, 0) = 1;
+  expected(3, 5) = expected(5, 3) = 1;
+  EXPECT_EQ(g.edges[0].information, expected);
+  std::ofstream(dir / "other.g2o") << vertices << "FIX 1\n" << edge;
+  EXPECT_THROW(dsc::read_g2o(dir / "other.g2o"), dsc::Error);
+  std::ofstream(dir / "empty.g2o") << vertices << "FIX\n" << edge;
+  EXPECT_THROW(dsc::read_g2o(dir / "empty.g2o"), dsc::Error);
+  std::ofstream(dir / "junk.g2o") << vertices << "FIX 0 x\n" << edge;
+  EXPECT_THROW(dsc::read_g2o(dir / "junk.g2o"), dsc::Error);
+  std::filesystem::remove_all(dir);
+}
+
+// An independent reader (g2o_chi2.py: g2o's EDGE_SE3:QUAT error, translation and quaternion
+// vector part with w >= 0 of Z^-1 X_from^-1 X_to) computes each edge's chi2 from the written file
+// with the file's information. It equals the chi2 per radian, [rho, phi]' I [rho, phi], of the
+// edge's known error exp([rho, phi]) to first order; and it equals, to rounding, the cost the
+// library's optimiser starts from (Ceres' cost is half the sum of the chi2). The edges have
+// translation-rotation information; edge 1 -> 2 turns by -4 rad (yaw 2 to -2), where the
+// quaternion of T_from^-1 T_to and the measurement's fall in opposite hemispheres (w < 0 against
+// w > 0). With the information as given per radian g2o's chi2 would be far off (checked below).
+TEST(PoseGraphFiles, G2oChi2AsG2oReadsIt) {
+#ifndef DSC_PYTHON3
+  GTEST_SKIP() << "no python3 found at configure time";
+#else
+  const auto dir = dsc::test::temp_dir("g2o_chi2");
+  const auto tilt = [](Eigen::Matrix4d T, double roll, double pitch) {
+    T.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>() *
+                              Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                              Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    return T;
+  };
+  dsc::PoseGraph g;
+  g.poses = {pose(0, 0, 0, 0), tilt(pose(4, 1, 0.2, 2.0), 0.02, -0.01), tilt(pose(8, 1.5, 0.3, -2.0), -0.01, 0.03),
+             pose(2, -6, 0.1, 1.2)};
+  dsc::Information6 info = dsc::Information6::Zero();
+  info.diagonal() << 100, 100, 400, 1e4, 1e4, 2500;
+  info(0, 4) = info(4, 0) = 600;
+  info(1, 3) = info(3, 1) = -500;
+  info(2, 5) = info(5, 2) = 300;
+  struct Err {
+    std::size_t from, to;
+    Eigen::Vector3d rho, phi;
+  };
+  const std::vector<Err> errors = {{0, 1, {0.01, -0.02, 0.005}, {0.004, 0.006, -0.003}},
+                                   {1, 2, {-0.015, 0.01, 0.004}, {-0.005, 0.003, 0.006}},
+                                   {3, 2, {0.02, 0.01, -0.01}, {0.002, -0.007, 0.004}}};
+  std::vector<double> chi2_radian, chi2_as_given;
+  for (const Err& e : errors) {
+    Eigen::Matrix4d E = Eigen::Matrix4d::Identity();  // measured^-1 (T_from^-1 T_to)
+    E.topLeftCorner<3, 3>() = Eigen::AngleAxisd(e.phi.norm(), e.phi.normalized()).toRotationMatrix();
+    E.topRightCorner<3, 1>() = e.rho;
+    const Eigen::Matrix4d measured = g.poses[e.from].inverse() * g.poses[e.to] * E.inverse();
+    g.edges.push_back({e.from, e.to, measured, info, false});
+    Eigen::Matrix<double, 6, 1> r;
+    r << e.rho, e.phi;
+    chi2_radian.push_back(r.dot(info * r));
+    r.tail<3>() *= 0.5;  // g2o's error, about half the rotation vector, against the unscaled information
+    chi2_as_given.push_back(r.dot(info * r));
+  }
+  dsc::write_g2o(dir / "g.g2o", g);
+  const std::string cmd = std::string("'") + DSC_PYTHON3 + "' '" + DSC_SOURCE_DIR + "/tests/pose_graph/g2o_chi2.py' '" +
+                          (dir / "g.g2o").string() + "' > '" + (dir / "chi2.txt").string() + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream out(dir / "chi2.txt");
+  std::vector<std::size_t> fixed;
+  std::vector<double> chi2_g2o;
+  std::string tag;
+  while (out >> tag) {
+    if (tag == "FIX") {
+      std::size_t id;
+      out >> id;
+      fixed.push_back(id);
+    } else {
+      ASSERT_EQ(tag, "EDGE");
+      std::size_t a, b;
+      double c;
+      out >> a >> b >> c;
+      ASSERT_EQ(a, errors[chi2_g2o.size()].from);
+      ASSERT_EQ(b, errors[chi2_g2o.size()].to);
+      chi2_g2o.push_back(c);
+    }
+  }
+  EXPECT_EQ(fixed, std::vector<std::size_t>{0});
+  ASSERT_EQ(chi2_g2o.size(), errors.size());
+  double total = 0.0;
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    EXPECT_NEAR(chi2_g2o[i], chi2_radian[i], 1e-4 * chi2_radian[i]) << "edge " << i;
+    EXPECT_GT(std::abs(chi2_as_given[i] - chi2_radian[i]), 0.3 * chi2_radian[i]) << "edge " << i;
+    total += chi2_g2o[i];
+  }
+  if (dsc::pose_graph_optimizer_available()) {
+    dsc::PoseGraph h = g;
+    dsc::PoseGraphConfig c;
+    c.max_iterations = 0;
+    const dsc::PoseGraphSummary s = dsc::optimize_pose_graph(h, c);
+    EXPECT_NEAR(2.0 * s.initial_cost, total, 1e-9 * total);
+  }
+  std::filesystem::remove_all(dir);
+#endif
 }
 
 TEST(PoseGraphFiles, TumRoundTrip) {
