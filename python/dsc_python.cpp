@@ -194,6 +194,8 @@ struct PyMethod {
 struct PyLoopClosure {
   dsc::MethodPtr method;
   dsc::LoopClosure closure;
+  // process() releases the GIL; frames from several threads take turns (the map is sequential).
+  std::shared_ptr<std::mutex> mutex = std::make_shared<std::mutex>();
 };
 
 dsc::MethodPtr method_of(const py::object& o) {
@@ -370,21 +372,22 @@ PYBIND11_MODULE(dsc, m) {
              if (verify && !dsc::registration_available())
                throw dsc::Error("LoopClosure: verify needs Open3D, and this dsc was built without it");
              auto mp = method_of(method);
-             // As `dsc loop`: verifying without a threshold uses the method's own gate (the shipped
-             // DSC model's file holds one); otherwise every frame's best match is reported.
-             c.threshold = threshold ? *threshold : verify ? mp->loop_threshold().value_or(kInf) : kInf;
+             // As `dsc loop`: no threshold by default (verifying: the best verify_candidates of
+             // every frame are verified; otherwise every frame's best match is reported).
+             c.threshold = threshold.value_or(kInf);
              return PyLoopClosure{mp, dsc::LoopClosure(mp, c)};
            }),
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3,
-           "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported (None: with verify "
-           "the method's verification gate, as dsc loop uses, 0.71 for the shipped model; without verify no "
-           "bound, every frame's best match); positive_distance (m): a match this close to the query's pose "
-           "counts as correct; verify: report a match only when registering the two scans (Open3D "
-           "point-to-plane ICP) accepts it, trying the best verify_candidates within threshold.")
+           "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported or, with verify, "
+           "verified (None: no bound, as dsc loop); positive_distance (m): without verify a match this close to "
+           "the query's pose counts as correct, and frames with an older frame this close are the revisits of "
+           "the recall; verify: report a match only when verifying the two scans (an initial pose search over "
+           "every yaw, Open3D point-to-plane ICP) accepts it, trying the best verify_candidates; a verified "
+           "loop counts as correct when its pose is within 0.5 m and 2 degrees of the truth.")
       .def_property_readonly(
           "threshold", [](const PyLoopClosure& lc) { return lc.closure.config().threshold; },
-          "The distance bound in use (the method's gate where verify was given no threshold).")
+          "The distance bound in use (inf: none).")
       .def(
           "process",
           [](PyLoopClosure& lc, const py::array& points, dsc::FrameId frame, double time,
@@ -393,6 +396,7 @@ PYBIND11_MODULE(dsc, m) {
             std::optional<dsc::LoopMatch> match;
             {
               py::gil_scoped_release release;
+              const std::lock_guard<std::mutex> lock(*lc.mutex);
               std::optional<dsc::FrameGeometry> geometry;
               if (lc.closure.config().verify) geometry = lc.closure.prepare(cloud);
               match = lc.closure.process(lc.method->describe(cloud), frame, time, camera_pose, std::move(geometry));
@@ -406,6 +410,7 @@ PYBIND11_MODULE(dsc, m) {
               out["fitness"] = r.fitness;
               out["rmse"] = r.rmse;
               out["accepted"] = r.accepted;
+              out["search_score"] = r.search_score;
               out["information"] = r.information;
             }
             return py::object(std::move(out));
@@ -418,12 +423,15 @@ PYBIND11_MODULE(dsc, m) {
       .def(
           "summary",
           [](const PyLoopClosure& lc) {
+            const std::lock_guard<std::mutex> lock(*lc.mutex);
             const auto s = lc.closure.summary();
             return py::dict("frames"_a = s.frames, "revisits"_a = s.revisits, "reported"_a = s.reported,
-                            "correct"_a = s.correct, "precision"_a = s.precision(), "recall"_a = s.recall(),
-                            "best_f1"_a = s.best_f1, "best_threshold"_a = s.best_threshold);
+                            "correct"_a = s.correct, "wrong"_a = s.wrong(), "precision"_a = s.precision(),
+                            "recall"_a = s.recall(), "best_f1"_a = s.best_f1, "best_threshold"_a = s.best_threshold);
           },
-          "Precision and recall of the reported matches over the frames given a pose.");
+          "Precision and recall of the reported matches over the frames given a pose (with verify: a loop is "
+          "correct when its pose is within 0.5 m and 2 degrees of the truth; recall over the frames with an "
+          "older frame within positive_distance).");
 
   m.def(
       "pair_metrics",

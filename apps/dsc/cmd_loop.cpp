@@ -70,7 +70,6 @@ struct LoopArgs {
   int threads = 2;
   // Verification and the pose graph.
   bool no_verify = false;
-  bool reverse_yaw = false;
   int verify_candidates = 3;
   std::string registration = "point-to-plane";
   std::string odometry, odometry_format = "kitti";
@@ -78,16 +77,9 @@ struct LoopArgs {
   std::string g2o, out_trajectory, out_odometry, plot;
   bool optimize = false;
   std::optional<double> odometry_sigma_t, odometry_sigma_r;
-  std::optional<double> min_fitness, max_rmse, min_constraint, min_coarse_fitness;
-  std::string registrations_out, relocalised;
+  std::optional<double> min_fitness, max_rmse, min_constraint, min_coarse_fitness, max_offset, min_search_score;
+  std::string registrations_out, relocalised, frames_out;
 };
-
-// Translation (m) and rotation (rad) of the error E = A^-1 B.
-std::pair<double, double> pose_error(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B) {
-  const Eigen::Matrix4d E = A.inverse() * B;
-  const double c = std::clamp((E.topLeftCorner<3, 3>().trace() - 1.0) / 2.0, -1.0, 1.0);
-  return {E.topRightCorner<3, 1>().norm(), std::acos(c)};
-}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return std::nan("");
@@ -113,6 +105,8 @@ void check_loop_args(const LoopArgs& a) {
     throw dsc::Error("loop: --frame-offset must be in [0, 2^62]");
   if (a.time_offset && !(std::fabs(*a.time_offset) <= 1e11)) throw dsc::Error("loop: --time-offset must be within +-1e11 s");
   if (a.threads < 1 || a.threads > 1024) throw dsc::Error("loop: --threads must be in 1..1024");
+  if (a.stride < 1) throw dsc::Error("loop: --stride must be >= 1");
+  if (a.verify_candidates < 1) throw dsc::Error("loop: --verify-candidates must be >= 1");
 }
 
 int run_loop(const LoopArgs& a) {
@@ -142,14 +136,13 @@ int run_loop(const LoopArgs& a) {
 
   const dsc::MethodOptions mo = dsc::cli::method_options(a.network);
   const dsc::MethodPtr method = dsc::make_method(a.method, mo);
-  // The threshold: --threshold, else with verification the method's gate (candidates farther
-  // than it are not registered), else none.
+  // The threshold: --threshold, else none (with verification: the best --verify-candidates of
+  // every frame are verified; without: every frame's best match is reported).
   const bool verify = !a.no_verify;
-  const std::optional<double> gate = verify && !a.threshold ? method->loop_threshold() : std::nullopt;
-  const double threshold = a.threshold ? *a.threshold : gate.value_or(std::numeric_limits<double>::infinity());
-  std::string threshold_text = "none (best match of every frame)";
-  if (std::isfinite(threshold))
-    threshold_text = std::to_string(threshold) + (gate ? " (the method's verification gate)" : "");
+  const double threshold = a.threshold.value_or(std::numeric_limits<double>::infinity());
+  std::string threshold_text = verify ? "none (the best " + std::to_string(a.verify_candidates) + " candidates of every frame are verified)"
+                                      : "none (best match of every frame)";
+  if (std::isfinite(threshold)) threshold_text = std::to_string(threshold);
   std::fprintf(stderr, "method %s (%s); exclusion %.1f s; threshold %s\n", a.method.c_str(),
                dsc::method_origin(a.method, mo).c_str(), a.exclude_seconds, threshold_text.c_str());
 
@@ -158,6 +151,7 @@ int run_loop(const LoopArgs& a) {
   lc_config.exclude_seconds = a.exclude_seconds;
   lc_config.threshold = threshold;
   lc_config.positive_distance_m = a.positive_distance;
+  lc_config.lidar_to_pose = traj.Tr;
   std::optional<dsc::Database> map;
   if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
   if (verify && !dsc::registration_available())
@@ -169,7 +163,6 @@ int run_loop(const LoopArgs& a) {
     throw dsc::Error("loop: --plot needs cairo, and this dsc was built without it (DSC_BUILD_PLOTS=OFF)");
   lc_config.verify = verify;
   lc_config.verify_candidates = a.verify_candidates;
-  lc_config.reverse_yaw = a.reverse_yaw;
   if (a.registration == "gicp") lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
   else if (a.registration == "point-to-plane")
     lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::PointToPlane;
@@ -178,10 +171,8 @@ int run_loop(const LoopArgs& a) {
   if (a.max_rmse) lc_config.registration.max_rmse = *a.max_rmse;
   if (a.min_constraint) lc_config.registration.min_constraint = *a.min_constraint;
   if (a.min_coarse_fitness) lc_config.registration.min_coarse_fitness = *a.min_coarse_fitness;
-  // A loop is a revisit within --positive-distance of the ground truth's point: KITTI's poses are
-  // camera 0's, so the offset a registration may show is camera 0's (Tr: LiDAR -> camera 0; the
-  // identity, the LiDAR itself, for recordings without a calibration).
-  lc_config.registration.revisit_point = traj.Tr.inverse().topRightCorner<3, 1>();
+  if (a.max_offset) lc_config.registration.max_offset = *a.max_offset;
+  if (a.min_search_score) lc_config.registration.min_search_score = *a.min_search_score;
   if (a.plot.size() && !a.optimize) throw dsc::Error("loop: --plot needs --optimize");
   if ((a.optimize || !a.g2o.empty() || !a.out_trajectory.empty()) && !verify)
     throw dsc::Error("loop: --optimize, --g2o and --out-trajectory need verified loops (drop --no-verify)");
@@ -296,12 +287,13 @@ int run_loop(const LoopArgs& a) {
 
   // Ground truth of the loops (where the source has poses): errors of accepted loops.
   std::vector<double> err_t, err_r;
-  std::size_t proposed = 0, false_accepted = 0;
+  std::size_t proposed = 0, wrong_loops = 0;
   std::vector<SessionLoop> session_loops;
-  std::string registrations_csv = "query_frame,match_frame,distance,fitness,rmse,constraint,accepted,revisit_offset_m,"
-                                  "true_distance_m,error_m,error_deg,coarse_fitness\n";
+  std::unordered_map<dsc::FrameId, std::size_t> local_of;  // this run's frames: id -> streamed index
+  std::string registrations_csv = "query_frame,match_frame,distance,search_score,fitness,rmse,constraint,accepted,"
+                                  "offset_m,true_distance_m,error_m,error_deg,coarse_fitness,hypotheses\n";
+  std::string frames_csv = "frame,nearest_m,reported,match_frame,match_m,error_m,error_deg,correct\n";
   dsc::TimedPoses relocalised;
-  const double positive = a.positive_distance;
 
   // describe() and prepare() run ahead on worker threads, in windows; the database part is sequential.
   const std::size_t threads = std::size_t(std::max(1, a.threads));
@@ -348,7 +340,10 @@ int run_loop(const LoopArgs& a) {
         header_done = true;
       }
       const double t = (have_times ? traj.times[i * stride] : 0.1 * double(i * stride)) + time_offset;
-      const dsc::FrameId id = frame_offset + std::int64_t(i * stride);
+      // Frame ids: the recording's own frame numbers (a sparse KITTI folder's file numbers).
+      const std::size_t number = src.original_index.empty() ? i * stride : src.original_index[i * stride];
+      const dsc::FrameId id = frame_offset + std::int64_t(number);
+      local_of[id] = i;
       std::optional<Eigen::Matrix4d> pose;
       if (have_poses) pose = camera_truth[i * stride];
       const bool first_against_map = i == 0 && !a.load_db.empty();
@@ -361,24 +356,34 @@ int run_loop(const LoopArgs& a) {
       }
       geom[i - w0].reset();
       if (m && m->registrations > 0) ++proposed;
+      const dsc::LoopOutcome* outcome = pose ? &lc.outcomes().back() : nullptr;
+      if (outcome && !a.frames_out.empty()) {
+        std::ostringstream line;
+        line.precision(6);
+        line << id << ',' << outcome->nearest_m << ',' << int(std::isfinite(outcome->distance)) << ',';
+        if (std::isfinite(outcome->distance)) line << m->match;
+        line << ',' << outcome->match_m << ',' << outcome->error_m << ',' << outcome->error_deg << ','
+             << int(outcome->correct) << '\n';
+        frames_csv += line.str();
+      }
       if (m && !a.registrations_out.empty()) {
         // Every registration, with its ground truth where both frames have poses.
         for (const auto& tr : m->tried) {
           const auto e = lc.database().entry(tr.index);
           std::ostringstream line;
           line.precision(6);
-          line << id << ',' << tr.frame << ',' << tr.distance << ',' << tr.registration.fitness << ','
-               << tr.registration.rmse << ',' << tr.registration.constraint << ',' << int(tr.registration.accepted)
-               << ',' << dsc::revisit_offset(tr.registration.pose, lc_config.registration);
+          const auto& rg = tr.registration;
+          line << id << ',' << tr.frame << ',' << tr.distance << ',' << rg.search_score << ',' << rg.fitness << ','
+               << rg.rmse << ',' << rg.constraint << ',' << int(rg.accepted) << ',' << dsc::sensor_offset(rg.pose);
           if (pose && e.pose) {
             const Eigen::Matrix4d Lq = Tr_inv * *pose * Tr, Lm = Tr_inv * *e.pose * Tr;
-            const auto [et, er] = pose_error(Lm.inverse() * Lq, tr.registration.pose);
+            const dsc::LoopPoseError pe = dsc::loop_pose_error(Lm.inverse() * Lq, rg.pose);
             line << ',' << (Eigen::Vector2d((*pose)(0, 3), (*pose)(2, 3)) - Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3))).norm()
-                 << ',' << et << ',' << er * kDegPerRad;
+                 << ',' << pe.planar_m << ',' << pe.yaw_deg;
           } else {
             line << ",,,";
           }
-          line << ',' << tr.registration.coarse_fitness;
+          line << ',' << rg.coarse_fitness << ',' << rg.hypotheses;
           registrations_csv += line.str() + '\n';
         }
       }
@@ -402,13 +407,10 @@ int run_loop(const LoopArgs& a) {
             for (int c = rr; c < 6; ++c) line << ',' << r.information(rr, c);
           // Ground truth, where both frames have poses (the map's entry stores its camera pose).
           const auto e = lc.database().entry(m->match_index);
-          if (pose && e.pose) {
-            const Eigen::Matrix4d Lq = Tr_inv * *pose * Tr, Lm = Tr_inv * *e.pose * Tr;
-            const Eigen::Vector2d dq((*pose)(0, 3), (*pose)(2, 3)), dm((*e.pose)(0, 3), (*e.pose)(2, 3));
-            if ((dq - dm).norm() >= positive) ++false_accepted;
-            const auto [et, er] = pose_error(Lm.inverse() * Lq, r.pose);
-            err_t.push_back(et);
-            err_r.push_back(er);
+          if (outcome && std::isfinite(outcome->error_m)) {
+            wrong_loops += !outcome->correct;
+            err_t.push_back(outcome->error_m);
+            err_r.push_back(outcome->error_deg);
           }
           if (e.pose) {
             // The query's LiDAR pose in the frame of the map (of the match's session).
@@ -416,9 +418,8 @@ int run_loop(const LoopArgs& a) {
             relocalised.times.push_back(t);
             relocalised.poses.push_back(L);
           }
-          if (m->match >= frame_offset && std::size_t(m->match - frame_offset) < total &&
-              std::size_t(m->match - frame_offset) % stride == 0)
-            session_loops.push_back({i, std::size_t(m->match - frame_offset) / stride, r.pose, r.information});
+          if (const auto it = local_of.find(m->match); it != local_of.end())
+            session_loops.push_back({i, it->second, r.pose, r.information});
         }
         line << '\n';
         emit(line.str());
@@ -437,6 +438,7 @@ int run_loop(const LoopArgs& a) {
     if (!csv_file->stream().flush()) throw dsc::file_error(a.out, "write failed (disk full?)");
   }
   if (!a.registrations_out.empty()) dsc::write_file_atomic(a.registrations_out, registrations_csv);
+  if (!a.frames_out.empty()) dsc::write_file_atomic(a.frames_out, frames_csv);
   if (!a.relocalised.empty()) {
     dsc::write_tum(a.relocalised, relocalised);
     std::fprintf(stderr, "wrote %s: %zu frames placed in the map's frame\n", a.relocalised.c_str(),
@@ -452,26 +454,33 @@ int run_loop(const LoopArgs& a) {
                double(n) / std::max(secs, 1e-9), loops);
   if (verify)
     std::fprintf(stderr,
-                 "verification: %zu frames had candidates registered, %zu registrations, %.1f ms each (wall), %.1f ms "
-                 "CPU (one thread)\n",
+                 "verification: %zu frames had candidates verified, %zu candidates, %.1f ms each (wall), %.1f ms "
+                 "CPU (one thread); %.1f ms CPU a frame\n",
                  proposed, lc.registrations(),
                  1e3 * lc.registration_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
-                 1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, lc.registrations())));
+                 1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
+                 1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, n)));
   if (have_poses && !lc.outcomes().empty()) {
     const dsc::LoopSummary s = lc.summary();
-    std::fprintf(stderr,
-                 "ground truth (a frame's best match is correct if < %.1f m apart in camera x-z; recall is over the "
-                 "%zu frames with such a frame >= %.0f s older in the map):\n"
-                 "  at the threshold: %zu reported, precision %.3f, recall %.3f\n"
-                 "  best F1 over thresholds: %.3f at distance <= %.6g (precision %.3f, recall %.3f)\n",
-                 a.positive_distance, s.revisits, a.exclude_seconds, s.reported, s.precision(), s.recall(), s.best_f1,
-                 s.best_threshold, s.best_precision, s.best_recall);
-    if (verify)
+    if (verify) {
       std::fprintf(stderr,
-                   "  verified loops: %zu false accepted (>= %.1f m apart); relative pose error vs ground truth: "
-                   "median %.3f m %.3f deg, 95th percentile %.3f m %.3f deg\n",
-                   false_accepted, positive, percentile(err_t, 0.5), percentile(err_r, 0.5) * kDegPerRad,
-                   percentile(err_t, 0.95), percentile(err_r, 0.95) * kDegPerRad);
+                   "ground truth (a loop is correct when its relative pose is within %.2g m and %.2g deg of the truth, "
+                   "in the ground plane; recall is over the %zu frames with a frame < %.1f m away in camera x-z and >= "
+                   "%.0f s older in the map):\n"
+                   "  verified loops: %zu, %zu correct, %zu wrong; recall %.3f\n"
+                   "  relative pose error vs ground truth: median %.3f m %.3f deg, 95th percentile %.3f m %.3f deg\n",
+                   lc_config.pose_tolerance_m, lc_config.pose_tolerance_deg, s.revisits, a.positive_distance,
+                   a.exclude_seconds, s.reported, s.correct, s.wrong(), s.recall(), percentile(err_t, 0.5),
+                   percentile(err_r, 0.5), percentile(err_t, 0.95), percentile(err_r, 0.95));
+    } else {
+      std::fprintf(stderr,
+                   "ground truth (a frame's best match is correct if < %.1f m apart in camera x-z; recall is over the "
+                   "%zu frames with such a frame >= %.0f s older in the map):\n"
+                   "  at the threshold: %zu reported, precision %.3f, recall %.3f\n"
+                   "  best F1 over thresholds: %.3f at distance <= %.6g (precision %.3f, recall %.3f)\n",
+                   a.positive_distance, s.revisits, a.exclude_seconds, s.reported, s.precision(), s.recall(),
+                   s.best_f1, s.best_threshold, s.best_precision, s.best_recall);
+    }
   }
 
   // The pose graph.
@@ -558,14 +567,15 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--threshold", a->threshold,
                              "verify / report only candidates whose distance (L2 of keys; -similarity for re-ranking "
-                             "methods and the shipped dsc model) is <= this. Default with verification: the method's "
-                             "gate (the shipped model's file holds 0.71; other methods have none); with --no-verify: "
-                             "every frame's best match. inf: no gate");
+                             "methods and the shipped dsc model) is <= this. Default: none (with verification the "
+                             "best --verify-candidates of every frame are verified; with --no-verify every frame's "
+                             "best match is reported)");
               sub.add_option("--exclude-seconds", a->exclude_seconds,
                              "only frames at least this much older than the query are candidates")
                   ->capture_default_str();
               sub.add_option("--positive-distance", a->positive_distance,
-                             "metres (camera x-z) below which a match counts as correct in the summary")
+                             "metres (camera x-z): with --no-verify a match this close counts as correct in the summary; "
+                             "frames with an older frame this close are the revisits recall is counted over")
                   ->capture_default_str();
               sub.add_option("--out", a->out, "write the CSV here (atomically) instead of stdout");
               sub.add_option("--save-db", a->save_db, "save the map (database file) at the end");
@@ -584,9 +594,6 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--verify-candidates", a->verify_candidates,
                              "register up to this many best candidates a frame; the first accepted is the loop")
                   ->capture_default_str();
-              sub.add_flag("--reverse-yaw", a->reverse_yaw,
-                           "register a rejected candidate once more from the descriptor's yaw turned by 180 degrees "
-                           "(streets whose yaw signature matches them turned around; docs/loop_closure.md)");
               sub.add_option("--registration", a->registration, "point-to-plane or gicp (Open3D's generalized ICP)")->capture_default_str();
               sub.add_option("--odometry", a->odometry,
                              "odometry poses, one per frame: KITTI camera-0 poses (as poses.txt) or TUM (--odometry-format)");
@@ -611,6 +618,13 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--min-coarse-fitness", a->min_coarse_fitness,
                              "reject a registration whose fitness at the coarse stage's pose is below this without "
                              "running the fine stage (default 0.75; 0 runs every fine stage)");
+              sub.add_option("--max-offset", a->max_offset,
+                             "accept a registration up to this estimated sensor offset, metres (default 15)");
+              sub.add_option("--min-search-score", a->min_search_score,
+                             "reject a candidate whose initial pose search scores below this without ICP");
+              sub.add_option("--frames-out", a->frames_out,
+                             "CSV of every frame with ground truth: distance to the nearest older frame, the loop, "
+                             "its pose error and whether it is correct (for benchmarks)");
               sub.add_option("--registrations-out", a->registrations_out,
                              "CSV of every candidate registered (fitness, rmse, constraint, accepted, ground truth; of the accepted yaw "
                              "hypothesis, else the descriptor's)");

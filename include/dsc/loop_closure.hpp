@@ -31,25 +31,32 @@ struct LoopClosureConfig {
   // A best match is reported when its distance is <= threshold. Distance: key L2 for methods whose
   // key is final (M2DP, DSC compared by L2 alone), -similarity for re-ranking ones (Scan Context:
   // its cosine distance; DSC with its yaw signatures weighed in, the shipped model's default).
-  // With verify, only candidates within it are registered (the gate). Default: no threshold
-  // (every frame's best match), useful to choose one from the summary; `dsc loop` verifying
-  // uses the method's own (Method::loop_threshold: the shipped DSC model's file holds one).
+  // Default: no threshold. Without verify every frame's best match is reported (useful to choose
+  // a threshold from the summary). With verify it is an optional gate: only candidates within it
+  // are registered; by default the best verify_candidates of every frame are, since a descriptor
+  // distance calibrated on one sensor or world hides true revisits on another
+  // (docs/loop_closure.md), and the registration's evidence decides.
   double threshold = std::numeric_limits<double>::infinity();
-  // Ground truth of the summary: a match is correct when the two camera positions
-  // (Trajectory::ground_xz, camera x-z) are closer than this (the papers' 3 m).
+  // Ground truth of the place-recognition summary (and of `revisit` frames): a match is at the
+  // same place when the two camera positions (Trajectory::ground_xz, camera x-z) are closer than
+  // this (the papers' 3 m). It never enters acceptance.
   double positive_distance_m = 3.0;
+  // Ground truth of a verified loop: correct when its relative pose is within these of the true
+  // one, in the ground plane (x-y translation of the error, and yaw): a loop is a constraint, and
+  // KITTI's ground truth is up to ~1 m off in height at revisits. `lidar_to_pose` is the
+  // calibration of the poses given to process() (KITTI's Tr: LiDAR -> camera 0; identity when
+  // they are LiDAR poses).
+  double pose_tolerance_m = 0.5;
+  double pose_tolerance_deg = 2.0;
+  Eigen::Matrix4d lidar_to_pose = Eigen::Matrix4d::Identity();
 
   // Geometric verification: the best `verify_candidates` candidates (by the method's ranking,
-  // those within `threshold`) are registered in order; the first accepted one is the loop. A
-  // frame is reported only with an accepted registration. Needs each frame's geometry
-  // (prepare()); candidates stored without it are never accepted.
+  // those within `threshold`) are verified in order (dsc::verify_scans: initial pose search,
+  // ICP, acceptance); the first accepted one is the loop. A frame is reported only with an
+  // accepted registration. Needs each frame's geometry (prepare()); candidates stored without it
+  // are never accepted.
   bool verify = false;
   int verify_candidates = 3;
-  // A candidate whose registration from the descriptor's yaw is rejected is registered once more
-  // from that yaw turned by 180 degrees: a yaw signature (like Scan Context's column shift) can
-  // match a street turned around. Only where the yaw comes from a descriptor. Off by default: on
-  // the validation drives it found no loop more (docs/loop_closure.md).
-  bool reverse_yaw = false;
   RegistrationConfig registration;
   // A query's scan is made ready for registration (normals, dsc/registration.hpp) once for all
   // its candidates, and the prepared scans of this many map frames are kept between queries,
@@ -64,14 +71,13 @@ struct LoopMatch {
   std::size_t match_index = 0;  // database index of the match
   double distance = 0.0;
   double match_time = 0.0;
-  // radians: the method's (Method::relative_yaw), else the yaw method's; turned by 180 degrees
-  // where the registration accepted started from the yaw turned around (reverse_yaw)
+  // radians: the method's estimate (Method::relative_yaw), else the yaw method's
   std::optional<double> yaw;
   bool reported = false;        // distance <= threshold (and, with verify, registration accepted)
   // With verify: the registration of this candidate (the accepted one, else the best-ranked
   // candidate's), pose = the query scan's pose in the match scan's LiDAR frame.
   std::optional<RegistrationResult> registration;
-  int registrations = 0;        // registrations run for this frame (a candidate tried from both yaws: 2)
+  int registrations = 0;        // candidates verified for this frame
   struct Tried {
     FrameId frame = 0;
     std::size_t index = 0;
@@ -94,21 +100,41 @@ struct FrameGeometry {
 
 // One frame with a pose, for the summary.
 struct LoopOutcome {
-  double distance = std::numeric_limits<double>::infinity();  // best match (inf: none)
-  bool correct = false;      // the best match lies within positive_distance_m
-  bool has_revisit = false;  // some candidate frame (old enough, with a pose) lies within it
+  double distance = std::numeric_limits<double>::infinity();  // reported match (inf: none)
+  // Without verify: the match lies within positive_distance_m. With verify: the loop's relative
+  // pose is within pose_tolerance_m / pose_tolerance_deg of the truth.
+  bool correct = false;
+  bool has_revisit = false;  // some candidate frame (old enough, with a pose) lies within positive_distance_m
+  FrameId frame = 0;
+  // Camera x-z distance to the nearest candidate frame with a pose (inf: none), and of the match.
+  double nearest_m = std::numeric_limits<double>::infinity();
+  double match_m = std::numeric_limits<double>::quiet_NaN();
+  // A verified loop's pose error against the truth (NaN without one): ground-plane translation
+  // (m) and yaw (degrees), and the full translation (m).
+  double error_m = std::numeric_limits<double>::quiet_NaN();
+  double error_deg = std::numeric_limits<double>::quiet_NaN();
+  double error_3d_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct LoopSummary {
   std::size_t frames = 0;     // frames with a pose
   std::size_t revisits = 0;   // of them, frames that had a true revisit among their candidates
-  std::size_t reported = 0;   // reported matches (distance <= threshold)
+  std::size_t reported = 0;   // reported matches (distance <= threshold; with verify: loops)
   std::size_t correct = 0;    // reported and correct
+  std::size_t correct_at_revisits = 0;  // reported and correct at frames with a revisit
+  std::size_t wrong() const { return reported - correct; }
   double precision() const { return reported ? double(correct) / double(reported) : 0.0; }
-  double recall() const { return revisits ? double(correct) / double(revisits) : 0.0; }
+  double recall() const { return revisits ? double(correct_at_revisits) / double(revisits) : 0.0; }
   // The best F1 over every threshold, and the threshold reaching it.
   double best_f1 = 0.0, best_threshold = 0.0, best_precision = 0.0, best_recall = 0.0;
 };
+
+// The error of a loop's estimated relative pose against the true one (E = truth^-1 estimate):
+// its ground-plane translation, full translation and yaw.
+struct LoopPoseError {
+  double planar_m = 0.0, translation_m = 0.0, yaw_deg = 0.0;
+};
+LoopPoseError loop_pose_error(const Eigen::Matrix4d& truth, const Eigen::Matrix4d& estimate);
 
 // Precision/recall of `outcomes` at `threshold`, and the best F1 over all thresholds
 // (recall = correct / frames with a revisit).
@@ -119,8 +145,9 @@ class LoopClosure {
   // Starts an empty map (its dimension is the first key's), or continues `map`. Entries of a
   // continued map keep what they were saved with: re-ranking methods need the full descriptor
   // in their payload (process() stores it), poses are used by the summary.
-  // `yaw_method` gives the initial yaw of a verification where `method` has none (M2DP): e.g. a
-  // Scan Context on the two scans. Without either, registration starts from yaw 0.
+  // `yaw_method` gives the reported yaw estimate (LoopMatch::yaw) where `method` has none (M2DP):
+  // e.g. a Scan Context on the two scans. Verification does not need one: its initial pose search
+  // covers every yaw.
   LoopClosure(MethodPtr method, LoopClosureConfig config, std::optional<Database> map = std::nullopt,
               MethodPtr yaw_method = nullptr);
 
@@ -154,6 +181,9 @@ class LoopClosure {
 
  private:
   std::optional<FrameGeometry> stored_geometry(std::size_t index) const;
+  // The ground truth of frame `id`'s result `out` (before the frame joins the map).
+  LoopOutcome outcome(FrameId id, double time, const Eigen::Matrix4d& camera_pose,
+                      const std::optional<LoopMatch>& out) const;
   // The prepared scan of map entry `index` (from the cache, else made from its stored geometry
   // and cached); empty where the entry has no geometry.
   PreparedScan prepared_entry(std::size_t index);
@@ -168,6 +198,7 @@ class LoopClosure {
   std::vector<double> time_;
   std::vector<Eigen::Vector2d> xz_;
   std::vector<bool> has_pose_;
+  std::vector<Eigen::Matrix4d> pose_;  // camera poses (identity where has_pose_ is false)
   std::vector<LoopOutcome> outcomes_;
   std::size_t registrations_ = 0;
   double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;

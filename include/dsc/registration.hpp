@@ -1,12 +1,14 @@
 #pragma once
-// Geometric verification of a loop candidate: the two scans are registered (Open3D's
-// point-to-plane ICP, or generalized ICP) from an initial yaw, coarse then fine, on range-cropped,
-// voxel-downsampled points; the loop is accepted when the fine alignment overlaps enough, fits
-// tightly and is well constrained in every direction. Choices and measured numbers:
+// Geometric verification of a loop candidate: an initial pose search over every yaw and
+// translations of +-12 m (correlative scan matching on a bird's-eye grid), then the two scans
+// registered (Open3D's point-to-plane ICP, or generalized ICP), coarse then fine, on
+// range-cropped, voxel-downsampled points; the loop is accepted when the fine alignment overlaps
+// enough, fits tightly and is well constrained in every direction. Choices and measured numbers:
 // docs/loop_closure.md.
 //
-//   const auto q = dsc::prepare_scan(query_cloud, cfg), m = dsc::prepare_scan(match_cloud, cfg);
-//   const auto r = dsc::register_scans(q, m, dsc::yaw_pose(yaw), cfg);
+//   const auto q = dsc::prepare_registration(dsc::prepare_scan(query_cloud, cfg), cfg);
+//   const auto m = dsc::prepare_registration(dsc::prepare_scan(match_cloud, cfg), cfg);
+//   const auto r = dsc::verify_scans(q, m, cfg);          // or register_scans(q, m, initial, cfg)
 //   if (r.accepted) ... r.pose (the query scan's pose in the match scan's LiDAR frame) ...
 //
 // A scan that takes part in several registrations (a query tried against several candidates, a
@@ -14,6 +16,7 @@
 // estimated once (prepare_registration), not in every register_scans call. The results are the
 // same bit for bit.
 #include <memory>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -55,21 +58,35 @@ struct RegistrationConfig {
   // Acceptance (chosen on the validation drives, docs/loop_closure.md).
   // Fitness: the share of the query's structure points (surface normal with |z| < max_normal_z:
   // walls, poles, vehicles; not the ground, which matches ground anywhere) that have a match
-  // point within fine_distance after the alignment.
+  // point within fine_distance after the alignment, counted over the points the match scan can
+  // see (that land within min_range..max_range of the match's sensor): two scans 9 m apart share
+  // less of their fields of view, not less of their fit.
   double max_normal_z = 0.7;
   double min_fitness = 0.85;
   double max_rmse = 0.55;            // metres, RMSE of those correspondences
-  double max_translation = 2.75;     // metres: the estimated offset; a loop is a revisit within 3 m
-  // The point of the vehicle whose displacement max_translation bounds, in the LiDAR frame: the
-  // LiDAR itself by default. Where the ground truth names another point (KITTI's poses are
-  // camera 0's, 0.27-0.33 m ahead of the LiDAR), `dsc loop` sets that point (from calib.txt), so
-  // that a loop is accepted by the same revisit rule that scores it: a reverse revisit moves the
-  // two points' offsets apart by up to twice the lever arm.
-  Eigen::Vector3d revisit_point = Eigen::Vector3d::Zero();
+  // Metres: the largest estimated offset of the two sensors a loop may have. Not a revisit
+  // radius: a correct relative pose is a loop constraint at any distance the scans share enough
+  // of; this is the range the initial pose search covers.
+  double max_offset = 15.0;
   // Weakest direction: the smallest eigenvalue of the translation block of the information
   // matrix divided by the inlier count (1 = every inlier constrains every direction fully).
   // Low values are corridors and open fields, where ICP slides.
   double min_constraint = 0.02;
+
+  // Initial pose search (verify_scans): correlative scan matching (Olson, ICRA 2009) of the
+  // two scans' structure points on a bird's-eye grid of search_cell metres, over every yaw at
+  // search_yaw_step_deg and every translation within +-search_window metres in x and y; ICP
+  // starts from the best distinct poses. It needs no yaw from a descriptor, so it survives a
+  // descriptor's yaw error, reverse revisits and sideways offsets.
+  double search_cell = 1.0;          // metres
+  double search_window = 12.0;       // metres, each of x and y
+  double search_yaw_step_deg = 3.0;
+  double search_radius = 30.0;       // metres: query points used (nearer ones move less with yaw)
+  int search_points = 256;           // at most this many query structure points
+  int search_hypotheses = 2;         // ICP from at most this many distinct best poses
+  // Cheap rejection: a candidate whose best search score (the mean grid value of the query's
+  // points at that pose, in [0, 1]) is below this is rejected without ICP. 0 runs ICP always.
+  double min_search_score = 0.0;
 
   // Information matrix scale: information = (J^T J) / max(rmse, sigma_floor)^2.
   double sigma_floor = 0.05;
@@ -94,6 +111,11 @@ struct RegistrationResult {
   // stage's, constraint and information 0.
   double coarse_fitness = 0.0;
   bool coarse_rejected = false;
+  // verify_scans: the score of the initial pose search's hypothesis ICP started from (0 for
+  // register_scans), and whether the search alone rejected the candidate (no ICP ran).
+  double search_score = 0.0;
+  bool search_rejected = false;
+  int hypotheses = 0;     // ICP runs (initial poses tried) in verify_scans
   // 6x6 information of `pose`, order x y z, then rotation about x y z (g2o's EDGE_SE3:QUAT order),
   // on a right perturbation of the pose (pose * exp([rho, phi])): in the query scan's frame.
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
@@ -131,9 +153,23 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
 // A pure rotation about z (radians) as a 4x4 pose: the initial guess from a descriptor's yaw.
 Eigen::Matrix4d yaw_pose(double yaw);
 
-// How far the revisit point (RegistrationConfig::revisit_point) of the query lies from the
-// match's, given `pose` (the query scan's pose in the match scan's LiDAR frame): the offset
-// that RegistrationConfig::max_translation bounds.
-double revisit_offset(const Eigen::Matrix4d& pose, const RegistrationConfig& config);
+// The estimated offset of the two sensors (metres) given `pose`: what max_offset bounds.
+double sensor_offset(const Eigen::Matrix4d& pose);
+
+// An initial pose of the source (query) in the target's (match's) frame and its search score.
+struct PoseHypothesis {
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+  double score = 0.0;  // mean grid value of the source's search points at the pose, in [0, 1]
+};
+// The initial pose search of verify_scans: up to search_hypotheses distinct poses (yaw apart by
+// more than 10 degrees or translation by more than 3 m), best first. Empty for scans without
+// structure points.
+std::vector<PoseHypothesis> search_initial_poses(const PreparedScan& source, const PreparedScan& target,
+                                                 const RegistrationConfig& config = {});
+
+// The verification of a loop candidate: the initial pose search, then register_scans from each
+// hypothesis in order until one is accepted (the accepted result, else the best hypothesis's).
+RegistrationResult verify_scans(const PreparedScan& source, const PreparedScan& target,
+                                const RegistrationConfig& config = {});
 
 }  // namespace dsc

@@ -6,6 +6,8 @@
 #include <ctime>
 #include <string>
 
+#include <Eigen/LU>
+
 #include "dsc/error.hpp"
 
 namespace dsc {
@@ -97,13 +99,14 @@ LoopSummary summarise_loops(const std::vector<LoopOutcome>& o, double threshold)
     if (x.distance <= threshold) {
       ++s.reported;
       s.correct += x.correct;
+      s.correct_at_revisits += x.correct && x.has_revisit;
     }
   }
   std::sort(ranked.begin(), ranked.end(),
             [](const LoopOutcome* a, const LoopOutcome* b) { return a->distance < b->distance; });
   std::size_t tp = 0;
   for (std::size_t i = 0; i < ranked.size(); ++i) {
-    tp += ranked[i]->correct;
+    tp += ranked[i]->correct && ranked[i]->has_revisit;
     if (i + 1 < ranked.size() && ranked[i + 1]->distance == ranked[i]->distance) continue;  // ties together
     const double p = double(tp) / double(i + 1);
     const double r = s.revisits ? double(tp) / double(s.revisits) : 0.0;
@@ -129,6 +132,7 @@ LoopClosure::LoopClosure(MethodPtr method, LoopClosureConfig config, std::option
     index_of_[e.frame] = i;
     time_.push_back(e.time);
     has_pose_.push_back(e.pose.has_value());
+    pose_.push_back(e.pose.value_or(Eigen::Matrix4d::Identity()));
     xz_.push_back(e.pose ? Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3)) : Eigen::Vector2d::Zero());
     if (!traits_.key_is_final) {
       auto u = unpack_entry(db_->payload(i), db_->key(i), db_->dim());
@@ -224,7 +228,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
   if (config_.verify && out) {
     out->reported = false;
     PreparedScan query_scan;  // made at the first candidate, for all of them
-    std::optional<LoopMatch> first;  // the best-ranked registered candidate
+    std::optional<LoopMatch> first;  // the best-ranked verified candidate
     int count = 0;
     std::vector<LoopMatch::Tried> tried;
     for (const Ranked& r : ranked) {
@@ -232,14 +236,11 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       if (!m.reported || !geometry) break;  // ranked by distance: the rest are farther
       const auto g = stored_geometry(r.index);
       if (!g) continue;
-      // Initial guess: the query's yaw in the match's frame. relative_yaw(a, b) is b's yaw in
-      // a's frame, so the match's descriptor goes first.
-      std::optional<double> yaw0;
-      if (m.match_index < stored_.size()) yaw0 = method_->relative_yaw(stored_[m.match_index], d);
       const bool yaws = (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty());
-      if (!yaw0 && yaws) {
-        yaw0 = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(g->yaw, geometry->yaw);
-        if (yaw0) m.yaw = -*yaw0;
+      if (!m.yaw && yaws) {
+        // The match's yaw in the query's frame, as relative_yaw(query, match) gives it.
+        const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, g->yaw);
+        if (y) m.yaw = *y;
       }
       const auto t0 = std::chrono::steady_clock::now();
       const double c0 = thread_cpu_seconds();
@@ -247,20 +248,9 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         query_scan = geometry->prepared.empty() ? prepare_registration(geometry->scan, config_.registration)
                                                 : geometry->prepared;
       const PreparedScan match_scan = prepared_entry(r.index);
-      auto register_from = [&](double yaw) {
-        ++registrations_;
-        ++count;
-        return register_scans(query_scan, match_scan, yaw_pose(yaw), config_.registration);
-      };
-      m.registration = register_from(yaw0.value_or(0.0));
-      if (!m.registration->accepted && yaw0 && config_.reverse_yaw) {
-        // The descriptor's yaw turned around (a street matched end to end): one more hypothesis.
-        const RegistrationResult turned = register_from(*yaw0 + M_PI);
-        if (turned.accepted) {
-          m.registration = turned;
-          if (m.yaw) m.yaw = std::remainder(*m.yaw + M_PI, 2.0 * M_PI);
-        }
-      }
+      ++registrations_;
+      ++count;
+      m.registration = verify_scans(query_scan, match_scan, config_.registration);
       registration_cpu_seconds_ += thread_cpu_seconds() - c0;
       registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       tried.push_back({m.match, m.match_index, m.distance, *m.registration});
@@ -275,28 +265,55 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     out->registrations = count;
     out->tried = std::move(tried);
   }
-  if (camera_pose) {
-    const Eigen::Vector2d xz((*camera_pose)(0, 3), (*camera_pose)(2, 3));
-    LoopOutcome o;
-    const double tlim = time - config_.exclude_seconds;
-    for (std::size_t j = 0; j < xz_.size() && !o.has_revisit; ++j) {
-      o.has_revisit = has_pose_[j] && time_[j] <= tlim && (xz_[j] - xz).norm() < config_.positive_distance_m;
-    }
-    if (out && (!config_.verify || out->reported)) {
-      o.distance = out->distance;
-      o.correct = has_pose_[out->match_index] && (xz_[out->match_index] - xz).norm() < config_.positive_distance_m;
-    }
-    outcomes_.push_back(o);
-  }
+  if (camera_pose) outcomes_.push_back(outcome(id, time, *camera_pose, out));
   // Join the map.
   const std::size_t idx = db_->add(d.key, id, time, camera_pose,
                                    pack_entry(traits_.key_is_final ? nullptr : &d, geometry ? &*geometry : nullptr));
   index_of_[id] = idx;
   time_.push_back(time);
   has_pose_.push_back(camera_pose.has_value());
+  pose_.push_back(camera_pose.value_or(Eigen::Matrix4d::Identity()));
   xz_.push_back(camera_pose ? Eigen::Vector2d((*camera_pose)(0, 3), (*camera_pose)(2, 3)) : Eigen::Vector2d::Zero());
   if (!traits_.key_is_final) stored_.push_back(std::move(d));
   return out;
+}
+
+LoopPoseError loop_pose_error(const Eigen::Matrix4d& truth, const Eigen::Matrix4d& estimate) {
+  const Eigen::Matrix4d E = truth.inverse() * estimate;
+  LoopPoseError e;
+  e.planar_m = E.topRightCorner<2, 1>().norm();
+  e.translation_m = E.topRightCorner<3, 1>().norm();
+  e.yaw_deg = std::abs(std::atan2(E(1, 0), E(0, 0))) * 180.0 / M_PI;
+  return e;
+}
+
+LoopOutcome LoopClosure::outcome(FrameId id, double time, const Eigen::Matrix4d& camera_pose,
+                                 const std::optional<LoopMatch>& out) const {
+  const Eigen::Vector2d xz(camera_pose(0, 3), camera_pose(2, 3));
+  LoopOutcome o;
+  o.frame = id;
+  const double tlim = time - config_.exclude_seconds;
+  for (std::size_t j = 0; j < xz_.size(); ++j)
+    if (has_pose_[j] && time_[j] <= tlim) o.nearest_m = std::min(o.nearest_m, (xz_[j] - xz).norm());
+  o.has_revisit = o.nearest_m < config_.positive_distance_m;
+  if (!out || (config_.verify && !out->reported)) return o;
+  o.distance = out->distance;
+  const std::size_t j = out->match_index;
+  if (!has_pose_[j]) return o;
+  o.match_m = (xz_[j] - xz).norm();
+  if (!config_.verify) {
+    o.correct = o.match_m < config_.positive_distance_m;
+    return o;
+  }
+  const Eigen::Matrix4d& Tr = config_.lidar_to_pose;
+  const Eigen::Matrix4d Tr_inv = Tr.inverse();
+  const Eigen::Matrix4d truth = (Tr_inv * pose_[j] * Tr).inverse() * (Tr_inv * camera_pose * Tr);
+  const LoopPoseError e = loop_pose_error(truth, out->registration->pose);
+  o.error_m = e.planar_m;
+  o.error_deg = e.yaw_deg;
+  o.error_3d_m = e.translation_m;
+  o.correct = e.planar_m <= config_.pose_tolerance_m && e.yaw_deg <= config_.pose_tolerance_deg;
+  return o;
 }
 
 }  // namespace dsc

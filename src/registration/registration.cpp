@@ -1,8 +1,12 @@
 #include "dsc/registration.hpp"
 
 #include <cmath>
+#include <algorithm>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 
@@ -24,10 +28,7 @@ Eigen::Matrix4d yaw_pose(double yaw) {
   return T;
 }
 
-double revisit_offset(const Eigen::Matrix4d& pose, const RegistrationConfig& config) {
-  const Eigen::Vector3d& c = config.revisit_point;
-  return (pose.topLeftCorner<3, 3>() * c + pose.topRightCorner<3, 1>() - c).norm();
-}
+double sensor_offset(const Eigen::Matrix4d& pose) { return pose.topRightCorner<3, 1>().norm(); }
 
 #ifndef DSC_HAVE_OPEN3D
 // A build without Open3D (DSC_WITH_OPEN3D=OFF): loops are found but not verified.
@@ -53,6 +54,10 @@ RegistrationResult register_scans(const PreparedScan&, const PreparedScan&, cons
                                   const RegistrationConfig&) {
   no_open3d();
 }
+std::vector<PoseHypothesis> search_initial_poses(const PreparedScan&, const PreparedScan&, const RegistrationConfig&) {
+  no_open3d();
+}
+RegistrationResult verify_scans(const PreparedScan&, const PreparedScan&, const RegistrationConfig&) { no_open3d(); }
 #else
 bool registration_available() noexcept { return true; }
 
@@ -76,11 +81,61 @@ class OmpThreads {
 
 }  // namespace
 
+// The bird's-eye grid of a scan's structure points for the initial pose search: cells of
+// `cell` metres, (2 half + 1)^2 of them centred on the sensor; 2 where a structure point lies, 1
+// next to one (8-neighbourhood), else 0. And the scan's own search points (structure points
+// within search_radius, at most search_points of them, evenly taken), as a query.
+struct SearchGrid {
+  double cell = 0.0;
+  int half = 0;
+  std::vector<std::uint8_t> value;  // row-major, y rows
+  std::vector<Eigen::Vector2d> points;
+  int side() const { return 2 * half + 1; }
+};
+
 struct PreparedScan::Impl {
   O3Cloud cloud;
+  SearchGrid grid;
 };
 
 std::size_t PreparedScan::size() const noexcept { return impl_ ? impl_->cloud.points_.size() : 0; }
+
+namespace {
+
+bool is_structure(const O3Cloud& pc, std::size_t i, const RegistrationConfig& c) {
+  return !pc.HasNormals() || std::abs(pc.normals_[i].z()) < c.max_normal_z;
+}
+
+SearchGrid search_grid(const O3Cloud& pc, const RegistrationConfig& c) {
+  SearchGrid g;
+  if (!(c.search_cell > 0.0) || !std::isfinite(c.search_cell) || !(c.search_window >= 0.0) ||
+      !(c.search_radius > 0.0) || c.search_points < 1)
+    throw Error("registration: the initial pose search needs search_cell > 0, search_window >= 0, "
+                "search_radius > 0 and search_points >= 1",
+                Error::Kind::BadInput);
+  g.cell = c.search_cell;
+  g.half = int(std::ceil(std::max(c.max_range, c.search_radius + c.search_window) / c.search_cell)) + 2;
+  const int side = g.side();
+  g.value.assign(std::size_t(side) * std::size_t(side), 0);
+  std::vector<Eigen::Vector2d> near;
+  for (std::size_t i = 0; i < pc.points_.size(); ++i) {
+    if (!is_structure(pc, i, c)) continue;
+    const Eigen::Vector2d p = pc.points_[i].head<2>();
+    const int x = int(std::lround(p.x() / g.cell)) + g.half, y = int(std::lround(p.y() / g.cell)) + g.half;
+    if (x < 1 || y < 1 || x >= side - 1 || y >= side - 1) continue;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        std::uint8_t& v = g.value[std::size_t(y + dy) * std::size_t(side) + std::size_t(x + dx)];
+        v = std::max<std::uint8_t>(v, (dx == 0 && dy == 0) ? 2 : 1);
+      }
+    if (p.norm() <= c.search_radius) near.push_back(p);
+  }
+  const std::size_t n = std::min(near.size(), std::size_t(c.search_points));
+  for (std::size_t k = 0; k < n; ++k) g.points.push_back(near[k * near.size() / n]);
+  return g;
+}
+
+}  // namespace
 
 PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   const OmpThreads threads(c.threads);
@@ -90,6 +145,7 @@ PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   for (Eigen::Index i = 0; i < s.cols(); ++i) pc.points_[std::size_t(i)] = s.col(i).cast<double>();
   if (pc.points_.size() > std::size_t(c.neighbours))
     pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(c.neighbours), /*fast_normal_computation=*/true);
+  impl->grid = search_grid(pc, c);
   PreparedScan out;
   out.impl_ = std::move(impl);
   out.neighbours_ = c.neighbours;
@@ -141,18 +197,27 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     return o3r::RegistrationICP(*src, *tgt, distance, init, o3r::TransformationEstimationPointToPlane(), crit);
   };
   // Fitness over the structure (points whose surface is not horizontal: walls, poles, cars):
-  // the ground matches ground anywhere, so it says nothing about the place.
-  auto structure = [&](std::size_t i) { return !src->HasNormals() || std::abs(src->normals_[i].z()) < c.max_normal_z; };
-  std::size_t total = 0;
-  for (std::size_t i = 0; i < src->points_.size(); ++i) total += structure(i);
-  auto fitness = [&](const o3r::CorrespondenceSet& corr) {
+  // the ground matches ground anywhere, so it says nothing about the place. Counted over the
+  // points that land where the match scan sees (min_range..max_range of its sensor, in x-y).
+  const double r0 = c.min_range * c.min_range, r1 = c.max_range * c.max_range;
+  auto fitness = [&](const o3r::CorrespondenceSet& corr, const Eigen::Matrix4d& pose) {
+    const Eigen::Matrix3d R = pose.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = pose.topRightCorner<3, 1>();
+    std::vector<char> seen(src->points_.size(), 0);
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < src->points_.size(); ++i) {
+      if (!is_structure(*src, i, c)) continue;
+      const double d = (R * src->points_[i] + t).head<2>().squaredNorm();
+      seen[i] = d >= r0 && d <= r1;
+      total += std::size_t(seen[i]);
+    }
     std::size_t matched = 0;
-    for (const auto& ij : corr) matched += structure(std::size_t(ij(0)));
+    for (const auto& ij : corr) matched += std::size_t(seen[std::size_t(ij(0))]);
     return total ? double(matched) / double(total) : 0.0;
   };
   const auto coarse = run(c.coarse_distance, c.coarse_iterations, initial);
   const auto at_coarse = o3r::EvaluateRegistration(*src, *tgt, c.fine_distance, coarse.transformation_);
-  out.coarse_fitness = fitness(at_coarse.correspondence_set_);
+  out.coarse_fitness = fitness(at_coarse.correspondence_set_, coarse.transformation_);
   if (out.coarse_fitness < c.min_coarse_fitness) {
     out.pose = coarse.transformation_;
     out.fitness = out.coarse_fitness;
@@ -163,7 +228,7 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
   const auto fine = run(c.fine_distance, c.fine_iterations, coarse.transformation_);
   out.pose = fine.transformation_;
   out.rmse = fine.inlier_rmse_;
-  out.fitness = fitness(fine.correspondence_set_);
+  out.fitness = fitness(fine.correspondence_set_, out.pose);
 
   // Point-to-plane information on a right perturbation of the pose: residual n_t . (T s - t),
   // Jacobian [n_s^T, (s x n_s)^T] with n_s = R^T n_t.
@@ -190,8 +255,120 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     out.information = H / (sigma * sigma);
   }
   out.accepted = out.fitness >= c.min_fitness && out.rmse <= c.max_rmse && out.constraint >= c.min_constraint &&
-                 revisit_offset(out.pose, c) <= c.max_translation;
+                 sensor_offset(out.pose) <= c.max_offset;
   return out;
+}
+
+namespace {
+
+// The search's score of the source points `pts` on target grid `t` turned by `yaw`: for every
+// translation (dx, dy) = (x0 + step j, y0 + step r) cells, j, r < n, the sum of the grid values
+// under the moved points (each point adds its row of the window). Returns the best (score, dx, dy).
+struct Peak {
+  double yaw = 0.0;
+  int dx = 0, dy = 0;
+  unsigned score = 0;
+};
+Peak best_translation(const std::vector<Eigen::Vector2d>& pts, const SearchGrid& t, double yaw, int x0, int y0, int step,
+                      int n, std::vector<std::uint32_t>& acc) {
+  const int side = t.side();
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  acc.assign(std::size_t(n) * std::size_t(n), 0u);
+  const int lo = std::min(x0, y0), hi = std::max(x0, y0) + step * (n - 1);
+  for (const Eigen::Vector2d& p : pts) {
+    const int x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
+    const int y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
+    if (std::min(x, y) + lo < 0 || std::max(x, y) + hi >= side) continue;
+    for (int r = 0; r < n; ++r) {
+      const std::uint8_t* row = t.value.data() + std::size_t(y + y0 + step * r) * std::size_t(side) + std::size_t(x + x0);
+      std::uint32_t* a = acc.data() + std::size_t(r) * std::size_t(n);
+      for (int j = 0; j < n; ++j) a[j] += row[step * j];
+    }
+  }
+  const auto best = std::size_t(std::max_element(acc.begin(), acc.end()) - acc.begin());
+  return {yaw, x0 + step * int(best % std::size_t(n)), y0 + step * int(best / std::size_t(n)), acc[best]};
+}
+
+}  // namespace
+
+std::vector<PoseHypothesis> search_initial_poses(const PreparedScan& source, const PreparedScan& target,
+                                                 const RegistrationConfig& c) {
+  if (source.empty() || target.empty()) return {};
+  const SearchGrid& q = source.impl()->grid;
+  const SearchGrid& t = target.impl()->grid;
+  if (q.cell != c.search_cell || t.cell != c.search_cell)
+    throw Error("search_initial_poses: a scan was prepared with another search_cell than the configuration's",
+                Error::Kind::BadInput);
+  if (q.points.empty() || !(c.search_yaw_step_deg > 0.0)) return {};
+  // Coarse: every yaw step, translations every 2 cells within the window (the grid's
+  // neighbour cells score half, so a pose a cell off still counts); then each distinct coarse
+  // peak refined to single cells and a third of the yaw step.
+  const int W = int(std::lround(c.search_window / t.cell)) / 2 * 2;
+  const int steps = std::max(1, int(std::lround(360.0 / c.search_yaw_step_deg)));
+  const double ystep = 2.0 * M_PI / double(steps);
+  std::vector<std::uint32_t> acc;
+  std::vector<Peak> peaks;
+  for (int k = 0; k < steps; ++k) peaks.push_back(best_translation(q.points, t, ystep * k, -W, -W, 2, W + 1, acc));
+  // Best first (ties: the smaller yaw, then the smaller shift: a fixed order), then distinct poses.
+  auto by_score = [](const Peak& a, const Peak& b) { return a.score > b.score; };
+  std::stable_sort(peaks.begin(), peaks.end(), by_score);
+  const int wanted = std::max(1, c.search_hypotheses);
+  std::vector<Peak> refined;
+  auto distinct = [](const std::vector<Peak>& kept, const Peak& p, double cell) {
+    return std::all_of(kept.begin(), kept.end(), [&](const Peak& h) {
+      const double dyaw = std::abs(std::remainder(p.yaw - h.yaw, 2.0 * M_PI));
+      return dyaw > 10.0 * M_PI / 180.0 || cell * std::hypot(p.dx - h.dx, p.dy - h.dy) > 3.0;
+    });
+  };
+  std::vector<Peak> coarse;
+  for (const Peak& p : peaks) {
+    if (int(coarse.size()) >= wanted) break;
+    if (distinct(coarse, p, t.cell)) coarse.push_back(p);
+  }
+  for (const Peak& p : coarse) {
+    Peak best = p;
+    best.score = 0;
+    for (int k = -3; k <= 3; ++k) {
+      const Peak f = best_translation(q.points, t, p.yaw + ystep * k / 3.0, p.dx - 2, p.dy - 2, 1, 5, acc);
+      if (f.score > best.score) best = f;
+    }
+    refined.push_back(best);
+  }
+  std::stable_sort(refined.begin(), refined.end(), by_score);
+  std::vector<PoseHypothesis> out;
+  const double norm = 2.0 * double(q.points.size());
+  for (const Peak& p : refined) {
+    Eigen::Matrix4d pose = yaw_pose(p.yaw);
+    pose(0, 3) = p.dx * t.cell;
+    pose(1, 3) = p.dy * t.cell;
+    out.push_back({pose, double(p.score) / norm});
+  }
+  return out;
+}
+
+RegistrationResult verify_scans(const PreparedScan& source, const PreparedScan& target, const RegistrationConfig& c) {
+  const std::vector<PoseHypothesis> hypotheses = search_initial_poses(source, target, c);
+  RegistrationResult out;
+  if (hypotheses.empty() || hypotheses[0].score < c.min_search_score) {
+    if (!hypotheses.empty()) {
+      out.pose = hypotheses[0].pose;
+      out.search_score = hypotheses[0].score;
+    }
+    out.search_rejected = true;
+    return out;
+  }
+  std::optional<RegistrationResult> first;
+  int tried = 0;
+  for (const PoseHypothesis& h : hypotheses) {
+    if (h.score < c.min_search_score) break;
+    RegistrationResult r = register_scans(source, target, h.pose, c);
+    r.search_score = h.score;
+    r.hypotheses = ++tried;
+    if (r.accepted) return r;
+    if (!first) first = r;
+  }
+  first->hypotheses = tried;
+  return *first;
 }
 
 #endif  // DSC_HAVE_OPEN3D

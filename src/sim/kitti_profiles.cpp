@@ -34,6 +34,7 @@ constexpr Knob kKnobs[] = {
     {"pedestrian_occupancy", &WorldConfig::pedestrian_occupancy},
     {"pedestrian_period", &WorldConfig::pedestrian_period},
     {"moving_vehicle_spacing", &WorldConfig::moving_vehicle_spacing},
+    {"road_half_width", &WorldConfig::road_half_width},
     {"road_half_width_jitter", &WorldConfig::road_half_width_jitter},
     {"zone_size", &WorldConfig::zone_size},
 };

@@ -242,7 +242,9 @@ TEST(LoopClosure, VerificationRejectsTheLookAlikeAndGivesThePose) {
     EXPECT_FALSE(m1->reported);
     EXPECT_EQ(m1->registrations, 1);
     lc.database().save(path);
-    const auto m = lc.process(desc({1.0f}), 2, 80.0, at(1.5, 0), lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
+    // The query's pose as its camera pose (LoopClosureConfig::lidar_to_pose: the identity): the
+    // summary judges the loop by it.
+    const auto m = lc.process(desc({1.0f}), 2, 80.0, query_pose, lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
     check(m);
     EXPECT_EQ(lc.registrations(), 3u);
     EXPECT_EQ(lc.summary().correct, 1u);
@@ -306,9 +308,10 @@ TEST(LoopClosure, GateRegistersOnlyCandidatesWithinTheThreshold) {
 
 // A reverse revisit: street A seen again 170 degrees turned and 1 m aside. The map keeps no
 // descriptor of a final-key method, so the yaw part of the descriptor (aux) travels with the
-// frame's geometry; registration starts from it and recovers the pose (from yaw 0 it cannot),
-// also against a saved and loaded map.
-TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
+// frame's geometry and gives the reported yaw estimate; verification needs none: its initial
+// pose search recovers the pose with the descriptor's yaw, with a yaw turned around (a yaw
+// signature matching the street end to end) and without any, also against a saved map.
+TEST(LoopClosure, VerificationNeedsNoYawFromTheDescriptor) {
   const auto a = dsc::test::scene_points(1);
   const double heading = 170.0 * M_PI / 180.0;
   const Eigen::Matrix4d query_pose = dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, heading);
@@ -324,69 +327,41 @@ TEST(LoopClosure, VerificationStartsFromTheDescriptorsYawOfAFinalKeyMethod) {
   auto check = [&](const std::optional<dsc::LoopMatch>& m) {
     ASSERT_TRUE(m);
     ASSERT_TRUE(m->reported);
-    ASSERT_TRUE(m->yaw);
-    EXPECT_NEAR(*m->yaw, -heading, 1e-5);  // the match's yaw in the query's frame
     const Eigen::Matrix4d E = query_pose.inverse() * m->registration->pose;
     EXPECT_LT((E.topRightCorner<3, 1>().norm()), 0.05);
+    EXPECT_LT(std::fabs(std::atan2(E(1, 0), E(0, 0))), 0.5 * M_PI / 180.0);
+    EXPECT_EQ(m->registrations, 1);
   };
   {
     dsc::LoopClosure lc(method, cfg);
     EXPECT_FALSE(lc.process(with_yaw(0.0f, 0.0), 0, 0.0, at(0, 0),
                             lc.prepare(dsc::test::scan_from(a, Eigen::Matrix4d::Identity(), 0.01, 1))));
     lc.database().save(path);
-    check(lc.process(with_yaw(0.1f, heading), 1, 80.0, at(1, 0), lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3))));
+    const auto m = lc.process(with_yaw(0.1f, heading), 1, 80.0, at(1, 0), lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
+    check(m);
+    ASSERT_TRUE(m->yaw);
+    EXPECT_NEAR(*m->yaw, -heading, 1e-5);  // the match's yaw in the query's frame, from the descriptors
   }
-  dsc::LoopClosure loaded(method, cfg, dsc::Database::load(path));
-  check(loaded.process(with_yaw(0.1f, heading), 1, 80.0, at(1, 0),
-                       loaded.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3))));
-  // The same frame without the descriptor's yaw starts from 0 and is not accepted.
-  dsc::LoopClosure blind(method, cfg, dsc::Database::load(path));
-  const auto m = blind.process(desc({0.1f}), 1, 80.0, at(1, 0), blind.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
-  ASSERT_TRUE(m);
-  EXPECT_FALSE(m->reported);
+  for (const std::optional<double> yaw : {std::optional<double>(heading), std::optional<double>(heading - M_PI),
+                                          std::optional<double>()}) {
+    dsc::LoopClosure loaded(method, cfg, dsc::Database::load(path));
+    const dsc::Descriptor d = yaw ? with_yaw(0.1f, *yaw) : desc({0.1f});
+    const auto m = loaded.process(d, 1, 80.0, at(1, 0), loaded.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
+    check(m);
+    EXPECT_EQ(m->yaw.has_value(), yaw.has_value());
+  }
   std::filesystem::remove_all(path.parent_path());
 }
 
-// The same reverse revisit, with the descriptor's yaw turned around (-10 degrees for a 170-degree
-// turn: a yaw signature matching the street end to end). From that yaw alone registration fails;
-// the second hypothesis, the yaw + 180 degrees, recovers the pose and reports the yaw it started
-// from. Off (reverse_yaw = false, the default), the candidate is registered once and rejected.
-TEST(LoopClosure, ARejectedCandidateIsRegisteredOnceMoreFromTheYawTurnedAround) {
-  const auto a = dsc::test::scene_points(1);
-  const double heading = 170.0 * M_PI / 180.0;
-  const Eigen::Matrix4d query_pose = dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, heading);
-  auto method = std::make_shared<AuxYawMethod>();
-  auto run = [&](bool reverse_yaw) {
-    dsc::LoopClosureConfig cfg;
-    cfg.verify = true;
-    EXPECT_FALSE(cfg.reverse_yaw);
-    cfg.reverse_yaw = reverse_yaw;
-    dsc::LoopClosure lc(method, cfg);
-    dsc::Descriptor map_frame = desc({0.0f}), query = desc({0.1f});
-    map_frame.aux = {0.0f};
-    query.aux = {float(heading - M_PI)};
-    EXPECT_FALSE(lc.process(map_frame, 0, 0.0, at(0, 0),
-                            lc.prepare(dsc::test::scan_from(a, Eigen::Matrix4d::Identity(), 0.01, 1))));
-    return lc.process(query, 1, 80.0, at(1, 0), lc.prepare(dsc::test::scan_from(a, query_pose, 0.01, 3)));
-  };
-  const auto m = run(true);
-  ASSERT_TRUE(m);
-  ASSERT_TRUE(m->reported);
-  EXPECT_EQ(m->registrations, 2);
-  ASSERT_EQ(m->tried.size(), 1u);
-  EXPECT_TRUE(m->tried[0].registration.accepted);
-  ASSERT_TRUE(m->yaw);
-  EXPECT_NEAR(std::remainder(*m->yaw + heading, 2.0 * M_PI), 0.0, 1e-5);  // the match's yaw in the query's frame
-  const Eigen::Matrix4d E = query_pose.inverse() * m->registration->pose;
-  EXPECT_LT((E.topRightCorner<3, 1>().norm()), 0.05);
-  EXPECT_LT(std::fabs(std::atan2(E(1, 0), E(0, 0))), 0.5 * M_PI / 180.0);
-
-  const auto off = run(false);
-  ASSERT_TRUE(off);
-  EXPECT_FALSE(off->reported);
-  EXPECT_EQ(off->registrations, 1);
-  ASSERT_TRUE(off->yaw);
-  EXPECT_NEAR(std::remainder(*off->yaw + heading - M_PI, 2.0 * M_PI), 0.0, 1e-5);  // the descriptor's, unturned
+// Correctness is the pose: a loop whose estimated pose is 0.4 m / 1.5 degrees off the truth is
+// correct, 0.6 m or 2.5 degrees off wrong, whatever the distance of the two places (here 9 m).
+TEST(LoopClosure, LoopPoseErrorIsInTheGroundPlane) {
+  const Eigen::Matrix4d truth = dsc::test::pose_xyz_yaw(9.0, 0.5, 0.2, 0.3);
+  const Eigen::Matrix4d off = truth * dsc::test::pose_xyz_yaw(0.3, 0.4, 1.0, 1.5 * M_PI / 180.0);
+  const dsc::LoopPoseError e = dsc::loop_pose_error(truth, off);
+  EXPECT_NEAR(e.planar_m, 0.5, 1e-9);  // x-y of the error; its 1 m in height is KITTI's kind of error
+  EXPECT_NEAR(e.translation_m, std::sqrt(0.25 + 1.0), 1e-9);
+  EXPECT_NEAR(e.yaw_deg, 1.5, 1e-9);
 }
 
 // The cache of prepared map scans changes no result: a drive past streets A and B and back,

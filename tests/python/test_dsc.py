@@ -216,29 +216,50 @@ def test_verified_loop_closure_reports_the_cli_pairs(cli, sim_sequence, net, tmp
     assert got == [row[:2] for row in expected] and len(got) >= 5
 
 
-def test_verified_loop_closure_takes_the_method_gate(cli, sim_sequence, net, tmp_path):
+def test_verified_loop_closure_has_no_gate_by_default(cli, sim_sequence, net, tmp_path):
     if not dsc.registration_available():
         pytest.skip("this build has no Open3D")
-    # dsc loop verifying with the shipped model and no --threshold uses the model's gate (0.71);
-    # so does LoopClosure(verify=True) without a threshold
-    expected = cli_loops(cli, sim_sequence, tmp_path / "gated.csv")
+    # dsc loop and LoopClosure(verify=True) verify the best candidates of every frame by default,
+    # whatever their descriptor distance: the same loops as with no bound at all
+    expected = cli_loops(cli, sim_sequence, tmp_path / "default.csv")
     ungated = cli_loops(cli, sim_sequence, tmp_path / "ungated.csv", "--threshold", "inf")
+    assert expected == ungated
     seq = dsc.KittiSequence(sim_sequence)
     lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True)
-    assert lc.threshold == pytest.approx(0.71, abs=0.005)
+    assert lc.threshold == math.inf
     assert dsc.LoopClosure(net).threshold == math.inf
     assert dsc.LoopClosure(net, verify=True, threshold=0.5).threshold == 0.5
-    got, proposed = [], 0
+    got = []
     for i in range(len(seq)):
         m = lc.process(seq[i], frame=i, time=seq.times[i], camera_pose=seq.camera_poses[i])
-        if m and m["distance"] <= 0.71:
-            proposed += 1
         if m and m["reported"]:
             info = m["information"]
             assert info.shape == (6, 6) and np.allclose(info, info.T) and np.all(np.linalg.eigvalsh(info) > 0)
+            assert 0.0 < m["search_score"] <= 1.0
             got.append([str(m["query"]), str(m["match"])])
-    assert got == [row[:2] for row in expected] and len(got) <= proposed
-    assert len(ungated) >= len(expected)
+    assert got == [row[:2] for row in expected] and len(got) >= 5
+    s = lc.summary()
+    assert s["wrong"] == 0 and s["correct"] == len(got)
+
+
+def test_loop_closure_from_threads_takes_turns(sim_sequence, net):
+    # process() releases the GIL: frames given from four threads at once are processed one at a
+    # time (the same number of frames in the map, no crash)
+    import threading
+    seq = dsc.KittiSequence(sim_sequence)
+    lc = dsc.LoopClosure(net, exclude_seconds=0.0)
+    scans = [seq[i] for i in range(len(seq))]
+    def work(k):
+        for i in range(k, len(scans), 4):
+            lc.process(scans[i], frame=i, time=float(i))
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert lc.summary()["frames"] == 0  # no poses given
+    m = lc.process(scans[0], frame=len(scans), time=1e6)
+    assert m is not None
 
 
 def test_metrics_on_hand_made_scores():
@@ -307,8 +328,6 @@ def test_set_loop_threshold_writes_the_gate_and_keeps_the_weights(net, tmp_path)
     points = np.stack([r * np.cos(a), r * np.sin(a), rng.uniform(-1.5, 3, 4000)], axis=1).astype(np.float32)
     other = dsc.DSC(model=str(gated))
     assert np.array_equal(other.describe(points), net.describe(points))
-    if dsc.registration_available():
-        assert dsc.LoopClosure(other, verify=True).threshold == pytest.approx(0.5)
     # A corrupt file is refused naming it, and nothing is written.
     bad = tmp_path / "bad.dscm"
     data = bytearray(shipped.read_bytes())

@@ -1,1 +1,2 @@
 dsc_add_test(test_registration SOURCES test_registration.cpp LIBS dsc_registration OpenMP::OpenMP_CXX)
+dsc_add_test(test_real_revisits SOURCES test_real_revisits.cpp LIBS dsc_registration dsc_index dsc_io)

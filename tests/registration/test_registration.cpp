@@ -51,38 +51,60 @@ TEST(Registration, RecoversAKnownPose) {
   }
 }
 
-// The offset max_translation bounds is that of the revisit point: for a reverse revisit (the
-// query turned by 180 degrees, 2.6 m behind) with the point 0.3 m ahead of the LiDAR, the two
-// points are 2.6 + 2 x 0.3 m apart; the LiDAR's own offset is 2.6 m.
-TEST(Registration, RevisitOffsetOfAPointAhead) {
-  const Eigen::Matrix4d reverse = pose_xyz_yaw(-2.6, 0, 0, M_PI);
-  dsc::RegistrationConfig cfg;
-  EXPECT_NEAR(dsc::revisit_offset(reverse, cfg), 2.6, 1e-12);
-  cfg.revisit_point = Eigen::Vector3d(0.3, 0.0, 0.0);
-  EXPECT_NEAR(dsc::revisit_offset(reverse, cfg), 3.2, 1e-12);
-  // Facing the same way the lever arm cancels; ahead and turned it shortens the offset.
-  EXPECT_NEAR(dsc::revisit_offset(pose_xyz_yaw(-2.6, 1.0, 0, 0), cfg), std::hypot(2.6, 1.0), 1e-12);
-  EXPECT_NEAR(dsc::revisit_offset(pose_xyz_yaw(2.6, 0, 0, M_PI), cfg), 2.0, 1e-12);
-}
-
-// A reverse revisit 2.6 m apart by LiDAR position is a loop (within max_translation 2.75 m);
-// with the revisit point 0.3 m ahead (KITTI's camera 0) the same registration is 3.2 m apart and
-// rejected, whatever its fit.
-TEST(Registration, ReverseRevisitJudgedAtTheRevisitPoint) {
+// The offset max_offset bounds is the sensors': a loop registered well is rejected beyond it,
+// accepted within it, at the same pose.
+TEST(Registration, OffsetBeyondMaxOffsetIsRejected) {
+  EXPECT_NEAR(dsc::sensor_offset(pose_xyz_yaw(-2.6, 1.0, 0, M_PI)), std::hypot(2.6, 1.0), 1e-12);
   const auto world = dsc::test::scene_points(1);
   const Eigen::Matrix4d truth = pose_xyz_yaw(-2.6, 0.0, 0.0, M_PI);  // query in match's frame
-  dsc::RegistrationConfig lidar;
-  const auto q = dsc::prepare_scan(dsc::test::scan_from(world, truth, 0.01, 1), lidar);
-  const auto m = dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity(), 0.01, 2), lidar);
-  const auto r = dsc::register_scans(q, m, truth, lidar);
+  dsc::RegistrationConfig cfg;
+  const auto q = dsc::prepare_scan(dsc::test::scan_from(world, truth, 0.01, 1), cfg);
+  const auto m = dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity(), 0.01, 2), cfg);
+  const auto r = dsc::register_scans(q, m, truth, cfg);
   ASSERT_TRUE(r.accepted) << "fitness " << r.fitness << " rmse " << r.rmse << " constraint " << r.constraint;
   EXPECT_LT(error(truth, r.pose).first, 0.05);
-  dsc::RegistrationConfig camera = lidar;
-  camera.revisit_point = Eigen::Vector3d(0.3, 0.0, 0.0);
-  const auto c = dsc::register_scans(q, m, truth, camera);
+  cfg.max_offset = 2.5;
+  const auto c = dsc::register_scans(q, m, truth, cfg);
   EXPECT_TRUE(c.pose.isApprox(r.pose));  // the same alignment
-  EXPECT_NEAR(dsc::revisit_offset(c.pose, camera), 3.2, 0.05);
   EXPECT_FALSE(c.accepted);
+}
+
+// The initial pose search finds a pose 8 m to the side and turned by 150 degrees within a grid
+// cell and a yaw step, from no guess; verify_scans then recovers it within 5 cm and 0.2 degrees.
+// Two different streets score lower than the true pose.
+TEST(Registration, PoseSearchFindsAnOffsetTurnedPose) {
+  const auto world = dsc::test::scene_points(1);
+  const Eigen::Matrix4d truth = pose_xyz_yaw(1.5, 8.0, 0.0, 150.0 * M_PI / 180.0);
+  const dsc::RegistrationConfig cfg;
+  const auto q = dsc::prepare_registration(dsc::prepare_scan(dsc::test::scan_from(world, truth, 0.01, 1), cfg), cfg);
+  const auto m = dsc::prepare_registration(
+      dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity(), 0.01, 2), cfg), cfg);
+  const auto h = dsc::search_initial_poses(q, m, cfg);
+  ASSERT_FALSE(h.empty());
+  ASSERT_LE(int(h.size()), cfg.search_hypotheses);
+  const auto [et, er] = error(truth, h[0].pose);
+  EXPECT_LT(et, 1.5 * cfg.search_cell);
+  EXPECT_LT(er, cfg.search_yaw_step_deg);
+  EXPECT_GT(h[0].score, 0.5);
+  const auto r = dsc::verify_scans(q, m, cfg);
+  ASSERT_TRUE(r.accepted) << "fitness " << r.fitness << " rmse " << r.rmse << " constraint " << r.constraint;
+  EXPECT_LT(error(truth, r.pose).first, 0.05);
+  EXPECT_LT(error(truth, r.pose).second, 0.2);
+  EXPECT_EQ(r.search_score, h[0].score);
+  const auto other = dsc::prepare_registration(
+      dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(2), Eigen::Matrix4d::Identity(), 0.01, 2), cfg),
+      cfg);
+  const auto ho = dsc::search_initial_poses(q, other, cfg);
+  ASSERT_FALSE(ho.empty());
+  EXPECT_LT(ho[0].score, h[0].score);
+  EXPECT_FALSE(dsc::verify_scans(q, other, cfg).accepted);
+  // Cheap rejection: above the true pose's score, no ICP runs.
+  dsc::RegistrationConfig strict = cfg;
+  strict.min_search_score = h[0].score + 0.01;
+  const auto s = dsc::verify_scans(q, m, strict);
+  EXPECT_TRUE(s.search_rejected);
+  EXPECT_FALSE(s.accepted);
+  EXPECT_EQ(s.hypotheses, 0);
 }
 
 // Registering a scan onto itself from the identity gives the identity exactly (to float noise).
