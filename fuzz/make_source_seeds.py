@@ -17,6 +17,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "sources"))
 import make_fixtures as fx  # noqa: E402
+import mcap_bomb  # noqa: E402
 
 
 def clouds(n_frames, n_points, seed):
@@ -79,6 +80,11 @@ def bag_seeds(d, cs, times):
                  layouts=[fx.layout_float64_padded, fx.layout_big_endian, fx.layout_organised_nan])
     fx.write_bag(os.path.join(d, "two_topics.bag"), cs[:1], times[:1], topics=("/a", "/b"), imu=False)
     fx.write_bag(os.path.join(d, "no_z.bag"), cs[:1], times[:1], layouts=[fx.layout_no_z], imu=False)
+    # The lz4 bag with its first chunk's `size` field claiming 600 MiB: above the chunk limit.
+    bomb = bytearray(open(os.path.join(d, "plain_lz4.bag"), "rb").read())
+    at = bomb.index(b"\x09\x00\x00\x00size=") + 9
+    bomb[at:at + 4] = struct.pack("<I", 600 << 20)
+    write(os.path.join(d, "chunk_claims_600mib_lz4.bag"), bytes(bomb))
 
 
 def cdr_messages(cs, times):
@@ -93,6 +99,7 @@ def mcap_seeds(d, cs, times):
     mm = [(topic, ns, data) for topic, _, ns, data in cdr_messages(cs, times)]
     for comp in ("none", "lz4", "zstd"):
         fx.write_mcap(os.path.join(d, "%s.mcap" % comp), mm, comp)
+    mcap_bomb.write_zstd_bomb_mcap(os.path.join(d, "bomb_zstd.mcap"))  # 1.5 GiB of zeros in 49 KB
 
 
 def db3_seeds(d, cs, times):

@@ -94,6 +94,11 @@ void add_input_options(CLI::App& sub, InputArgs& a, bool repeatable) {
   sub.add_option("--poses-tolerance", a.options.poses_tolerance_s,
                  "tum: seconds within which a frame's nearest pose must lie")
       ->capture_default_str();
+  sub.add_option_function<std::uint64_t>(
+         "--max-chunk-mib", [&a](std::uint64_t mib) { a.options.max_chunk_bytes = mib << 20; },
+         "bags (ROS 1, MCAP): the most uncompressed MiB a chunk may declare; larger chunks are refused (default: " +
+             std::to_string(sources::InputOptions{}.max_chunk_bytes >> 20) + ")")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 20));
 }
 
 std::vector<sources::OpenedSource> open_inputs(const InputArgs& a) {

@@ -4,7 +4,9 @@
 // --seed, then the time rule. The list is what `dsc eval` reads as its pairs.
 //
 //   dsc pairs --input drive.bag --poses gt.txt --poses-format tum --out pairs.txt
+#include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "cli.hpp"
 #include "dsc/error.hpp"
@@ -22,7 +24,17 @@ struct PairsArgs {
   std::string time_rule = "all";
 };
 
+// A distance or a gap: finite and not negative (NaN would make every comparison false).
+void require_non_negative(const char* option, double v) {
+  if (!(std::isfinite(v) && v >= 0)) throw dsc::Error(std::string(option) + " must be a finite number >= 0, not " + std::to_string(v));
+}
+
 int run_pairs(const PairsArgs& a) {
+  require_non_negative("--positive-distance", a.gt.positive_distance_m);
+  require_non_negative("--negative-distance", a.gt.negative_distance_m);
+  require_non_negative("--min-time-gap", a.gt.min_time_gap_s);
+  if (a.gt.min_index_gap < 0) throw dsc::Error("--min-index-gap must be >= 0 frames, not " + std::to_string(a.gt.min_index_gap));
+  if (a.gt.negatives_per_positive < 0) throw dsc::Error("--negatives must be >= 0, not " + std::to_string(a.gt.negatives_per_positive));
   const ev::OpenedSource s = dsc::cli::open_inputs(a.input).front();
   ev::PairSpec spec;
   spec.kind = "generated";
@@ -45,7 +57,6 @@ DSC_COMMAND("pairs", "Pair list (query database label) from the ground truth of 
   auto a = std::make_shared<PairsArgs>();
   dsc::cli::add_input_options(sub, a->input);
   sub.get_option("--input")->required();
-  sub.add_flag("--allow-sparse", a->input.options.allow_sparse, "KITTI folders: accept a subset of the frames");
   sub.add_option("--out", a->out, "pair list to write (atomically)")->required();
   sub.add_option("--positive-distance", a->gt.positive_distance_m, "metres: positives are closer")->capture_default_str();
   sub.add_option("--negative-distance", a->gt.negative_distance_m, "metres: negatives are farther")->capture_default_str();

@@ -24,6 +24,11 @@ namespace dsc {
 // FIFO, not a regular file" / "is a device, not a regular file" / ...
 int open_regular_file(const std::filesystem::path& path, std::uint64_t* size);
 
+// For folder listings: throws the error open_regular_file would ("<path>: is a FIFO, not a
+// regular file", a device, a socket) when `path` exists and is neither a regular file nor a
+// directory. Only stat(2): nothing is opened. A missing path (a dangling link) passes.
+void refuse_special_file(const std::filesystem::path& path);
+
 // The checks AtomicFile(path) makes, without creating anything: throws dsc::Error naming path
 // when it is not a regular file (nor a link to one, nor missing) or its folder does not exist.
 // For commands that validate their outputs before expensive work.

@@ -84,6 +84,11 @@ struct InputOptions {
   std::string poses_format = "kitti";  // "kitti": 12 numbers a line, one pose per frame in order;
                                        // "tum": "t x y z qx qy qz qw", matched by nearest time
   double poses_tolerance_s = 0.05;     // tum: a frame's nearest pose must be this close in time
+  // Bags (ROS 1, MCAP): the most uncompressed bytes one chunk may declare. A larger chunk is
+  // refused before anything is decompressed (a decompression bomb); recorders write chunks of a
+  // few MB (rosbag 768 KiB, MCAP writers 768 KiB to 4 MiB; a chunk grows only to hold one
+  // bigger message). It also bounds the decompressed chunks kept in memory. Default 256 MiB.
+  std::uint64_t max_chunk_bytes = std::uint64_t{256} << 20;
 };
 
 // Opens PATH as a sequence (see the list at the top). Throws dsc::Error (bad input, naming the

@@ -154,6 +154,12 @@ int open_regular_file(const fs::path& path, std::uint64_t* size) {
   return fd;
 }
 
+void refuse_special_file(const fs::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode) || S_ISDIR(st.st_mode)) return;
+  throw file_error(path.string(), "is " + describe_type(st.st_mode) + ", not a regular file");
+}
+
 std::string read_file(const fs::path& path) {
   std::uint64_t size = 0;
   const int fd = open_regular_file(path, &size);

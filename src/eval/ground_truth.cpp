@@ -85,6 +85,10 @@ std::vector<Pair> generate_pairs(const Trajectory& trajectory, const GroundTruth
                   std::to_string(trajectory.size()));
   }
   if (config.negatives_per_positive < 0) throw Error("negatives_per_positive must be >= 0");
+  if (config.min_index_gap < 0) throw Error("min_index_gap must be >= 0");
+  // NaN fails every comparison: it would silently give no positives (or no time rule).
+  if (!(config.positive_distance_m >= 0 && config.negative_distance_m >= 0 && config.min_time_gap_s >= 0))
+    throw Error("positive_distance_m, negative_distance_m and min_time_gap_s must be numbers >= 0");
   std::vector<Eigen::Vector2d> xz(frames.size());
   for (std::size_t k = 0; k < frames.size(); ++k) xz[k] = trajectory.ground_xz(frames[k]);
 

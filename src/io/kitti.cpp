@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "dsc/atomic_file.hpp"
+#include "dsc/files.hpp"
 #include "dsc/io.hpp"
 #include "file_buffer.hpp"
 
@@ -104,7 +105,9 @@ KittiSequence::KittiSequence(const fs::path& dir, const KittiSequenceOptions& op
   std::vector<std::pair<std::size_t, fs::path>> found;
   for (const auto& entry : fs::directory_iterator(scans, ec)) {
     std::size_t index = 0;
-    if (entry.is_regular_file(ec) && frame_number(entry.path(), index)) found.emplace_back(index, entry.path());
+    if (!frame_number(entry.path(), index)) continue;
+    refuse_special_file(entry.path());  // a FIFO named 000003.bin is refused, not skipped
+    if (entry.is_regular_file(ec)) found.emplace_back(index, entry.path());
   }
   if (ec) throw file_error(scans.string(), "cannot list folder: " + ec.message());
   if (found.empty()) {

@@ -1,5 +1,6 @@
 #include "bag_file.hpp"
 
+#include "dsc/files.hpp"
 #include "recording.hpp"
 
 #include <bzlib.h>
@@ -16,17 +17,7 @@
 namespace dsc::sources::detail {
 
 PositionalFile::PositionalFile(const std::string& path) : path_(path) {
-  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd_ < 0) {
-    const int e = errno;
-    throw file_error(path, e == ENOENT ? std::string("no such file") : std::string("cannot open: ") + std::strerror(e));
-  }
-  struct stat st {};
-  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd_);
-    throw file_error(path, "is not a regular file");
-  }
-  size_ = static_cast<std::uint64_t>(st.st_size);
+  fd_ = open_regular_file(path, &size_);  // O_NONBLOCK: a FIFO named like a bag is refused, not waited on
 }
 
 PositionalFile::~PositionalFile() { ::close(fd_); }
@@ -80,16 +71,37 @@ class Output {
   std::size_t used_ = 0;
 };
 
+// "lz4 data decompresses to 6967 bytes, its header says 4096" / "... to more than the 4096 bytes
+// its header says" (the decoder is stopped one byte past the declared size).
+std::string wrong_size(const char* codec, std::size_t used, std::uint64_t size) {
+  return std::string(codec) + " data decompresses to " +
+         (used > size ? "more than the " + std::to_string(size) + " bytes its header says"
+                      : std::to_string(used) + " bytes, its header says " + std::to_string(size));
+}
+
 }  // namespace
 
-std::string decompress(const std::string& codec, std::string compressed, std::uint64_t size, const std::string& name) {
+std::string ChunkSpec::describe() const {
+  return "chunk " + std::to_string(index) + " (at offset " + std::to_string(offset) + ")";
+}
+
+void check_chunk_size(const ChunkSpec& chunk, std::uint64_t limit, const std::string& name) {
+  if (chunk.size > limit)
+    throw file_error(name, chunk.describe() + " declares " + std::to_string(chunk.size) +
+                               " bytes uncompressed, more than the limit of " + std::to_string(limit) +
+                               " bytes a chunk (InputOptions::max_chunk_bytes, --max-chunk-mib; recorders write chunks of a few MB)");
+}
+
+std::string decompress(const ChunkSpec& chunk, std::string compressed, std::uint64_t limit, const std::string& file) {
+  check_chunk_size(chunk, limit, file);
+  const std::string& codec = chunk.codec;
+  const std::uint64_t size = chunk.size;
+  const std::string name = file + ": " + chunk.describe();
   if (codec == "none" || codec.empty()) {
     if (compressed.size() != size)
-      throw file_error(name, "chunk of " + std::to_string(compressed.size()) + " bytes, its header says " + std::to_string(size));
+      throw Error(name + ": " + std::to_string(compressed.size()) + " bytes, its header says " + std::to_string(size));
     return compressed;
   }
-  constexpr std::uint64_t kMaxChunk = std::uint64_t{1} << 32;
-  if (size > kMaxChunk) throw file_error(name, "chunk of " + std::to_string(size) + " bytes: corrupt header");
   Output out(size, compressed.size());
   if (codec == "bz2") {
     constexpr std::size_t kMaxStep = 1u << 30;  // bzlib counts in unsigned int
@@ -111,8 +123,9 @@ std::string decompress(const std::string& codec, std::string compressed, std::ui
       if (rc == BZ_OK && s.avail_in == in_step && s.avail_out == out_step) break;  // no progress: the data ends early
     }
     BZ2_bzDecompressEnd(&s);
+    if (out.used() > size) throw file_error(name, wrong_size("bz2", out.used(), size));
     if (rc != BZ_STREAM_END || out.used() != size)
-      throw file_error(name, "bz2 chunk does not decompress (bzlib error " + std::to_string(rc) + ", " + std::to_string(out.used()) +
+      throw file_error(name, "bz2 data does not decompress (bzlib error " + std::to_string(rc) + ", " + std::to_string(out.used()) +
                                  (out.used() > size ? "+" : "") + " of " + std::to_string(size) + " bytes)");
     return out.take();
   }
@@ -128,16 +141,14 @@ std::string decompress(const std::string& codec, std::string compressed, std::ui
       if (LZ4F_isError(ret)) {
         const std::string e = LZ4F_getErrorName(ret);
         LZ4F_freeDecompressionContext(ctx);
-        throw file_error(name, "lz4 chunk does not decompress: " + e);
+        throw file_error(name, "lz4 data does not decompress: " + e);
       }
       in_pos += src;
       out.produced(dst);
       if (src == 0 && dst == 0) break;
     }
     LZ4F_freeDecompressionContext(ctx);
-    if (out.used() != size)
-      throw file_error(name, "lz4 chunk decompresses to " + std::to_string(out.used()) + (out.used() > size ? " or more" : "") +
-                                 " bytes, its header says " + std::to_string(size));
+    if (out.used() != size) throw file_error(name, wrong_size("lz4", out.used(), size));
     return out.take();
   }
   if (codec == "zstd") {
@@ -155,12 +166,13 @@ std::string decompress(const std::string& codec, std::string compressed, std::ui
       if (o.pos == 0 && in.pos == in_before) break;  // no progress: the data ends early
     }
     ZSTD_freeDCtx(ctx);
+    if (!ZSTD_isError(ret) && out.used() > size) throw file_error(name, wrong_size("zstd", out.used(), size));
     if (ZSTD_isError(ret) || ret != 0 || in.pos != in.size || out.used() != size)
-      throw file_error(name, std::string("zstd chunk does not decompress: ") +
-                                 (ZSTD_isError(ret) ? ZSTD_getErrorName(ret) : "wrong size"));
+      throw file_error(name, std::string("zstd data does not decompress: ") +
+                                 (ZSTD_isError(ret) ? ZSTD_getErrorName(ret) : wrong_size("zstd", out.used(), size)));
     return out.take();
   }
-  throw file_error(name, "chunk compression '" + codec + "' is not supported (none, bz2, lz4, zstd)");
+  throw file_error(name, "compression '" + codec + "' is not supported (none, bz2, lz4, zstd)");
 }
 
 std::string bag_name(const std::filesystem::path& path) {
@@ -188,7 +200,14 @@ std::shared_ptr<const std::string> ChunkCache::get(std::size_t chunk) const {
   auto data = std::make_shared<const std::string>(loader_(chunk));  // outside the lock: threads decompress in parallel
   std::lock_guard<std::mutex> lock(mutex_);
   entries_.emplace_front(chunk, data);
-  while (entries_.size() > capacity_) entries_.pop_back();
+  std::uint64_t bytes = 0;
+  std::size_t keep = 0;
+  for (const auto& e : entries_) {
+    bytes += e.second->size();
+    if (keep > 0 && (keep >= capacity_ || bytes > max_bytes_)) break;
+    ++keep;
+  }
+  entries_.resize(keep);
   return data;
 }
 

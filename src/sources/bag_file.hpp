@@ -35,21 +35,39 @@ class PositionalFile {
   std::uint64_t size_ = 0;
 };
 
-// Decompresses `compressed` (codec "none", "bz2", "lz4" (LZ4 frame), "zstd") into exactly
-// `size` bytes; errors name `name`.
-std::string decompress(const std::string& codec, std::string compressed, std::uint64_t size, const std::string& name);
+// A chunk to decompress: where it lies in the file (for messages) and what its header declares.
+struct ChunkSpec {
+  std::size_t index = 0;       // the chunk's number in the file, from 0
+  std::uint64_t offset = 0;    // file offset of the chunk record
+  std::uint64_t size = 0;      // uncompressed bytes its header declares
+  std::string codec;           // "none" / "" , "bz2", "lz4" (LZ4 frame), "zstd"
+  std::string describe() const;  // "chunk 3 (at offset 1234)"
+};
+
+// Refuses a chunk whose declared size is above `limit` (InputOptions::max_chunk_bytes) before
+// anything is read or allocated: "<name>: chunk 3 (at offset 1234) declares N bytes
+// uncompressed, more than the limit of L bytes a chunk (...)".
+void check_chunk_size(const ChunkSpec& chunk, std::uint64_t limit, const std::string& name);
+
+// Decompresses `compressed` into exactly chunk.size bytes (checked against `limit` first). The
+// output grows as the decoder fills it, never beyond chunk.size + 1 bytes, so memory follows what
+// the data truly decompresses to; errors name `name` and the chunk.
+std::string decompress(const ChunkSpec& chunk, std::string compressed, std::uint64_t limit, const std::string& name);
 
 // The last few chunks decompressed, shared by threads (the loop's workers read neighbouring
-// frames, which lie in the same chunk).
+// frames, which lie in the same chunk): at most `capacity` chunks and `max_bytes` bytes (the
+// newest chunk is always kept).
 class ChunkCache {
  public:
   using Loader = std::function<std::string(std::size_t chunk)>;
-  explicit ChunkCache(Loader loader, std::size_t capacity = 4) : loader_(std::move(loader)), capacity_(capacity) {}
+  ChunkCache(Loader loader, std::uint64_t max_bytes, std::size_t capacity = 4)
+      : loader_(std::move(loader)), capacity_(capacity), max_bytes_(max_bytes) {}
   std::shared_ptr<const std::string> get(std::size_t chunk) const;
 
  private:
   Loader loader_;
   std::size_t capacity_;
+  std::uint64_t max_bytes_;
   mutable std::mutex mutex_;
   mutable std::list<std::pair<std::size_t, std::shared_ptr<const std::string>>> entries_;  // most recent first
 };
@@ -59,7 +77,7 @@ std::string bag_name(const std::filesystem::path& path);
 std::string bag_identity(const std::vector<std::filesystem::path>& files, const std::string& topic);
 
 // Opens a ROS 2 bag (a storage file, or a folder of them with extension `ext`) as a Bag, a
-// Recording constructed from (files, name, topic, InputInfo&).
+// Recording constructed from (files, name, options, InputInfo&).
 template <typename Bag>
 OpenedSource open_ros2_bag(const fs::path& path, const InputOptions& options, const char* kind, const char* ext,
                            const char* times) {
@@ -67,7 +85,7 @@ OpenedSource open_ros2_bag(const fs::path& path, const InputOptions& options, co
   OpenedSource o;
   o.info.kind = kind;
   o.info.path = path;
-  auto bag = std::make_shared<Bag>(files, bag_name(path), options.topic, o.info);
+  auto bag = std::make_shared<Bag>(files, bag_name(path), options, o.info);
   o.info.times = times;
   const std::string identity = bag_identity(files, o.info.topic);
   return finish_recording(std::move(bag), std::move(o), options, identity);

@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "dsc/error.hpp"
+#include "dsc/files.hpp"
 #include "dsc/cloud_formats.hpp"
 #include "dsc/io.hpp"
 #include "recording.hpp"
@@ -50,7 +51,10 @@ std::vector<fs::path> list_files(const fs::path& dir, const std::function<bool(c
   if (!fs::is_directory(dir, ec)) throw file_error(dir.string(), fs::exists(dir, ec) ? "is not a folder" : "no such folder");
   std::vector<fs::path> out;
   for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file(ec) && keep(e.path())) out.push_back(e.path());
+    if (keep(e.path())) {
+      refuse_special_file(e.path());  // a FIFO named like a scan is refused, not skipped
+      if (e.is_regular_file(ec)) out.push_back(e.path());
+    }
   if (ec) throw file_error(dir.string(), "cannot list folder: " + ec.message());
   std::sort(out.begin(), out.end(),
             [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });

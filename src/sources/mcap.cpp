@@ -49,10 +49,10 @@ class Cursor {
   std::size_t pos_ = 0;
 };
 
-}  // namespace
-
-std::vector<McapRecord> parse_mcap_records(std::string_view b, const std::string& name, bool stop_at_data_end) {
-  std::vector<McapRecord> out;
+// Calls fn(record) for each record of `b` in order, as parse_mcap_records lists them: a chunk of
+// millions of tiny records is walked without a list of them.
+template <typename Fn>
+void each_mcap_record(std::string_view b, const std::string& name, bool stop_at_data_end, Fn&& fn) {
   std::size_t pos = 0;
   while (pos < b.size()) {
     if (b.size() - pos < 9) throw file_error(name, "truncated MCAP: a record header at offset " + std::to_string(pos) + " is cut off");
@@ -66,9 +66,16 @@ std::vector<McapRecord> parse_mcap_records(std::string_view b, const std::string
     r.content = b.substr(pos + 9, static_cast<std::size_t>(len));
     r.offset = pos;
     pos += 9 + static_cast<std::size_t>(len);
-    out.push_back(r);
+    fn(r);
     if (stop_at_data_end && (r.op == 0x0F || r.op == 0x02)) break;  // DataEnd, Footer
   }
+}
+
+}  // namespace
+
+std::vector<McapRecord> parse_mcap_records(std::string_view b, const std::string& name, bool stop_at_data_end) {
+  std::vector<McapRecord> out;
+  each_mcap_record(b, name, stop_at_data_end, [&](const McapRecord& r) { out.push_back(r); });
   return out;
 }
 
@@ -78,8 +85,10 @@ namespace {
 
 class Mcap : public Recording {
  public:
-  Mcap(const std::vector<fs::path>& files, const std::string& name, const std::string& topic, InputInfo& info) {
+  Mcap(const std::vector<fs::path>& files, const std::string& name, const InputOptions& options, InputInfo& info)
+      : max_chunk_(options.max_chunk_bytes), cache_(load_chunk(), options.max_chunk_bytes) {
     name_ = name;
+    const std::string& topic = options.topic;
     std::map<std::string, TopicInfo> topics;
     struct Pending {
       std::size_t file;
@@ -88,7 +97,9 @@ class Mcap : public Recording {
     };
     std::vector<Pending> found;
     std::vector<std::map<std::uint16_t, std::string>> channel_topic(files.size());
-    for (std::size_t k = 0; k < files.size(); ++k) {
+    std::vector<std::map<std::uint16_t, bool>> channel_cloud(files.size());  // only clouds' messages are listed
+    std::size_t chunk_number = 0;  // in each file
+    for (std::size_t k = 0; k < files.size(); ++k, chunk_number = 0) {
       files_.push_back(std::make_unique<PositionalFile>(files[k].string()));
       const PositionalFile& f = *files_.back();
       const std::string& p = f.path();
@@ -98,7 +109,7 @@ class Mcap : public Recording {
       // Walks the records of a byte range: one top-level record (chunk = kNoChunk, at file offset
       // base) or a decompressed chunk.
       auto walk = [&](std::string_view bytes, std::size_t chunk, std::uint64_t base) {
-        for (const auto& r : parse_mcap_records(bytes, p, chunk == kNoChunk)) {
+        each_mcap_record(bytes, p, chunk == kNoChunk, [&](const McapRecord& r) {
           if (r.op == 0x03) {  // Schema
             Cursor c(r.content, p, "Schema");
             const auto id = c.get<std::uint16_t>();
@@ -114,6 +125,7 @@ class Mcap : public Recording {
             ti.name = t;
             const auto s = schemas.find(channel_schema[id]);
             ti.type = s != schemas.end() ? s->second.first : "?";
+            channel_cloud[k][id] = is_pointcloud2_type(ti.type);
             if (enc != "cdr") encodings_[t] = enc;
           } else if (r.op == 0x05) {  // Message
             Cursor c(r.content, p, "Message");
@@ -124,11 +136,12 @@ class Mcap : public Recording {
             const auto it = channel_topic[k].find(ch);
             if (it == channel_topic[k].end()) throw file_error(p, "MCAP message on channel " + std::to_string(ch) + " before its Channel record");
             topics[it->second].messages++;
+            if (!channel_cloud[k][ch]) return;  // only a PointCloud2 topic can be read
             const std::uint64_t data_off = base + r.offset + 9 + c.pos();
             found.push_back({k, ch, {static_cast<double>(log_time / 1000000000) + 1e-9 * static_cast<double>(log_time % 1000000000),
                                      chunk, data_off, r.content.size() - c.pos()}});
           }
-        }
+        });
       };
       // The data section is read in pieces: record headers from the file, chunk contents as
       // they come, so the file is never in memory whole.
@@ -161,8 +174,8 @@ class Mcap : public Recording {
             const std::uint64_t data_pos = pos + 9 + c.pos();
             if (dlen > f.size() - data_pos) throw file_error(p, "truncated MCAP: a chunk overruns the file");
             if (codec.empty()) codec = "none";
-            chunks_.push_back({k, data_pos, dlen, size, codec});
-            const std::string data = decompress(codec, f.read(data_pos, dlen, "chunk"), size, p);
+            chunks_.push_back({{chunk_number++, pos, size, codec}, k, data_pos, dlen});
+            const std::string data = decompress(chunks_.back().spec, f.read(data_pos, dlen, "chunk"), max_chunk_, p);
             walk(data, chunks_.size() - 1, 0);
           } else {
             walk(rec, kNoChunk, pos);
@@ -207,10 +220,18 @@ class Mcap : public Recording {
  private:
   static constexpr std::size_t kNoChunk = ~std::size_t{0};
   struct Chunk {
+    ChunkSpec spec;
     std::size_t file;
-    std::uint64_t data_pos, data_len, size;
-    std::string codec;
+    std::uint64_t data_pos, data_len;
   };
+
+  ChunkCache::Loader load_chunk() const {
+    return [this](std::size_t c) {
+      const Chunk& ch = chunks_.at(c);
+      const PositionalFile& f = *files_[ch.file];
+      return decompress(ch.spec, f.read(ch.data_pos, ch.data_len, "chunk"), max_chunk_, f.path());
+    };
+  }
 
   std::string message(std::size_t i) const {
     const MessageRef& m = msgs_.at(i);
@@ -221,16 +242,13 @@ class Mcap : public Recording {
     return data->substr(static_cast<std::size_t>(m.offset), static_cast<std::size_t>(m.size));
   }
 
+  std::uint64_t max_chunk_;
   std::vector<std::unique_ptr<PositionalFile>> files_;
   std::vector<Chunk> chunks_;
   std::vector<MessageRef> msgs_;
   std::vector<std::size_t> file_of_;
   std::map<std::string, std::string> encodings_;
-  ChunkCache cache_{[this](std::size_t c) {
-    const Chunk& ch = chunks_.at(c);
-    const PositionalFile& f = *files_[ch.file];
-    return decompress(ch.codec, f.read(ch.data_pos, ch.data_len, "chunk"), ch.size, f.path());
-  }};
+  ChunkCache cache_;
 };
 
 }  // namespace

@@ -57,6 +57,8 @@ std::string read_text(const fs::path& path, std::size_t max_bytes = ~std::size_t
 // label and a hash of `identity` with the frame count and the poses file).
 OpenedSource finish_recording(std::shared_ptr<Recording> rec, OpenedSource o, const InputOptions& options,
                               const std::string& identity);
+// sensor_msgs/PointCloud2 (ROS 1) or sensor_msgs/msg/PointCloud2 (ROS 2).
+bool is_pointcloud2_type(const std::string& type);
 // The PointCloud2 topic to read: `wanted`, else the only PointCloud2 topic; an error listing
 // the topics otherwise.
 std::string choose_topic(const std::vector<TopicInfo>& topics, const std::string& wanted, const std::string& file);

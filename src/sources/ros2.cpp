@@ -3,7 +3,10 @@
 // Opening lists the message ids of the topic; frame(i) selects one row.
 #include <sqlite3.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -11,6 +14,7 @@
 
 #include "bag_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/files.hpp"
 #include "dsc/sources/parse.hpp"
 #include "recording.hpp"
 
@@ -18,24 +22,34 @@ namespace dsc::sources::detail {
 
 namespace {
 
+std::string text(sqlite3_stmt* st, int col) {
+  const unsigned char* t = sqlite3_column_text(st, col);
+  return t ? reinterpret_cast<const char*>(t) : "";
+}
+
 class Db3 {
  public:
   explicit Db3(const fs::path& path) : path_(path.string()) {
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) throw file_error(path_, fs::exists(path, ec) ? "is not a file" : "no such file");
+    std::uint64_t size = 0;
+    ::close(open_regular_file(path, &size));  // a FIFO or device named *.db3 is refused, not waited on
     if (sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_FULLMUTEX, nullptr) != SQLITE_OK) {
       const std::string e = db_ ? sqlite3_errmsg(db_) : "out of memory";
       sqlite3_close(db_);
       throw file_error(path_, "not an sqlite3 database: " + e);
     }
+    // Every statement is bounded in time: the handler runs every kProgressSteps VM instructions
+    // and interrupts a statement past its deadline (query() fails naming the file).
+    sqlite3_progress_handler(db_, kProgressSteps, &Db3::past_deadline, this);
+    for (const char* table : {"topics", "messages"}) require_table(table);
   }
   ~Db3() { sqlite3_close(db_); }
   Db3(const Db3&) = delete;
   Db3& operator=(const Db3&) = delete;
 
-  // Runs `sql` (with an optional integer parameter), calling row(stmt) per result row.
+  // Runs `sql` (with an optional integer or text parameter), calling row(stmt) per result row.
   template <typename Row>
-  void query(const char* sql, Row&& row, const sqlite3_int64* param = nullptr) const {
+  void query(const char* sql, Row&& row, const sqlite3_int64* param = nullptr, const char* text_param = nullptr) const {
+    deadline_ = std::chrono::steady_clock::now() + kQueryLimit;
     sqlite3_stmt* raw = nullptr;
     if (sqlite3_prepare_v2(db_, sql, -1, &raw, nullptr) != SQLITE_OK) {
       sqlite3_finalize(raw);
@@ -43,8 +57,11 @@ class Db3 {
     }
     const std::unique_ptr<sqlite3_stmt, int (*)(sqlite3_stmt*)> st(raw, sqlite3_finalize);  // also when row() throws
     if (param) sqlite3_bind_int64(st.get(), 1, *param);
+    if (text_param) sqlite3_bind_text(st.get(), 1, text_param, -1, SQLITE_STATIC);
     int rc;
     while ((rc = sqlite3_step(st.get())) == SQLITE_ROW) row(st.get());
+    if (rc == SQLITE_INTERRUPT)
+      fail("a query ran longer than " + std::to_string(kQueryLimit.count()) + " s and was stopped");
     if (rc != SQLITE_DONE) fail("cannot read");
   }
   [[noreturn]] void fail(const std::string& what) const {
@@ -54,20 +71,34 @@ class Db3 {
   std::mutex& mutex() const { return mutex_; }
 
  private:
+  static constexpr int kProgressSteps = 100000;
+  static constexpr std::chrono::seconds kQueryLimit{120};
+
+  static int past_deadline(void* self) {
+    return std::chrono::steady_clock::now() > static_cast<const Db3*>(self)->deadline_ ? 1 : 0;
+  }
+
+  // `name` must be a table: a view (a recursive one never ends) or a missing table is refused.
+  void require_table(const char* name) const {
+    std::string type;
+    query("SELECT type FROM sqlite_master WHERE name = ? COLLATE NOCASE AND type IN ('table', 'view')", [&](sqlite3_stmt* st) { type = text(st, 0); }, nullptr,
+          name);
+    if (type.empty()) throw file_error(path_, std::string("no '") + name + "' table (is this a ROS 2 .db3 bag?)");
+    if (type != "table")
+      throw file_error(path_, std::string("'") + name + "' is a " + type + ", not a table (a ROS 2 .db3 bag stores its " + name +
+                                  " in a table)");
+  }
   std::string path_;
   sqlite3* db_ = nullptr;
   mutable std::mutex mutex_;
+  mutable std::chrono::steady_clock::time_point deadline_{};
 };
-
-std::string text(sqlite3_stmt* st, int col) {
-  const unsigned char* t = sqlite3_column_text(st, col);
-  return t ? reinterpret_cast<const char*>(t) : "";
-}
 
 class Ros2Bag : public Recording {
  public:
-  Ros2Bag(const std::vector<fs::path>& files, const std::string& name, const std::string& topic, InputInfo& info) {
+  Ros2Bag(const std::vector<fs::path>& files, const std::string& name, const InputOptions& options, InputInfo& info) {
     name_ = name;
+    const std::string& topic = options.topic;
     std::map<std::string, TopicInfo> topics;
     for (const auto& f : files) dbs_.push_back(std::make_unique<Db3>(f));
     std::vector<std::map<std::string, sqlite3_int64>> ids(dbs_.size());  // per file: topic -> id
@@ -160,7 +191,10 @@ std::vector<fs::path> bag_files(const fs::path& dir, const std::string& ext) {
   std::vector<fs::path> out;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file(ec) && e.path().extension() == ext) out.push_back(e.path());
+    if (e.path().extension() == ext) {
+      refuse_special_file(e.path());
+      if (e.is_regular_file(ec)) out.push_back(e.path());
+    }
   std::sort(out.begin(), out.end(),
             [](const fs::path& a, const fs::path& b) { return natural_less(a.filename().string(), b.filename().string()); });
   if (out.empty()) throw file_error(dir.string(), "no " + ext + " files in this ROS 2 bag folder");

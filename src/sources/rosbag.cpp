@@ -126,8 +126,10 @@ FileRecord read_record(const PositionalFile& f, std::uint64_t pos) {
 
 class RosBag : public Recording {
  public:
-  RosBag(const fs::path& path, const std::string& topic, InputInfo& info)
-      : file_(path.string()), cache_([this](std::size_t c) { return load_chunk(c); }) {
+  RosBag(const fs::path& path, const InputOptions& options, InputInfo& info)
+      : file_(path.string()), max_chunk_(options.max_chunk_bytes),
+        cache_([this](std::size_t c) { return load_chunk(c); }, options.max_chunk_bytes) {
+    const std::string& topic = options.topic;
     name_ = path.stem().string();
     const std::string& p = file_.path();
     if (file_.size() < 13 || file_.read(0, 13, "magic") != "#ROSBAG V2.0\n") {
@@ -197,13 +199,16 @@ class RosBag : public Recording {
       if (tt.first == info.topic) wanted.insert(id);
 
     // Each chunk's header and the index records after it.
-    for (const auto& ci : infos) {
+    for (std::size_t chunk_number = 0; chunk_number < infos.size(); ++chunk_number) {
+      const ChunkInfo& ci = infos[chunk_number];
       bool any = false;
       for (const auto& [c, m] : ci.counts) any = any || (wanted.count(c) && m > 0);
       if (!any) continue;
       const FileRecord ch = read_record(file_, ci.pos);
       if (op_of(ch.header, p) != 0x05) throw file_error(p, "chunk info points at offset " + std::to_string(ci.pos) + ", which is no chunk");
-      Chunk chunk{ch.data_pos, ch.data_len, required<std::uint32_t>(ch.header, "size", p), std::string(field(ch.header, "compression"))};
+      Chunk chunk{{chunk_number, ci.pos, required<std::uint32_t>(ch.header, "size", p), std::string(field(ch.header, "compression"))},
+                  ch.data_pos, ch.data_len};
+      check_chunk_size(chunk.spec, max_chunk_, p);  // a bomb is refused at opening, before any frame
       const std::size_t chunk_index = chunks_.size();
       chunks_.push_back(chunk);
       std::uint64_t pos = ch.end;
@@ -221,7 +226,7 @@ class RosBag : public Recording {
           std::uint32_t off;
           std::memcpy(&t, d.data() + 12 * e, 8);
           std::memcpy(&off, d.data() + 12 * e + 8, 4);
-          if (off >= chunk.size) throw file_error(p, "index entry points beyond its chunk");
+          if (off >= chunk.spec.size) throw file_error(p, "index entry points beyond its chunk");
           msgs_.push_back({ros_time(t), chunk_index, off, 0});
         }
       }
@@ -245,15 +250,14 @@ class RosBag : public Recording {
 
  private:
   struct Chunk {
+    ChunkSpec spec;
     std::uint64_t data_pos;
     std::uint32_t data_len;
-    std::uint32_t size;
-    std::string codec;
   };
 
   std::string load_chunk(std::size_t c) const {
     const Chunk& ch = chunks_.at(c);
-    return decompress(ch.codec, file_.read(ch.data_pos, ch.data_len, "chunk"), ch.size, file_.path());
+    return decompress(ch.spec, file_.read(ch.data_pos, ch.data_len, "chunk"), max_chunk_, file_.path());
   }
 
   // The serialised message i (a view into its cached chunk, kept alive by `keep`).
@@ -278,6 +282,7 @@ class RosBag : public Recording {
   }
 
   PositionalFile file_;
+  std::uint64_t max_chunk_;
   std::vector<Chunk> chunks_;
   std::vector<MessageRef> msgs_;
   ChunkCache cache_;
@@ -285,26 +290,27 @@ class RosBag : public Recording {
 
 }  // namespace
 
+bool is_pointcloud2_type(const std::string& type) {
+  return type == "sensor_msgs/PointCloud2" || type == "sensor_msgs/msg/PointCloud2";
+}
+
 std::string choose_topic(const std::vector<TopicInfo>& topics, const std::string& wanted, const std::string& file) {
   auto list = [&] {
     std::string s;
     for (const auto& t : topics) s += (s.empty() ? "" : ", ") + t.name + " (" + t.type + ", " + std::to_string(t.messages) + ")";
     return s.empty() ? std::string("none") : s;
   };
-  auto is_cloud = [](const std::string& type) {
-    return type == "sensor_msgs/PointCloud2" || type == "sensor_msgs/msg/PointCloud2";
-  };
   if (!wanted.empty()) {
     for (const auto& t : topics)
       if (t.name == wanted) {
-        if (!is_cloud(t.type)) throw file_error(file, "topic " + wanted + " is " + t.type + ", not sensor_msgs/PointCloud2");
+        if (!is_pointcloud2_type(t.type)) throw file_error(file, "topic " + wanted + " is " + t.type + ", not sensor_msgs/PointCloud2");
         return wanted;
       }
     throw file_error(file, "no topic " + wanted + " (topics: " + list() + ")");
   }
   std::vector<std::string> clouds;
   for (const auto& t : topics)
-    if (is_cloud(t.type)) clouds.push_back(t.name);
+    if (is_pointcloud2_type(t.type)) clouds.push_back(t.name);
   if (clouds.size() == 1) return clouds[0];
   throw file_error(file, std::string(clouds.empty() ? "no sensor_msgs/PointCloud2 topic" : "several PointCloud2 topics; pick one with --topic") +
                              " (topics: " + list() + ")");
@@ -314,7 +320,7 @@ OpenedSource open_rosbag(const fs::path& file, const InputOptions& options) {
   OpenedSource o;
   o.info.kind = "rosbag";
   o.info.path = file;
-  auto bag = std::make_shared<RosBag>(file, options.topic, o.info);
+  auto bag = std::make_shared<RosBag>(file, options, o.info);
   o.info.times = "bag record times";
   const std::string identity = bag_identity({file}, o.info.topic);
   return finish_recording(std::move(bag), std::move(o), options, identity);

@@ -36,14 +36,50 @@ expect_code 0 "255-byte --out" -- "$DSC" loop --sequence "$T/seq" --method sc --
 [ -s "$T/$LONG" ] || fail "255-byte --out not written"
 rm -f "$T/$LONG"
 
-# A FIFO as a scan is refused at once, not waited on: the folder reader counts only regular
-# files as scans, so the folder is refused for its missing scan.
+# A FIFO as a scan is refused at once, naming it, not waited on (nor skipped as a missing scan).
 cp -r "$T/seq" "$T/fifoseq"; rm "$T/fifoseq/velodyne/000003.bin"; mkfifo "$T/fifoseq/velodyne/000003.bin"
 expect_code 2 "FIFO scan" -- timeout 20 "$DSC" loop --sequence "$T/fifoseq" --method sc
-grep -qE "000003.bin: is a FIFO|velodyne: 39 scans but .*poses.txt has 40 poses" "$T/stderr" ||
-  fail "FIFO scan message: $(cat "$T/stderr")"
+grep -q "fifoseq/velodyne/000003.bin: is a FIFO, not a regular file" "$T/stderr" || fail "FIFO scan message: $(cat "$T/stderr")"
+# FIFOs named like recordings: refused by info and describe, not waited on.
+for f in fifo.bag fifo.mcap fifo.db3; do
+  mkfifo "$T/$f"
+  expect_code 2 "info on a FIFO $f" -- timeout 20 "$DSC" info --input "$T/$f"
+  grep -q "$T/$f: is a FIFO, not a regular file" "$T/stderr" || fail "info on a FIFO $f: $(cat "$T/stderr")"
+  expect_code 2 "describe on a FIFO $f" -- timeout 20 "$DSC" describe --input "$T/$f" --method sc --out "$T/d.dscd"
+  grep -q "$T/$f: is a FIFO, not a regular file" "$T/stderr" || fail "describe on a FIFO $f: $(cat "$T/stderr")"
+done
 cp -r "$T/seq" "$T/fifoposes"; rm "$T/fifoposes/poses.txt"; mkfifo "$T/fifoposes/poses.txt"
 expect_code 2 "FIFO poses.txt" -- timeout 20 "$DSC" loop --sequence "$T/fifoposes" --method sc
+# A .db3 whose `messages` is a recursive view (a query of it never ends) is refused.
+"${PYTHON:-python3}" - "$T/view.db3" <<'PY' || fail "view .db3"
+import sqlite3, sys
+db = sqlite3.connect(sys.argv[1])
+db.executescript("""CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, serialization_format TEXT);
+INSERT INTO topics VALUES (1, '/points', 'sensor_msgs/msg/PointCloud2', 'cdr');
+CREATE VIEW messages AS WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c)
+  SELECT x AS id, 1 AS topic_id, x AS timestamp, zeroblob(4) AS data FROM c;""")
+db.close()
+PY
+expect_code 2 "info on a .db3 with a recursive view" -- timeout 20 "$DSC" info "$T/view.db3"
+grep -q "$T/view.db3: 'messages' is a view, not a table" "$T/stderr" || fail "view .db3: $(cat "$T/stderr")"
+
+# Decompression bombs: a 49 KB MCAP whose zstd chunk truly holds 1.5 GiB of zeros (RLE blocks)
+# is refused by the chunk's declared size, before anything is decompressed.
+"${PYTHON:-python3}" "$HERE/../sources/mcap_bomb.py" "$T/bomb.mcap" || fail "bomb MCAP"
+for cmd in "info" "describe --method sc --out $T/d.dscd"; do
+  expect_code 2 "$cmd on a zstd bomb" -- timeout 60 "$DSC" $cmd --input "$T/bomb.mcap"
+  grep -q "$T/bomb.mcap: chunk 0 (at offset 37) declares 1610612736 bytes uncompressed, more than the limit of 268435456" "$T/stderr" ||
+    fail "$cmd on a zstd bomb: $(cat "$T/stderr")"
+done
+[ ! -e "$T/d.dscd" ] || fail "describe wrote a descriptor file from a refused input"
+expect_code 2 "--max-chunk-mib 0" -- "$DSC" info --input "$T/bomb.mcap" --max-chunk-mib 0
+
+# dsc pairs: values that cannot be right are refused, naming the option.
+for opt in "--positive-distance nan" "--min-index-gap -5" "--min-time-gap nan" "--negative-distance -1"; do
+  expect_code 2 "pairs $opt" -- "$DSC" pairs --input "$T/seq" --out "$T/pairs.txt" $opt
+  grep -q -- "${opt%% *} must be" "$T/stderr" || fail "pairs $opt: $(cat "$T/stderr")"
+  [ ! -e "$T/pairs.txt" ] || fail "pairs $opt wrote its output"
+done
 
 # Maps: one of another method, and crafted ids / times, are refused naming the file.
 expect_code 0 "save a map" -- "$DSC" loop --sequence "$T/seq" --method sc --save-db "$T/sc.dscdb" --out "$T/sc.csv"

@@ -2,8 +2,9 @@
 # python3-lz4 / python3-zstandard; scripts/setup.sh installs them) into the build tree.
 set(DSC_SOURCES_FIXTURES ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
 # Like dsc_add_test, with the fixture dependency (tests that need the recordings skip without them).
-add_executable(test_sources test_sources.cpp test_parsers.cpp)
-target_link_libraries(test_sources PRIVATE dsc_test_common dsc_sources dsc_methods)
+find_package(SQLite3 REQUIRED)  # test_bounds writes .db3 files with views
+add_executable(test_sources test_sources.cpp test_parsers.cpp test_bounds.cpp)
+target_link_libraries(test_sources PRIVATE dsc_test_common dsc_sources dsc_methods SQLite::SQLite3)
 target_compile_definitions(test_sources PRIVATE DSC_SOURCES_FIXTURES="${DSC_SOURCES_FIXTURES}")
 dsc_warnings(test_sources)
 gtest_discover_tests(test_sources DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED sources_data)
