@@ -59,7 +59,11 @@ std::function<int()> setup_simulate(CLI::App& sub) {
   sub.add_option("--variety", o->variety, "world catalogue size (lower = more alike streets; default: the world's)");
   sub.add_option("--parked-occupancy", o->occupancy, "chance a parking slot is occupied (default: the world's)");
   sub.add_option("--tree-density", o->trees, "multiplier of all tree probabilities (default: the world's)");
-  sub.add_option("--out", o->out, "output folder (KITTI layout)")->required();
+  sub.add_option("--out", o->out,
+                 "output folder (KITTI layout): velodyne/, labels/, poses.txt (the poses the scans were rendered "
+                 "at: the road's height, pitch and roll), poses_kitti.txt (the input trajectory's), times.txt, "
+                 "calib.txt")
+      ->required();
   sub.add_flag("--make-demo-trajectory", o->demo,
                "write the procedural demo drive (poses.txt, times.txt, calib.txt) to --out and stop");
   sub.add_flag("--make-city-trajectory", o->city,

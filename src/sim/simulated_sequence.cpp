@@ -81,8 +81,15 @@ std::size_t write_kitti_sequence(const SimulatedSequence& seq, std::size_t first
     if (ec) throw file_error((dir / sub).string(), "cannot create folder: " + ec.message());
   }
   const auto& traj = seq.trajectory();
-  io::write_poses(dir / "poses.txt", {traj.camera_poses.begin() + static_cast<std::ptrdiff_t>(first),
-                                      traj.camera_poses.begin() + static_cast<std::ptrdiff_t>(last)});
+  // poses.txt: the poses the scans were rendered at, as KITTI camera-0 poses (Tr L Tr^-1), the
+  // ground truth of what they show; poses_kitti.txt: the trajectory's own camera-0 poses.
+  const Eigen::Matrix4d Tr_inv = traj.Tr.inverse();
+  std::vector<Eigen::Matrix4d> rendered;
+  rendered.reserve(last - first);
+  for (std::size_t i = first; i < last; ++i) rendered.push_back(traj.Tr * seq.rendered_lidar_pose(i) * Tr_inv);
+  io::write_poses(dir / "poses.txt", rendered);
+  io::write_poses(dir / "poses_kitti.txt", {traj.camera_poses.begin() + static_cast<std::ptrdiff_t>(first),
+                                            traj.camera_poses.begin() + static_cast<std::ptrdiff_t>(last)});
   io::write_times(dir / "times.txt", {traj.times.begin() + static_cast<std::ptrdiff_t>(first),
                                       traj.times.begin() + static_cast<std::ptrdiff_t>(last)});
   io::write_calib_tr(dir / "calib.txt", traj.Tr);

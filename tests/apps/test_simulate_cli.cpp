@@ -18,6 +18,7 @@
 
 #include "dsc/eval/sources.hpp"
 #include "dsc/io.hpp"
+#include "dsc/sources.hpp"
 
 namespace {
 
@@ -79,6 +80,37 @@ TEST_F(SimulateCli, DefaultsRenderEvalsFramesByteForByte) {
     EXPECT_EQ(written("by-folder", k), expected) << "frame " << kFirst + k;
   }
   EXPECT_FALSE(fs::exists(root_ / "by-name" / "velodyne" / "000003.bin"));
+}
+
+// poses.txt is the poses the scans were rendered at (x, y, yaw of the trajectory, the road's
+// height, pitch and roll) as camera-0 poses Tr L Tr^-1, to 1e-12 (a product's last bit);
+// poses_kitti.txt is the input trajectory, exactly. The demo drive's hill makes the two differ.
+TEST_F(SimulateCli, PosesAreTheRenderedOnesAndTheTrajectorysBeside) {
+  ASSERT_EQ(simulate("--sim 07 --sim-root '" + root_.string() + "'", "poses"), 0);
+  const auto opened = dsc::eval::open_simulated("07", eval_defaults());
+  const auto rendered = dsc::sources::rendered_lidar_poses(*opened.source, std::size_t(kFirst + 3));
+  ASSERT_TRUE(rendered.has_value());
+  const Eigen::Matrix4d Tr = dsc::io::read_calib_tr(root_ / "07" / "calib.txt"), Tr_inv = Tr.inverse();
+  const auto input = dsc::io::read_poses(root_ / "07" / "poses.txt");
+  const auto poses = dsc::io::read_poses(root_ / "poses" / "poses.txt");
+  const auto kitti = dsc::io::read_poses(root_ / "poses" / "poses_kitti.txt");
+  ASSERT_EQ(poses.size(), 3u);
+  ASSERT_EQ(kitti.size(), 3u);
+  double height_difference = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Matrix4d L = (*rendered)[std::size_t(kFirst + k)];
+    EXPECT_LE((poses[std::size_t(k)] - Tr * L * Tr_inv).cwiseAbs().maxCoeff(), 1e-12) << "frame " << kFirst + k;
+    EXPECT_EQ(kitti[std::size_t(k)], input[std::size_t(kFirst + k)]) << "frame " << kFirst + k;
+    const Eigen::Matrix4d K = Tr_inv * input[std::size_t(kFirst + k)] * Tr;  // the input's LiDAR pose
+    EXPECT_NEAR(L(0, 3), K(0, 3), 1e-9);
+    EXPECT_NEAR(L(1, 3), K(1, 3), 1e-9);
+    height_difference = std::max(height_difference, std::abs(L(2, 3) - K(2, 3)));
+  }
+  EXPECT_GT(height_difference, 1e-3) << "the road's height is not the trajectory's: the test would not see a swap";
+  // A reader of the folder sees the rendered poses.
+  const auto back = dsc::eval::open_kitti(root_ / "poses");
+  ASSERT_EQ(back.source->trajectory().size(), 3u);
+  EXPECT_EQ(back.source->trajectory().camera_poses, poses);
 }
 
 TEST_F(SimulateCli, SeedProfileAndSensorOptionsAreEvalsOptions) {

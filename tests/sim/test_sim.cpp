@@ -429,8 +429,15 @@ TEST(Simulator, WrittenSequenceReadsBackAsKitti) {
   for (std::size_t i = 0; i < 6; ++i) {
     EXPECT_TRUE(same_bytes(back.frame(i), seq.frame(4 + i))) << i;
     EXPECT_EQ(back.frame(i).labels, seq.frame(4 + i).labels) << i;  // labels/%06d.label
-    EXPECT_TRUE(back.trajectory().camera_poses[i].isApprox(seq.trajectory().camera_poses[4 + i], 1e-9));
     EXPECT_NEAR(back.trajectory().times[i], seq.trajectory().times[4 + i], 1e-9);
+  }
+  // poses.txt: the rendered poses (as camera-0 poses); poses_kitti.txt: the trajectory's. Exact.
+  const Eigen::Matrix4d Tr = seq.trajectory().Tr;
+  const auto kitti = dsc::io::read_poses(dir / "poses_kitti.txt");
+  ASSERT_EQ(kitti.size(), 6u);
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(back.trajectory().camera_poses[i], Tr * seq.rendered_lidar_pose(4 + i) * Tr.inverse()) << i;
+    EXPECT_EQ(kitti[i], seq.trajectory().camera_poses[4 + i]) << i;
   }
   EXPECT_THROW(dsc::sim::write_kitti_sequence(seq, 5, 13, dir, 1), dsc::Error);
 }

@@ -73,9 +73,11 @@ namespace dsc::sim {
 
 // Renders frames [first, last) of `seq` with `threads` worker threads and writes them in the
 // KITTI layout: DIR/velodyne/%06d.bin (renumbered from 0), DIR/labels/%06d.label (SemanticKITTI
-// class of every point, instance 0), DIR/poses.txt, DIR/times.txt,
-// DIR/calib.txt of those frames, so every tool reads the folder like real KITTI. Every file is
-// written atomically. Returns the number of points written.
+// class of every point, instance 0), DIR/poses.txt, DIR/poses_kitti.txt, DIR/times.txt,
+// DIR/calib.txt of those frames, so every tool reads the folder like real KITTI. poses.txt holds
+// the poses the scans were rendered at (rendered_lidar_pose as camera-0 poses, Tr L Tr^-1: what
+// the scans show), poses_kitti.txt the trajectory's own camera-0 poses. Every file is written
+// atomically. Returns the number of points written.
 std::size_t write_kitti_sequence(const SimulatedSequence& seq, std::size_t first, std::size_t last,
                                  const std::filesystem::path& dir, int threads = 2,
                                  const ProgressFn& progress = {});
