@@ -86,7 +86,8 @@ struct RegistrationConfig {
   int search_hypotheses = 2;         // ICP from at most this many distinct best poses
   // Cheap rejection: a candidate whose best search score (the mean grid value of the query's
   // points at that pose, in [0, 1]) is below this is rejected without ICP. 0 runs ICP always.
-  double min_search_score = 0.0;
+  // Chosen on the validation drives: every correct loop there scored >= 0.37.
+  double min_search_score = 0.30;
 
   // Information matrix scale: information = (J^T J) / max(rmse, sigma_floor)^2.
   double sigma_floor = 0.05;
