@@ -3,6 +3,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <stdexcept>
+
+#include "dsc/error.hpp"
 
 namespace dsc::cli {
 
@@ -58,6 +61,16 @@ void add_sim_options(CLI::App& sub, SimArgs& a) {
                  "random: knobs drawn from the seed and sequence (training's domain randomisation)")
       ->check(CLI::IsMember({"kitti", "none", "random"}))
       ->capture_default_str();
+  sub.add_option("--sim-frames", a.frames, "simulate only frames FIRST:LAST (inclusive) of the trajectory");
+  sub.add_option("--revisit-lateral", a.revisit_lateral,
+                 "a revisit drive: the drive, then a second pass along it up to this many metres to the side, in "
+                 "the same world with every parked car redrawn (docs/loop_closure.md)");
+  sub.add_option("--revisit-yaw", a.revisit_yaw, "revisit drive: degrees of yaw jitter of the second pass (default 3)");
+  sub.add_option("--revisit-reverse", a.revisit_reverse,
+                 "revisit drive: share of the second pass's ~200 m stretches driven the other way (default 0.25)");
+  sub.add_option("--revisit-sensor", a.revisit_sensor, "revisit drive: the second pass's sensor (default: --sensor's)");
+  sub.add_option("--road-half-width", a.road_half_width,
+                 "metres from the driven path to the kerb (default 5.5; a revisit drive far to the side needs more)");
 }
 
 void add_sensor_option(CLI::App& sub, std::string& sensor) {
@@ -71,6 +84,34 @@ sources::SimSourceOptions sim_source_options(const SimArgs& a) {
   so.seed = a.seed;
   so.sensor = a.sensor;
   so.world_profile = a.world_profile;
+  if (!a.frames.empty()) {
+    const auto colon = a.frames.find(':');
+    std::size_t first = 0, last = 0, used = 0, used2 = 0;
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument("no colon");
+      first = std::stoul(a.frames.substr(0, colon), &used);
+      last = std::stoul(a.frames.substr(colon + 1), &used2);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != colon || colon + 1 + used2 != a.frames.size() || a.frames[0] == '-' ||
+        a.frames[colon + 1] == '-')
+      throw dsc::Error("--sim-frames is FIRST:LAST (frame numbers), not '" + a.frames + "'");
+    so.frames = std::make_pair(first, last);
+  }
+  const bool revisit = a.revisit_lateral || a.revisit_yaw || a.revisit_reverse || !a.revisit_sensor.empty();
+  if (revisit) {
+    so.revisit = true;
+    so.revisit_lateral_m = a.revisit_lateral.value_or(so.revisit_lateral_m);
+    so.revisit_yaw_deg = a.revisit_yaw.value_or(so.revisit_yaw_deg);
+    so.revisit_reverse = a.revisit_reverse.value_or(so.revisit_reverse);
+    so.revisit_sensor = a.revisit_sensor;
+  }
+  if (a.road_half_width) {
+    if (!(*a.road_half_width > 0.0) || !(*a.road_half_width <= 100.0))
+      throw dsc::Error("--road-half-width must lie in (0, 100] metres");
+    so.world_changes.emplace_back("road_half_width", *a.road_half_width);
+  }
   return so;
 }
 
@@ -91,6 +132,8 @@ void add_input_options(CLI::App& sub, InputArgs& a, bool repeatable) {
                  "the file); tum: 't x y z qx qy qz qw', matched to frames by nearest time")
       ->check(CLI::IsMember({"kitti", "tum"}))
       ->capture_default_str();
+  sub.add_flag("--allow-sparse", a.options.allow_sparse,
+               "KITTI folders: accept a folder holding only some of the scans of poses.txt");
   sub.add_option("--poses-tolerance", a.options.poses_tolerance_s,
                  "tum: seconds within which a frame's nearest pose must lie")
       ->capture_default_str();

@@ -41,6 +41,10 @@ struct SimArgs {
   std::uint64_t seed = 0;
   std::string sensor = "hdl64e";
   std::string world_profile = "kitti";
+  std::string frames;  // "first:last" of the trajectory
+  // The revisit drive (sources::SimSourceOptions::revisit).
+  std::optional<double> revisit_lateral, revisit_yaw, revisit_reverse, road_half_width;
+  std::string revisit_sensor;
 };
 void add_sim_options(CLI::App& sub, SimArgs& a);
 // --sensor (and its older spelling --sim-sensor, hidden): one name in every sub-command.

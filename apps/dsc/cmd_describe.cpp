@@ -132,6 +132,5 @@ DSC_COMMAND("describe", "DSC descriptors of a scan file or of every frame of a r
   sub.get_option("--input")->required();
   sub.add_option("--out", a->out, "Descriptor file to write")->required();
   sub.add_option("--threads", a->threads, "Worker threads (frames described in parallel)")->capture_default_str();
-  sub.add_flag("--allow-sparse", a->input.options.allow_sparse, "KITTI folders: accept a subset of the frames of poses.txt");
   return [a] { return run_describe(*a); };
 });

@@ -303,8 +303,6 @@ DSC_COMMAND("eval", "Evaluate methods: F1max/EP on pair lists, robustness, top-k
               dsc::cli::add_input_options(sub, a->input, true);
               sub.add_option("--sim", a->sim, "simulate along these real KITTI trajectories, e.g. 00,02,05,06,07,08");
               dsc::cli::add_sim_options(sub, a->simulator);
-              sub.add_flag("--allow-sparse", a->input.options.allow_sparse,
-                           "KITTI folders: accept a folder holding only some of the scans");
               sub.add_flag("--concat", a->concat,
                            "evaluate all sources as ONE sequence (parts far apart: every cross pair is a negative)");
               sub.add_option("--methods", a->methods, "comma-separated: dsc,sc,isc,m2dp,iris,ssc or all (ssc needs labelled scans); dsc-yawN: DSC with N yaw hypotheses (docs/model.md)")->capture_default_str();

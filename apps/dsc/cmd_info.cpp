@@ -78,7 +78,6 @@ DSC_COMMAND("info", "What dsc sees in a recording: kind, topics, frames, times, 
               auto a = std::make_shared<InfoArgs>();
               dsc::cli::add_input_options(sub, a->input);
               sub.add_option("path", a->input.paths, "the recording (same as --input)");
-              sub.add_flag("--allow-sparse", a->input.options.allow_sparse, "KITTI folders: accept a subset of the frames");
               sub.add_option("--sample", a->sample, "frames read for the points-per-frame figures")->capture_default_str();
               sub.add_flag("--all", a->all, "read every frame for the points-per-frame figures");
               return [a] {

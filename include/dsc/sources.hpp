@@ -117,6 +117,19 @@ struct SimSourceOptions {
   // Knobs set on top of the profile (sim::set_world_knob names: variety, parked_occupancy, ...);
   // they enter the id, so a changed knob never reuses another world's cached descriptors.
   std::vector<std::pair<std::string, double>> world_changes;
+  // Only frames first..last (inclusive) of the trajectory; the world is built along them.
+  std::optional<std::pair<std::size_t, std::size_t>> frames;
+  // A revisit drive, the benchmark of what real revisits look like (docs/loop_closure.md): the
+  // drive, then a second pass along it (sim::revisit_pass, seeded by `seed`) rendered in the
+  // same world, as one sequence. The second pass drives up to revisit_lateral_m to the side,
+  // with up to revisit_yaw_deg of yaw jitter, reverse over a share revisit_reverse of its
+  // stretches, 10 000 s later (every parked car and pedestrian drawn anew), seen by
+  // revisit_sensor (empty: the drive's sensor). Poses and times are those of both passes.
+  bool revisit = false;
+  double revisit_lateral_m = 2.5;
+  double revisit_yaw_deg = 3.0;
+  double revisit_reverse = 0.25;
+  std::string revisit_sensor;
 };
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options);
 
@@ -138,12 +151,16 @@ class ConcatSource : public FrameSource {
   PointCloud frame(std::size_t i) const override;
   const Trajectory& trajectory() const override { return trajectory_; }
   std::size_t part_of(std::size_t i) const;  // which part frame i comes from
+  std::size_t parts() const { return parts_.size(); }
+  const FrameSource& part(std::size_t k) const { return *parts_.at(k); }
+  double offset_m() const { return offset_m_; }
   std::size_t start_of(std::size_t part) const { return starts_.at(part); }
 
  private:
   std::vector<std::shared_ptr<const FrameSource>> parts_;
   std::vector<std::size_t> starts_;
   std::string name_;
+  double offset_m_ = 0.0;
   Trajectory trajectory_;
 };
 OpenedSource concat_sources(const std::vector<OpenedSource>& parts);

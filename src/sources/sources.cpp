@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <type_traits>
 
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
@@ -14,6 +15,7 @@
 #ifdef DSC_HAVE_SIM
 #include "dsc/sim/demo_trajectory.hpp"
 #include "dsc/sim/kitti_profiles.hpp"
+#include "dsc/sim/revisit_pass.hpp"
 #include "dsc/sim/simulated_sequence.hpp"
 #endif
 
@@ -76,6 +78,16 @@ OpenedSource open_kitti(const std::filesystem::path& dir, bool allow_sparse) {
 
 std::optional<std::vector<Eigen::Matrix4d>> rendered_lidar_poses(const FrameSource& source, std::size_t n) {
 #ifdef DSC_HAVE_SIM
+  if (const auto* concat = dynamic_cast<const ConcatSource*>(&source); concat && concat->offset_m() == 0.0) {
+    // Parts in one frame (a revisit drive): each part's own rendered poses, end to end.
+    std::vector<Eigen::Matrix4d> out;
+    for (std::size_t k = 0; k < concat->parts() && out.size() < n; ++k) {
+      const auto part = rendered_lidar_poses(concat->part(k), std::min(n - out.size(), concat->part(k).size()));
+      if (!part) return std::nullopt;
+      out.insert(out.end(), part->begin(), part->end());
+    }
+    return out;
+  }
   const auto* sim = dynamic_cast<const sim::SimulatedSequence*>(&source);
   if (!sim) return std::nullopt;
   std::vector<Eigen::Matrix4d> out;
@@ -88,6 +100,31 @@ std::optional<std::vector<Eigen::Matrix4d>> rendered_lidar_poses(const FrameSour
   return std::nullopt;
 #endif
 }
+
+#ifdef DSC_HAVE_SIM
+namespace {
+// The drive `plain`, then its revisit pass in the same world (SimSourceOptions::revisit).
+OpenedSource revisit_drive(OpenedSource plain, const SimSourceOptions& options) {
+  const auto sim = std::dynamic_pointer_cast<const sim::SimulatedSequence>(plain.source);
+  sim::RevisitPassConfig rc;
+  rc.lateral_amplitude_m = options.revisit_lateral_m;
+  rc.yaw_jitter_deg = options.revisit_yaw_deg;
+  rc.reverse_fraction = options.revisit_reverse;
+  rc.validate();
+  const std::string sensor = options.revisit_sensor.empty() ? options.sensor : options.revisit_sensor;
+  auto pass = std::make_shared<sim::SimulatedSequence>(sim->world_ptr(),
+                                                       sim::revisit_pass(sim->trajectory(), rc, options.seed),
+                                                       sim::SensorConfig::preset(sensor), options.seed,
+                                                       sim->name() + "-revisit");
+  OpenedSource o = plain;
+  o.label = plain.label + "+revisit";
+  o.id = plain.id + "-revisit-" + sensor + "-" + id_hash(rc.describe()).substr(0, 8);
+  o.source = std::make_shared<ConcatSource>(std::vector<std::shared_ptr<const FrameSource>>{sim, pass},
+                                            sim->name() + "+revisit", 0.0, 0.0);
+  return o;
+}
+}  // namespace
+#endif
 
 OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions& options) {
 #ifdef DSC_HAVE_SIM
@@ -109,6 +146,19 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   if (options.world_profile == "kitti") profile = sim::kitti_profile_of(sequence);
   for (const auto& change : options.world_changes) profile.changes.push_back(change);
   Trajectory traj = io::read_trajectory(dir);
+  if (options.frames) {
+    const auto [first, last] = *options.frames;
+    if (first > last || last >= traj.size())
+      throw Error("simulated sequence " + sequence + ": frames " + std::to_string(first) + ":" + std::to_string(last) +
+                  " outside its " + std::to_string(traj.size()) + " frames");
+    const auto cut = [&](auto& v) {
+      if (v.size() == traj.camera_poses.size())
+        v = std::vector<typename std::decay_t<decltype(v)>::value_type>(v.begin() + std::ptrdiff_t(first),
+                                                                         v.begin() + std::ptrdiff_t(last + 1));
+    };
+    cut(traj.times);
+    cut(traj.camera_poses);
+  }
   // A folder without calib.txt (the shared data's 03) would give Tr = identity: camera poses
   // taken as LiDAR poses, the path running vertically through the world, the heading lost. Such
   // a trajectory is simulated with KITTI 00's Tr (the real calibrations differ by well under a
@@ -126,11 +176,14 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   o.id = "sim-" + sequence + "-s" + std::to_string(options.seed) + "-" + options.sensor + "-" +
          (default_tr ? "kittiTr-" : "") + hash_cloud(sim->frame(0)).substr(0, 12) +
          (summary.empty() ? "" : "-w" + id_hash(summary).substr(0, 8));
+  if (options.frames)
+    o.id += "-f" + std::to_string(options.frames->first) + "-" + std::to_string(options.frames->second);
   o.info.kind = "simulator";
   o.info.path = dir;
   o.info.poses = (dir / "poses.txt").string();
   o.info.times = (dir / "times.txt").string();
   o.source = std::move(sim);
+  if (options.revisit) return revisit_drive(std::move(o), options);
   return o;
 #else
   (void)options;
@@ -140,7 +193,7 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
 
 ConcatSource::ConcatSource(std::vector<std::shared_ptr<const FrameSource>> parts, std::string name, double offset_m,
                            double offset_s)
-    : parts_(std::move(parts)), name_(std::move(name)) {
+    : parts_(std::move(parts)), name_(std::move(name)), offset_m_(offset_m) {
   double t0 = 0;
   for (std::size_t k = 0; k < parts_.size(); ++k) {
     const Trajectory& t = parts_[k]->trajectory();
