@@ -1,10 +1,11 @@
 // The smallest use of the installed library: describe one scan with DSC and Scan Context, keep
 // the DSC key in a place database and look it up again.
 //
-//   dsc_consumer SCAN [MODEL] [OUT.dscd]
+//   dsc_consumer SCAN [MODEL] [OUT.dscd]      (MODEL "" for the default)
 //
-// MODEL defaults to dsc::model_path(): $DSC_MODEL, else the shipped model when the program sits
-// in an install prefix (P/bin), else pass it (find_package(dsc) sets dsc_MODEL_DIR).
+// MODEL defaults to the shipped model of the install the program was built against: its CMake
+// file passes find_package(dsc)'s dsc_MODEL_DIR as DSC_CONSUMER_MODEL; built otherwise (e.g. with
+// pkg-config), dsc::model_path() ($DSC_MODEL, else the install's share/dsc/models).
 //
 // Prints the descriptor sizes, the L2 norm of the DSC key and the database's best match; with
 // OUT, writes the DSC descriptor in the format of `dsc describe` (frame 0), so the two can be
@@ -21,6 +22,18 @@
 #include "dsc/io.hpp"
 #include "dsc/resources.hpp"
 
+namespace {
+
+std::filesystem::path default_model() {
+#ifdef DSC_CONSUMER_MODEL
+  return DSC_CONSUMER_MODEL;
+#else
+  return dsc::model_path();
+#endif
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: dsc_consumer SCAN [MODEL] [OUT.dscd]\n");
@@ -28,7 +41,7 @@ int main(int argc, char** argv) {
   }
   try {
     const dsc::PointCloud cloud = dsc::io::read_cloud(argv[1]);
-    const auto dsc_method = dsc::DscMethod::load(argc > 2 ? std::filesystem::path(argv[2]) : dsc::model_path());
+    const auto dsc_method = dsc::DscMethod::load(argc > 2 && *argv[2] ? std::filesystem::path(argv[2]) : default_model());
     const dsc::Descriptor d = dsc_method.describe(cloud);
     const dsc::Descriptor sc = dsc::make_baseline("sc")->describe(cloud);
 

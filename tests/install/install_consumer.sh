@@ -32,9 +32,14 @@ grep -q "SSC list $P/share/dsc/data/kitti/ssc_pairs/neg_100/07.txt" "$T/eval.log
 # find_package(dsc) + dsc::dsc.
 cmake -S "$SRC/examples/consumer" -B "$T/consumer" -DCMAKE_BUILD_TYPE=Release \
   "-DCMAKE_PREFIX_PATH=$P;$PREFIX_PATH" > "$T/consumer.log" 2>&1 || { cat "$T/consumer.log"; fail "consumer configure"; }
-cmake --build "$T/consumer" > "$T/consumer.log" 2>&1 || { tail -30 "$T/consumer.log"; fail "consumer build"; }
-"$T/consumer/dsc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.dscm" "$T/lib.dscd" > "$T/out.txt" ||
-  fail "consumer run"
+# The package's paths are the moved prefix's (not those of a dependency's config file).
+[ -d "$P/share/dsc/models" ] || fail "no model folder $P/share/dsc/models"
+grep -q "shipped models in $P/share/dsc/models\$" "$T/consumer.log" ||
+  { grep "shipped models" "$T/consumer.log"; fail "find_package(dsc): dsc_MODEL_DIR is not $P/share/dsc/models"; }
+cmake --build "$T/consumer" > "$T/consumer-build.log" 2>&1 || { tail -30 "$T/consumer-build.log"; fail "consumer build"; }
+# The model is the one the package names (no MODEL argument), from a folder outside both trees.
+mkdir "$T/elsewhere" && cd "$T/elsewhere" || exit 1
+"$T/consumer/dsc_consumer" "$SCAN" "" "$T/lib.dscd" > "$T/out.txt" || fail "consumer run"
 grep -q "key norm 1.0000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: DSC key not unit length"; }
 grep -q "best match frame 7 at 0.000000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: database lookup"; }
 cmp "$T/cli.dscd" "$T/lib.dscd" || fail "library and CLI descriptors differ"
