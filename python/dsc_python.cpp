@@ -33,6 +33,7 @@
 #include "dsc/eval/metrics.hpp"
 #include "dsc/io.hpp"
 #include "dsc/loop_closure.hpp"
+#include "dsc/loop_pipeline.hpp"
 #include "dsc/resources.hpp"
 #include "dsc/sources.hpp"
 
@@ -191,9 +192,9 @@ struct PyMethod {
 };
 
 // dsc::LoopClosure with the method that describes its scans.
+// The library's loop pipeline, as dsc loop drives it.
 struct PyLoopClosure {
-  dsc::MethodPtr method;
-  dsc::LoopClosure closure;
+  dsc::LoopPipeline pipeline;
   // process() releases the GIL; frames from several threads take turns (the map is sequential).
   std::shared_ptr<std::mutex> mutex = std::make_shared<std::mutex>();
 };
@@ -375,7 +376,7 @@ PYBIND11_MODULE(dsc, m) {
              // As `dsc loop`: no threshold by default (verifying: the best verify_candidates of
              // every frame are verified; otherwise every frame's best match is reported).
              c.threshold = threshold.value_or(kInf);
-             return PyLoopClosure{mp, dsc::LoopClosure(mp, c)};
+             return PyLoopClosure{dsc::LoopPipeline(mp, dsc::LoopPipelineConfig{c, 1})};
            }),
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3,
@@ -386,7 +387,7 @@ PYBIND11_MODULE(dsc, m) {
            "every yaw, Open3D point-to-plane ICP) accepts it, trying the best verify_candidates; a verified "
            "loop counts as correct when its pose is within 0.5 m and 2 degrees of the truth.")
       .def_property_readonly(
-          "threshold", [](const PyLoopClosure& lc) { return lc.closure.config().threshold; },
+          "threshold", [](const PyLoopClosure& lc) { return lc.pipeline.closure().config().threshold; },
           "The distance bound in use (inf: none).")
       .def(
           "process",
@@ -397,9 +398,7 @@ PYBIND11_MODULE(dsc, m) {
             {
               py::gil_scoped_release release;
               const std::lock_guard<std::mutex> lock(*lc.mutex);
-              std::optional<dsc::FrameGeometry> geometry;
-              if (lc.closure.config().verify) geometry = lc.closure.prepare(cloud);
-              match = lc.closure.process(lc.method->describe(cloud), frame, time, camera_pose, std::move(geometry));
+              match = lc.pipeline.process(cloud, frame, time, camera_pose).match;
             }
             if (!match) return py::none();
             py::dict out("query"_a = match->query, "match"_a = match->match, "distance"_a = match->distance,
@@ -424,7 +423,7 @@ PYBIND11_MODULE(dsc, m) {
           "summary",
           [](const PyLoopClosure& lc) {
             const std::lock_guard<std::mutex> lock(*lc.mutex);
-            const auto s = lc.closure.summary();
+            const auto s = lc.pipeline.closure().summary();
             return py::dict("frames"_a = s.frames, "revisits"_a = s.revisits, "reported"_a = s.reported,
                             "correct"_a = s.correct, "wrong"_a = s.wrong(), "precision"_a = s.precision(),
                             "recall"_a = s.recall(), "best_f1"_a = s.best_f1, "best_threshold"_a = s.best_threshold);

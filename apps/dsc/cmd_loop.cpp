@@ -42,6 +42,7 @@
 #include "dsc/eval/plot.hpp"
 #include "dsc/io.hpp"
 #include "dsc/loop_closure.hpp"
+#include "dsc/loop_pipeline.hpp"
 #include "dsc/method_registry.hpp"
 #include "dsc/pose_graph.hpp"
 #include "dsc/sources.hpp"
@@ -50,7 +51,6 @@ namespace {
 
 namespace ds = dsc::sources;
 
-constexpr double kDegPerRad = 57.29577951308232;
 
 struct LoopArgs {
   dsc::cli::InputArgs input;
@@ -87,12 +87,6 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5))];
 }
 
-// An accepted loop between two frames of this run (both streamed now): local indices.
-struct SessionLoop {
-  std::size_t query = 0, match = 0;
-  Eigen::Matrix4d pose;
-  dsc::Information6 information;
-};
 
 // The numbers of the command line, before anything is opened.
 void check_loop_args(const LoopArgs& a) {
@@ -187,13 +181,14 @@ int run_loop(const LoopArgs& a) {
   auto about_map = [&](const dsc::Error& e) {
     return a.load_db.empty() ? e : dsc::file_error(a.load_db, e.what());
   };
-  std::optional<dsc::LoopClosure> lc_holder;
+  std::optional<dsc::LoopPipeline> pipeline_holder;
   try {
-    lc_holder.emplace(method, lc_config, std::move(map), yaw_method);
+    pipeline_holder.emplace(method, dsc::LoopPipelineConfig{lc_config, a.threads}, std::move(map), yaw_method);
   } catch (const dsc::Error& e) {
     throw about_map(e);
   }
-  dsc::LoopClosure& lc = *lc_holder;
+  dsc::LoopPipeline& pipeline = *pipeline_holder;
+  const dsc::LoopClosure& lc = pipeline.closure();
   std::int64_t frame_offset = a.frame_offset.value_or(0);
   double time_offset = a.time_offset.value_or(0.0);
   if (!a.load_db.empty()) {
@@ -287,151 +282,56 @@ int run_loop(const LoopArgs& a) {
 
   // Ground truth of the loops (where the source has poses): errors of accepted loops.
   std::vector<double> err_t, err_r;
-  std::size_t proposed = 0, wrong_loops = 0;
-  std::vector<SessionLoop> session_loops;
-  std::unordered_map<dsc::FrameId, std::size_t> local_of;  // this run's frames: id -> streamed index
-  std::string registrations_csv = "query_frame,match_frame,distance,search_score,fitness,rmse,constraint,accepted,"
-                                  "offset_m,true_distance_m,error_m,error_deg,coarse_fitness,hypotheses\n";
-  std::string frames_csv = "frame,nearest_m,reported,match_frame,match_m,error_m,error_deg,correct\n";
+  std::string registrations_csv = dsc::registrations_csv_header(), frames_csv = dsc::frames_csv_header();
   dsc::TimedPoses relocalised;
 
-  // describe() and prepare() run ahead on worker threads, in windows; the database part is sequential.
-  const std::size_t threads = std::size_t(std::max(1, a.threads));
-  const std::size_t window = threads * 4;
-  std::vector<dsc::Descriptor> desc(window);
-  std::vector<std::optional<dsc::FrameGeometry>> geom(window);
+  dsc::StreamOptions so;
+  so.stride = stride;
+  so.max_frames = total;
+  so.frame_offset = frame_offset;
+  so.time_offset = time_offset;
+  so.original_index = &src.original_index;
+  if (have_poses) so.truth = &camera_truth;
+  const std::vector<dsc::StreamedFrame> plan = dsc::stream_plan(source, so);
   dsc::cli::ProgressBar bar("loop " + source.name());
   const auto start = std::chrono::steady_clock::now();
   std::size_t loops = 0;
-  for (std::size_t w0 = 0; w0 < n; w0 += window) {
-    const std::size_t w1 = std::min(n, w0 + window);
-    std::atomic<std::size_t> next{w0};
-    std::vector<std::thread> pool;
-    std::exception_ptr failure;
-    std::mutex fail_mutex;
-    for (std::size_t t = 0; t < std::min(threads, w1 - w0); ++t) {
-      pool.emplace_back([&] {
-        try {
-          for (std::size_t i = next++; i < w1; i = next++) {
-            const dsc::PointCloud cloud = source.frame(i * stride);
-            desc[i - w0] = method->describe(cloud);
-            if (verify) geom[i - w0] = lc.prepare(cloud);
-          }
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(fail_mutex);
-          failure = std::current_exception();
-        }
-      });
+  auto on_frame = [&](const dsc::LoopFrame& f) {
+    if (!header_done) {
+      with_yaw = verify || pipeline.method_gives_yaw();
+      emit(dsc::loop_csv_header(verify, with_yaw));
+      header_done = true;
     }
-    for (auto& th : pool) th.join();
-    if (failure) std::rethrow_exception(failure);
-
-    for (std::size_t i = w0; i < w1; ++i) {
-      dsc::Descriptor& d = desc[i - w0];
-      if (!header_done) {
-        with_yaw = verify || method->relative_yaw(d, d).has_value();
-        std::string header = with_yaw ? "query_frame,match_frame,distance,yaw_deg" : "query_frame,match_frame,distance";
-        if (verify) {
-          header += ",x,y,z,qx,qy,qz,qw,fitness,rmse,query_time,match_time";
-          for (int r = 0; r < 6; ++r)
-            for (int c = r; c < 6; ++c) header += ",i" + std::to_string(r) + std::to_string(c);
-        }
-        emit(header + "\n");
-        header_done = true;
-      }
-      const double t = (have_times ? traj.times[i * stride] : 0.1 * double(i * stride)) + time_offset;
-      // Frame ids: the recording's own frame numbers (a sparse KITTI folder's file numbers).
-      const std::size_t number = src.original_index.empty() ? i * stride : src.original_index[i * stride];
-      const dsc::FrameId id = frame_offset + std::int64_t(number);
-      local_of[id] = i;
-      std::optional<Eigen::Matrix4d> pose;
-      if (have_poses) pose = camera_truth[i * stride];
-      const bool first_against_map = i == 0 && !a.load_db.empty();
-      std::optional<dsc::LoopMatch> m;
-      try {
-        m = lc.process(std::move(d), id, t, pose, std::move(geom[i - w0]));
-      } catch (const dsc::Error& e) {
-        if (first_against_map) throw about_map(e);  // a map of another method or model
-        throw;
-      }
-      geom[i - w0].reset();
-      if (m && m->registrations > 0) ++proposed;
-      const dsc::LoopOutcome* outcome = pose ? &lc.outcomes().back() : nullptr;
-      if (outcome && !a.frames_out.empty()) {
-        std::ostringstream line;
-        line.precision(6);
-        line << id << ',' << outcome->nearest_m << ',' << int(std::isfinite(outcome->distance)) << ',';
-        if (std::isfinite(outcome->distance)) line << m->match;
-        line << ',' << outcome->match_m << ',' << outcome->error_m << ',' << outcome->error_deg << ','
-             << int(outcome->correct) << '\n';
-        frames_csv += line.str();
-      }
-      if (m && !a.registrations_out.empty()) {
-        // Every registration, with its ground truth where both frames have poses.
-        for (const auto& tr : m->tried) {
-          const auto e = lc.database().entry(tr.index);
-          std::ostringstream line;
-          line.precision(6);
-          const auto& rg = tr.registration;
-          line << id << ',' << tr.frame << ',' << tr.distance << ',' << rg.search_score << ',' << rg.fitness << ','
-               << rg.rmse << ',' << rg.constraint << ',' << int(rg.accepted) << ',' << dsc::sensor_offset(rg.pose);
-          if (pose && e.pose) {
-            const Eigen::Matrix4d Lq = Tr_inv * *pose * Tr, Lm = Tr_inv * *e.pose * Tr;
-            const dsc::LoopPoseError pe = dsc::loop_pose_error(Lm.inverse() * Lq, rg.pose);
-            line << ',' << (Eigen::Vector2d((*pose)(0, 3), (*pose)(2, 3)) - Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3))).norm()
-                 << ',' << pe.planar_m << ',' << pe.yaw_deg;
-          } else {
-            line << ",,,";
-          }
-          line << ',' << rg.coarse_fitness << ',' << rg.hypotheses;
-          registrations_csv += line.str() + '\n';
-        }
-      }
-      if (m && m->reported) {
-        std::ostringstream line;
-        line.precision(6);
-        line << m->query << ',' << m->match << ',' << m->distance;
-        if (with_yaw) {
-          line << ',';
-          if (m->yaw) line << *m->yaw * kDegPerRad;
-        }
-        if (verify) {
-          const auto& r = *m->registration;
-          const Eigen::Quaterniond q(Eigen::Matrix3d(r.pose.topLeftCorner<3, 3>()));
-          line.precision(9);
-          line << ',' << r.pose(0, 3) << ',' << r.pose(1, 3) << ',' << r.pose(2, 3) << ',' << q.x() << ',' << q.y()
-               << ',' << q.z() << ',' << q.w() << ',' << r.fitness << ',' << r.rmse << ',' << t << ','
-               << m->match_time;
-          line.precision(6);
-          for (int rr = 0; rr < 6; ++rr)
-            for (int c = rr; c < 6; ++c) line << ',' << r.information(rr, c);
-          // Ground truth, where both frames have poses (the map's entry stores its camera pose).
-          const auto e = lc.database().entry(m->match_index);
-          if (outcome && std::isfinite(outcome->error_m)) {
-            wrong_loops += !outcome->correct;
-            err_t.push_back(outcome->error_m);
-            err_r.push_back(outcome->error_deg);
-          }
-          if (e.pose) {
-            // The query's LiDAR pose in the frame of the map (of the match's session).
-            const Eigen::Matrix4d L = Tr_inv * *e.pose * Tr * r.pose;
-            relocalised.times.push_back(t);
-            relocalised.poses.push_back(L);
-          }
-          if (const auto it = local_of.find(m->match); it != local_of.end())
-            session_loops.push_back({i, it->second, r.pose, r.information});
-        }
-        line << '\n';
-        emit(line.str());
-        ++loops;
-      }
+    if (!a.registrations_out.empty()) registrations_csv += dsc::registrations_csv_lines(f, pipeline);
+    if (!a.frames_out.empty()) frames_csv += dsc::frames_csv_line(f);
+    if (!f.match || !f.match->reported) return;
+    emit(dsc::loop_csv_line(f, verify, with_yaw));
+    ++loops;
+    if (!verify) return;
+    if (f.outcome && std::isfinite(f.outcome->error_m)) {
+      err_t.push_back(f.outcome->error_m);
+      err_r.push_back(f.outcome->error_deg);
     }
+    // The query's LiDAR pose in the frame of the map (of the match's session).
+    if (const auto e = lc.database().entry(f.match->match_index); e.pose) {
+      relocalised.times.push_back(f.frame.time);
+      relocalised.poses.push_back(Tr_inv * *e.pose * Tr * f.match->registration->pose);
+    }
+  };
+  auto progress = [&](std::size_t done, std::size_t count, const std::string&) {
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char status[96];
-    std::snprintf(status, sizeof status, "%.1f frames/s, %zu loops", double(w1) / std::max(secs, 1e-9), loops);
-    bar(w1, n, status);
+    std::snprintf(status, sizeof status, "%.1f frames/s, %zu loops", double(done) / std::max(secs, 1e-9), loops);
+    bar(done, count, status);
+  };
+  try {
+    pipeline.run(source, plan, on_frame, progress);
+  } catch (const dsc::Error& e) {
+    if (!a.load_db.empty() && pipeline.frames() == 0) throw about_map(e);  // a map of another method or model
+    throw;
   }
   bar.finish();
+  const std::vector<dsc::SessionLoop>& session_loops = pipeline.session_loops();
 
   if (csv_file) {
     csv_file->write(csv.data(), csv.size());
@@ -456,7 +356,7 @@ int run_loop(const LoopArgs& a) {
     std::fprintf(stderr,
                  "verification: %zu frames had candidates verified, %zu candidates, %.1f ms each (wall), %.1f ms "
                  "CPU (one thread); %.1f ms CPU a frame\n",
-                 proposed, lc.registrations(),
+                 pipeline.frames_verified(), lc.registrations(),
                  1e3 * lc.registration_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
                  1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
                  1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, n)));
@@ -493,8 +393,9 @@ int run_loop(const LoopArgs& a) {
                        : dsc::odometry_graph(odometry, dsc::odometry_information(a.odometry_sigma_t.value_or(0.02),
                                                                                  a.odometry_sigma_r.value_or(0.001)));
   };
-  dsc::PoseGraph g = odometry_graph();
-  for (const auto& l : session_loops) g.edges.push_back({l.match, l.query, l.pose, l.information, true});
+  dsc::PoseGraph g = drift_model ? pipeline.pose_graph(odometry, dsc::DriftConfig{})
+                                 : pipeline.pose_graph(odometry, dsc::odometry_information(a.odometry_sigma_t.value_or(0.02),
+                                                                                           a.odometry_sigma_r.value_or(0.001)));
   if (!a.out_odometry.empty()) write_trajectory(a.out_odometry, odometry);
   if (!a.g2o.empty()) {
     dsc::write_g2o(a.g2o, g);

@@ -1,6 +1,6 @@
 # dsc_index: the place database (exact int8-bounded k-NN, persistence) and the FAISS option.
-add_library(dsc_index database.cpp database_io.cpp kernels.cpp loop_closure.cpp)
-target_link_libraries(dsc_index PUBLIC dsc_core dsc_registration PRIVATE OpenMP::OpenMP_CXX Threads::Threads)
+add_library(dsc_index database.cpp database_io.cpp kernels.cpp loop_closure.cpp loop_pipeline.cpp)
+target_link_libraries(dsc_index PUBLIC dsc_core dsc_registration dsc_pose_graph PRIVATE OpenMP::OpenMP_CXX Threads::Threads)
 if(DSC_HAVE_FAISS)
   target_sources(dsc_index PRIVATE approximate.cpp)
   target_link_libraries(dsc_index PRIVATE faiss)
