@@ -70,7 +70,9 @@ struct LoopArgs {
   int threads = 2;
   // Verification and the pose graph.
   bool no_verify = false;
+  bool global_registration = false;
   int verify_candidates = 3;
+  std::optional<int> track_frames;
   std::string registration = "point-to-plane";
   std::string odometry, odometry_format = "kitti";
   std::optional<std::uint64_t> simulate_drift;
@@ -101,6 +103,8 @@ void check_loop_args(const LoopArgs& a) {
   if (a.threads < 1 || a.threads > 1024) throw dsc::Error("loop: --threads must be in 1..1024");
   if (a.stride < 1) throw dsc::Error("loop: --stride must be >= 1");
   if (a.verify_candidates < 1) throw dsc::Error("loop: --verify-candidates must be >= 1");
+  if (a.track_frames && (*a.track_frames < 0 || *a.track_frames > 1000))
+    throw dsc::Error("loop: --track-frames must be in 0..1000");
 }
 
 int run_loop(const LoopArgs& a) {
@@ -157,6 +161,7 @@ int run_loop(const LoopArgs& a) {
     throw dsc::Error("loop: --plot needs cairo, and this dsc was built without it (DSC_BUILD_PLOTS=OFF)");
   lc_config.verify = verify;
   lc_config.verify_candidates = a.verify_candidates;
+  if (a.track_frames) lc_config.track_frames = *a.track_frames;
   if (a.registration == "gicp") lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
   else if (a.registration == "point-to-plane")
     lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::PointToPlane;
@@ -167,6 +172,7 @@ int run_loop(const LoopArgs& a) {
   if (a.min_coarse_fitness) lc_config.registration.min_coarse_fitness = *a.min_coarse_fitness;
   if (a.max_offset) lc_config.registration.max_offset = *a.max_offset;
   if (a.min_search_score) lc_config.registration.min_search_score = *a.min_search_score;
+  lc_config.registration.global_registration = a.global_registration;
   if (a.plot.size() && !a.optimize) throw dsc::Error("loop: --plot needs --optimize");
   if ((a.optimize || !a.g2o.empty() || !a.out_trajectory.empty()) && !verify)
     throw dsc::Error("loop: --optimize, --g2o and --out-trajectory need verified loops (drop --no-verify)");
@@ -519,6 +525,12 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--min-coarse-fitness", a->min_coarse_fitness,
                              "reject a registration whose fitness at the coarse stage's pose is below this without "
                              "running the fine stage (default 0.75; 0 runs every fine stage)");
+              sub.add_option("--track-frames", a->track_frames,
+                             "after a verified loop to map frame j, the next N frames verify j's neighbours in the map "
+                             "first (a revisit continues; 0: off)");
+              sub.add_flag("--global-registration", a->global_registration,
+                           "where ICP from the pose search fails, try once more from Open3D's FPFH + RANSAC global "
+                           "registration (~50x the search's cost; docs/loop_closure.md)");
               sub.add_option("--max-offset", a->max_offset,
                              "accept a registration up to this estimated sensor offset, metres (default 15)");
               sub.add_option("--min-search-score", a->min_search_score,

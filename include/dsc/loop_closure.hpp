@@ -57,6 +57,11 @@ struct LoopClosureConfig {
   // are never accepted.
   bool verify = false;
   int verify_candidates = 3;
+  // Loop tracking: for this many frames after a frame's verified loop to map frame j, the map
+  // frames next to j (the next one in the direction the matches move, j itself, the previous
+  // one) are verified first, before the descriptor's candidates: a revisit continues, also
+  // where the place is seen too far to the side for the descriptor to rank it. 0: off.
+  int track_frames = 0;
   RegistrationConfig registration;
   // A query's scan is made ready for registration (normals, dsc/registration.hpp) once for all
   // its candidates, and the prepared scans of this many map frames are kept between queries,
@@ -78,6 +83,7 @@ struct LoopMatch {
   // candidate's), pose = the query scan's pose in the match scan's LiDAR frame.
   std::optional<RegistrationResult> registration;
   int registrations = 0;        // candidates verified for this frame
+  double verify_cpu_seconds = 0.0;  // CPU time of the calling thread verifying this frame's candidates
   struct Tried {
     FrameId frame = 0;
     std::size_t index = 0;
@@ -200,6 +206,10 @@ class LoopClosure {
   std::vector<bool> has_pose_;
   std::vector<Eigen::Matrix4d> pose_;  // camera poses (identity where has_pose_ is false)
   std::vector<LoopOutcome> outcomes_;
+  // Loop tracking: the last verified loop's match (database index), frames since, direction.
+  std::optional<std::size_t> track_match_;
+  int track_age_ = 0;
+  int track_direction_ = 1;
   std::size_t registrations_ = 0;
   double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;
   // Least recently used first.

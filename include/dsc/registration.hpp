@@ -84,6 +84,11 @@ struct RegistrationConfig {
   double search_radius = 30.0;       // metres: query points used (nearer ones move less with yaw)
   int search_points = 256;           // at most this many query structure points
   int search_hypotheses = 2;         // ICP from at most this many distinct best poses
+  // Global registration where the search's poses fail: Open3D's FPFH features (radius 5 m) and
+  // RANSAC feature matching give one more initial pose for ICP, for a candidate whose search
+  // score reached min_search_score. It finds the same poses as the search on real revisits at
+  // ~50x its cost (docs/loop_closure.md), so it is off by default.
+  bool global_registration = false;
   // Cheap rejection: a candidate whose best search score (the mean grid value of the query's
   // points at that pose, in [0, 1]) is below this is rejected without ICP. 0 runs ICP always.
   // Chosen on the validation drives: every correct loop there scored >= 0.37.
@@ -117,6 +122,7 @@ struct RegistrationResult {
   double search_score = 0.0;
   bool search_rejected = false;
   int hypotheses = 0;     // ICP runs (initial poses tried) in verify_scans
+  bool global = false;    // the accepted (or last) ICP started from the global registration's pose
   // 6x6 information of `pose`, order x y z, then rotation about x y z (g2o's EDGE_SE3:QUAT order),
   // on a right perturbation of the pose (pose * exp([rho, phi])): in the query scan's frame.
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();

@@ -80,6 +80,12 @@ UnpackedEntry unpack_entry(const std::vector<float>& p, const float* key, std::s
 }
 
 namespace {
+double l2(const float* a, const float* b, std::size_t n) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < n; ++i) s += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+  return std::sqrt(s);
+}
+
 // CPU seconds of the calling thread.
 double thread_cpu_seconds() {
   timespec ts{};
@@ -230,10 +236,30 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     PreparedScan query_scan;  // made at the first candidate, for all of them
     std::optional<LoopMatch> first;  // the best-ranked verified candidate
     int count = 0;
+    double frame_cpu = 0.0;
     std::vector<LoopMatch::Tried> tried;
-    for (const Ranked& r : ranked) {
+    // Loop tracking: the last loop's match and its neighbours first, then the descriptor's.
+    std::vector<std::pair<Ranked, bool>> candidates;
+    if (track_match_ && config_.track_frames > 0) {
+      const double tlim = time - config_.exclude_seconds;
+      for (const std::ptrdiff_t step : {std::ptrdiff_t(track_direction_), std::ptrdiff_t(0), -std::ptrdiff_t(track_direction_)}) {
+        const std::ptrdiff_t j = std::ptrdiff_t(*track_match_) + step;
+        if (j < 0 || std::size_t(j) >= db_->size() || db_->time(std::size_t(j)) > tlim) continue;
+        Ranked t;
+        t.index = std::size_t(j);
+        t.frame = db_->frame(t.index);
+        t.score = traits_.key_is_final ? -l2(d.key.data(), db_->key(t.index), db_->dim()) : sim(t.frame);
+        candidates.emplace_back(t, true);
+      }
+    }
+    for (const Ranked& r : ranked)
+      if (std::none_of(candidates.begin(), candidates.end(), [&](const auto& c) { return c.first.index == r.index; }))
+        candidates.emplace_back(r, false);
+    for (const auto& [r, tracked] : candidates) {
       LoopMatch m = match_of(r);
-      if (!m.reported || !geometry) break;  // ranked by distance: the rest are farther
+      if (!geometry) break;
+      if (tracked) m.reported = true;  // not the descriptor's: no gate
+      if (!m.reported) break;          // ranked by distance: the rest are farther
       const auto g = stored_geometry(r.index);
       if (!g) continue;
       const bool yaws = (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty());
@@ -251,6 +277,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       ++registrations_;
       ++count;
       m.registration = verify_scans(query_scan, match_scan, config_.registration);
+      frame_cpu += thread_cpu_seconds() - c0;
       registration_cpu_seconds_ += thread_cpu_seconds() - c0;
       registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       tried.push_back({m.match, m.match_index, m.distance, *m.registration});
@@ -263,7 +290,16 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     }
     if (first) out = first;
     out->registrations = count;
+    out->verify_cpu_seconds = frame_cpu;
     out->tried = std::move(tried);
+    if (out->reported) {
+      if (track_match_ && out->match_index != *track_match_)
+        track_direction_ = out->match_index > *track_match_ ? 1 : -1;
+      track_match_ = out->match_index;
+      track_age_ = 0;
+    } else if (track_match_ && ++track_age_ >= config_.track_frames) {
+      track_match_.reset();
+    }
   }
   if (camera_pose) outcomes_.push_back(outcome(id, time, *camera_pose, out));
   // Join the map.

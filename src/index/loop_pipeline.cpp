@@ -182,7 +182,9 @@ std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipe
   return out;
 }
 
-std::string frames_csv_header() { return "frame,nearest_m,reported,match_frame,match_m,error_m,error_deg,correct\n"; }
+std::string frames_csv_header() {
+  return "frame,nearest_m,reported,match_frame,match_m,error_m,error_deg,correct,verify_cpu_ms\n";
+}
 
 std::string frames_csv_line(const LoopFrame& f) {
   if (!f.outcome) return {};
@@ -192,7 +194,8 @@ std::string frames_csv_line(const LoopFrame& f) {
   const bool reported = std::isfinite(o.distance);
   line << f.frame.id << ',' << o.nearest_m << ',' << int(reported) << ',';
   if (reported && f.match) line << f.match->match;
-  line << ',' << o.match_m << ',' << o.error_m << ',' << o.error_deg << ',' << int(o.correct) << '\n';
+  line << ',' << o.match_m << ',' << o.error_m << ',' << o.error_deg << ',' << int(o.correct) << ','
+       << (f.match ? 1e3 * f.match->verify_cpu_seconds : 0.0) << '\n';
   return line.str();
 }
 

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,9 +17,12 @@
 #include <omp.h>
 
 #include <open3d/geometry/PointCloud.h>
+#include <open3d/pipelines/registration/CorrespondenceChecker.h>
+#include <open3d/pipelines/registration/Feature.h>
 #include <open3d/pipelines/registration/GeneralizedICP.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/pipelines/registration/TransformationEstimation.h>
+#include <open3d/utility/Random.h>
 #endif
 
 namespace dsc {
@@ -96,6 +101,15 @@ struct SearchGrid {
 struct PreparedScan::Impl {
   O3Cloud cloud;
   SearchGrid grid;
+  // FPFH features for the global registration, made at the first use (thread-safe).
+  mutable std::once_flag fpfh_once;
+  mutable std::shared_ptr<o3r::Feature> fpfh;
+  const o3r::Feature& features() const {
+    std::call_once(fpfh_once, [&] {
+      fpfh = o3r::ComputeFPFHFeature(cloud, open3d::geometry::KDTreeSearchParamHybrid(5.0, 100));
+    });
+    return *fpfh;
+  }
 };
 
 std::size_t PreparedScan::size() const noexcept { return impl_ ? impl_->cloud.points_.size() : 0; }
@@ -366,6 +380,25 @@ RegistrationResult verify_scans(const PreparedScan& source, const PreparedScan& 
     r.hypotheses = ++tried;
     if (r.accepted) return r;
     if (!first) first = r;
+  }
+  if (c.global_registration && source.size() >= 10 && target.size() >= 10) {
+    // One more initial pose from FPFH feature matching; RANSAC draws from Open3D's global
+    // generator, seeded the same for every pair (results depend on the pair alone).
+    open3d::utility::random::Seed(0);
+    const O3Cloud& src = source.impl()->cloud;
+    const O3Cloud& tgt = target.impl()->cloud;
+    const OmpThreads threads(c.threads);
+    const o3r::CorrespondenceCheckerBasedOnEdgeLength by_length(0.9);
+    const o3r::CorrespondenceCheckerBasedOnDistance by_distance(1.5);
+    const std::vector<std::reference_wrapper<const o3r::CorrespondenceChecker>> checks{by_length, by_distance};
+    const auto g = o3r::RegistrationRANSACBasedOnFeatureMatching(
+        src, tgt, source.impl()->features(), target.impl()->features(), true, 1.5,
+        o3r::TransformationEstimationPointToPoint(false), 3, checks, o3r::RANSACConvergenceCriteria(100000, 0.999));
+    RegistrationResult r = register_scans(source, target, g.transformation_, c);
+    r.search_score = first->search_score;
+    r.hypotheses = ++tried;
+    r.global = true;
+    if (r.accepted) return r;
   }
   first->hypotheses = tried;
   return *first;

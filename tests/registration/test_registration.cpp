@@ -264,3 +264,26 @@ TEST(Registration, PreparedScanChecks) {
                                   Eigen::Matrix4d::Identity(), other)
                   .accepted);
 }
+
+// The global registration (FPFH + RANSAC) gives ICP a pose where the search gives none (here a
+// search held to yaw 0 and no translation): the pose 8 m aside, turned 150 degrees, is
+// recovered; without it the candidate is rejected. Seeded: the same result twice.
+TEST(Registration, GlobalRegistrationWhereTheSearchFails) {
+  const auto world = dsc::test::scene_points(1);
+  const Eigen::Matrix4d truth = pose_xyz_yaw(1.5, 8.0, 0.0, 150.0 * M_PI / 180.0);
+  dsc::RegistrationConfig cfg;
+  cfg.search_window = 0.0;
+  cfg.search_yaw_step_deg = 360.0;
+  cfg.min_search_score = 0.0;
+  const auto q = dsc::prepare_registration(dsc::prepare_scan(dsc::test::scan_from(world, truth, 0.01, 1), cfg), cfg);
+  const auto m = dsc::prepare_registration(
+      dsc::prepare_scan(dsc::test::scan_from(world, Eigen::Matrix4d::Identity(), 0.01, 2), cfg), cfg);
+  EXPECT_FALSE(dsc::verify_scans(q, m, cfg).accepted);
+  cfg.global_registration = true;
+  const auto r = dsc::verify_scans(q, m, cfg);
+  ASSERT_TRUE(r.accepted) << "fitness " << r.fitness << " rmse " << r.rmse;
+  EXPECT_TRUE(r.global);
+  EXPECT_LT(error(truth, r.pose).first, 0.05);
+  EXPECT_LT(error(truth, r.pose).second, 0.2);
+  EXPECT_TRUE(dsc::verify_scans(q, m, cfg).pose.isApprox(r.pose, 0.0));
+}

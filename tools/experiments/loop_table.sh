@@ -20,5 +20,5 @@ for s in $SEQS; do
   # shellcheck disable=SC2086
   nice -n 19 "$DSC" loop --sim "$s" --stride "$STRIDE" --out "$OUT/loops_$s.csv" \
     --registrations-out "$OUT/registrations_$s.csv" $LOOP_ARGS $extra 2>"$OUT/log_$s.txt"
-  grep -E "frames in|verification:|false accepted|trajectory error" "$OUT/log_$s.txt" || true
+  grep -E "frames in|verification:|verified loops|trajectory error" "$OUT/log_$s.txt" || true
 done
