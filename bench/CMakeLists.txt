@@ -4,6 +4,11 @@ file(GLOB DSC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_
 get_filename_component(DSC_SHARED_DATA_BENCH "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
 foreach(src ${DSC_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
+  string(REGEX REPLACE "^bench_" "" component ${name})
+  # bench_sim needs the simulator; bench_descriptor times the LibTorch forward beside the fast path.
+  if(component IN_LIST DSC_SKIPPED_COMPONENTS OR (name STREQUAL "bench_descriptor" AND NOT DSC_BUILD_TRAINING))
+    continue()
+  endif()
   add_executable(${name} ${src})
   target_compile_definitions(${name} PRIVATE DSC_SHARED_DATA="${DSC_SHARED_DATA_BENCH}" DSC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   target_link_libraries(${name} PRIVATE benchmark::benchmark)

@@ -1,4 +1,7 @@
-set(DSC_EVAL_TEST_LIBS dsc_eval_core PkgConfig::CAIRO)
+set(DSC_EVAL_TEST_LIBS dsc_eval_core)
+if(DSC_BUILD_PLOTS)
+  list(APPEND DSC_EVAL_TEST_LIBS PkgConfig::CAIRO)  # reads the written PNGs back
+endif()
 if(TARGET dsc_io)
   list(APPEND DSC_EVAL_TEST_LIBS dsc_io)
 endif()
@@ -12,12 +15,15 @@ dsc_add_test(test_eval SOURCES
 if(TARGET dsc_io)
   target_compile_definitions(test_eval PRIVATE DSC_HAVE_IO=1)
 endif()
+if(DSC_BUILD_PLOTS)
+  target_compile_definitions(test_eval PRIVATE DSC_TEST_PLOTS=1)
+endif()
 
 # The evaluation with the real methods (needs the baselines; the DSC model where built).
 if(TARGET dsc_baselines AND TARGET dsc_io)
   dsc_add_test(test_eval_methods SOURCES test_eval_methods.cpp test_method_inputs.cpp test_pair_choice.cpp LIBS dsc_eval)
-  if(TARGET dsc_model)
-    target_compile_definitions(test_eval_methods PRIVATE DSC_EVAL_HAVE_MODEL=1)
+  if(TARGET dsc_model AND DSC_BUILD_TRAINING)  # random weights are the LibTorch network's
+    target_compile_definitions(test_eval_methods PRIVATE DSC_EVAL_HAVE_MODEL=1 DSC_EVAL_HAVE_TORCH=1)
   endif()
   if(TARGET dsc_sim)
     # open_simulated and the per-sequence world profiles.

@@ -2,7 +2,9 @@
 // on fake sources and methods with exactly known answers.
 #include <gtest/gtest.h>
 
+#ifdef DSC_TEST_PLOTS
 #include <cairo.h>
+#endif
 
 #include <filesystem>
 #include <optional>
@@ -113,10 +115,23 @@ bool is_png(const std::filesystem::path& p, int w, int h) {
            (static_cast<unsigned char>(b[o + 2]) << 8) | static_cast<unsigned char>(b[o + 3]);
   };
   if (be32(16) != w || be32(20) != h) return false;
+#ifndef DSC_TEST_PLOTS
+  return true;
+#else
   cairo_surface_t* s = cairo_image_surface_create_from_png(p.c_str());
   const bool ok = cairo_surface_status(s) == CAIRO_STATUS_SUCCESS && cairo_image_surface_get_width(s) == w;
   cairo_surface_destroy(s);
   return ok;
+#endif
+}
+
+// The PNGs of an evaluation: drawn and readable where the build has plots (DSC_BUILD_PLOTS),
+// absent where it has none.
+void expect_plot(const std::filesystem::path& p, int w, int h) {
+  EXPECT_EQ(plots_available(), std::filesystem::exists(p)) << p;
+  if (plots_available()) {
+    EXPECT_TRUE(is_png(p, w, h)) << p;
+  }
 }
 
 }  // namespace
@@ -223,8 +238,8 @@ TEST(PairEvaluation, EndToEndWithFilesCacheTablesAndPlots) {
   read_score_label(score_file, s, l);
   EXPECT_EQ(s.size(), seq.pairs.size());
   EXPECT_DOUBLE_EQ(pair_metrics(s, l).f1_max, 1.0);
-  EXPECT_TRUE(is_png(dir / "out/plots/pr_none_00.png", 800, 800));
-  EXPECT_TRUE(is_png(dir / "out/plots/loops_none_fake_00.png", 800, 800));
+  expect_plot(dir / "out/plots/pr_none_00.png", 800, 800);
+  expect_plot(dir / "out/plots/loops_none_fake_00.png", 800, 800);
 
   // Second run: the cache answers, nothing is loaded.
   const auto r2 = run_pair_evaluation({seq}, methods, opt);
@@ -272,7 +287,19 @@ TEST(PairEvaluation, RelativeYawErrorOnEveryPositive) {
   EXPECT_TRUE(run_pair_evaluation({seq}, methods, rot).cells[1][0].yaw_errors_deg.empty());
 }
 
+#ifndef DSC_TEST_PLOTS
+TEST(Plots, RefusedWithoutPlotsInTheBuild) {
+  EXPECT_FALSE(plots_available());
+  const auto dir = dsc::test::temp_dir("plots");
+  const auto src = out_and_back();
+  EXPECT_THROW(plot_loops(dir / "l.png", "t", src->trajectory(), {{150, 49, 1}}, {0.9}, 0.5), dsc::Error);
+  EXPECT_THROW(plot_pr_curves(dir / "pr.png", "t", {{"a", precision_recall_curve({0.9}, {1})}}), dsc::Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "l.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "pr.png"));
+}
+#else
 TEST(Plots, LoopCountsAndBadInput) {
+  ASSERT_TRUE(plots_available());
   const auto dir = dsc::test::temp_dir("plots");
   const auto src = out_and_back();
   std::vector<Pair> pairs{{150, 49, 1}, {160, 39, 1}, {150, 10, 0}};
@@ -289,3 +316,4 @@ TEST(Plots, LoopCountsAndBadInput) {
   EXPECT_TRUE(is_png(dir / "pr.png", 320, 240));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }
+#endif

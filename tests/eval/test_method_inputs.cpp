@@ -125,7 +125,9 @@ std::vector<std::string> methods() {
 TEST(MethodInputs, EveryMethodDescribesOrRefusesAdversarialScans) {
   const auto scans = adversarial_scans();
   dsc::eval::MethodOptions options;
+#ifdef DSC_EVAL_HAVE_TORCH
   options.random_init_seed = 5;  // DSC: the network's arithmetic, not its training, is under test
+#endif  // without LibTorch (no random weights): the shipped model
   std::size_t described = 0, refused = 0;
   const auto names = methods();
   ASSERT_GE(names.size(), 4u);

@@ -1,1 +1,3 @@
-dsc_add_test(test_sim SOURCES test_sim.cpp test_profiles.cpp LIBS dsc_sim dsc_io)
+if(TARGET dsc_sim)
+  dsc_add_test(test_sim SOURCES test_sim.cpp test_profiles.cpp LIBS dsc_sim dsc_io)
+endif()

@@ -12,6 +12,8 @@ if(TARGET dsc)
   add_test(NAME sources_fixtures COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/make_fixtures.sh ${DSC_SOURCES_FIXTURES})
   set_tests_properties(sources_fixtures PROPERTIES FIXTURES_SETUP sources_data TIMEOUT 600
     ENVIRONMENT "DSC=$<TARGET_FILE:dsc>;SHARED=${DSC_SHARED_DATA}")
+endif()
+if(TARGET dsc AND DSC_BUILD_TRAINING)  # describes with random weights (dsc describe --random-init)
   add_test(NAME sources_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sources_cli.sh)
   set_tests_properties(sources_cli PROPERTIES FIXTURES_REQUIRED sources_data TIMEOUT 300
     ENVIRONMENT "DSC=$<TARGET_FILE:dsc>;FX=${DSC_SOURCES_FIXTURES}")

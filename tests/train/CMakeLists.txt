@@ -1,4 +1,6 @@
-dsc_add_test(test_train_data SOURCES test_train_data.cpp LIBS dsc_train_data)
+if(TARGET dsc_train_data)
+  dsc_add_test(test_train_data SOURCES test_train_data.cpp LIBS dsc_train_data)
+endif()
 if(TARGET dsc_train)
   dsc_add_test(test_train SOURCES test_loss.cpp test_train_forward.cpp test_trainer.cpp LIBS dsc_train)
   target_compile_options(test_train PRIVATE ${TORCH_CXX_FLAGS})
