@@ -8,10 +8,9 @@ set(CMAKE_CXX_STANDARD 17)
 find_package(dsc 0.1 REQUIRED)
 add_executable(dsc_consumer main.cpp)
 target_link_libraries(dsc_consumer PRIVATE dsc::dsc)
-# The package's variables name the install it was found in: the program reads the shipped model
-# from there unless given another.
+# The package's variables name the install it was found in (the program itself finds its model
+# through dsc::dsc, dsc/resources.hpp).
 if(NOT EXISTS "${dsc_MODEL_DIR}/dsc-default.dscm")
   message(FATAL_ERROR "dsc_MODEL_DIR ${dsc_MODEL_DIR} holds no dsc-default.dscm")
 endif()
-target_compile_definitions(dsc_consumer PRIVATE DSC_CONSUMER_MODEL="${dsc_MODEL_DIR}/dsc-default.dscm")
 message(STATUS "dsc ${dsc_VERSION}: shipped models in ${dsc_MODEL_DIR}")

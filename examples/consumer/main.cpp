@@ -3,9 +3,8 @@
 //
 //   dsc_consumer SCAN [MODEL] [OUT.dscd]      (MODEL "" for the default)
 //
-// MODEL defaults to the shipped model of the install the program was built against: its CMake
-// file passes find_package(dsc)'s dsc_MODEL_DIR as DSC_CONSUMER_MODEL; built otherwise (e.g. with
-// pkg-config), dsc::model_path() ($DSC_MODEL, else the install's share/dsc/models).
+// MODEL defaults to DscMethod::default_model_path(): $DSC_MODEL, else the shipped model of the
+// install the program was compiled against (find_package(dsc); dsc/resources.hpp).
 //
 // Prints the descriptor sizes, the L2 norm of the DSC key and the database's best match; with
 // OUT, writes the DSC descriptor in the format of `dsc describe` (frame 0), so the two can be
@@ -22,18 +21,6 @@
 #include "dsc/io.hpp"
 #include "dsc/resources.hpp"
 
-namespace {
-
-std::filesystem::path default_model() {
-#ifdef DSC_CONSUMER_MODEL
-  return DSC_CONSUMER_MODEL;
-#else
-  return dsc::model_path();
-#endif
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr, "usage: dsc_consumer SCAN [MODEL] [OUT.dscd]\n");
@@ -41,7 +28,7 @@ int main(int argc, char** argv) {
   }
   try {
     const dsc::PointCloud cloud = dsc::io::read_cloud(argv[1]);
-    const auto dsc_method = dsc::DscMethod::load(argc > 2 && *argv[2] ? std::filesystem::path(argv[2]) : default_model());
+    const auto dsc_method = dsc::DscMethod::load(argc > 2 && *argv[2] ? std::filesystem::path(argv[2]) : dsc::DscMethod::default_model_path());
     const dsc::Descriptor d = dsc_method.describe(cloud);
     const dsc::Descriptor sc = dsc::make_baseline("sc")->describe(cloud);
 

@@ -20,6 +20,7 @@
 
 #include "dsc/features.hpp"
 #include "dsc/method.hpp"
+#include "dsc/resources.hpp"  // default_model_path() finds the install a program is compiled against
 #include "dsc/point_cloud.hpp"
 
 namespace dsc {
@@ -206,9 +207,10 @@ class DscMethod : public Method {
   // Writes weights + configuration atomically; the configuration says how this method uses the
   // network (its canonical heading and signature weight), so load() gives this method back.
   void save(const std::filesystem::path& path) const;
-  // Where the shipped model is looked for: $DSC_MODEL when set, else models/dsc-default.dscm
-  // under the current directory when it exists, else models/dsc-default.dscm in the source tree
-  // this library was built from. (The file may not exist: callers report that.)
+  // Where the shipped model is looked for: model_path("dsc-default.dscm") (dsc/resources.hpp):
+  // $DSC_MODEL when set, else share/dsc/models of the install found from the running code or
+  // of the install the program was compiled against. (The file may not exist: callers report
+  // that.)
   static std::filesystem::path default_model_path();
 
   explicit DscMethod(std::shared_ptr<const Impl> impl);

@@ -6,10 +6,10 @@
 // environment (DSC_MODEL: a model file, DSC_DATA: a data folder); then the share/dsc folder of
 // the install prefix, found from where the running code lives: the first of the library that
 // holds this code (a shared libdsc, the Python module) and the running executable whose
-// ancestor folder (up to four levels up) holds share/dsc. An installed tree (P/bin/dsc,
-// P/lib/..., P/share/dsc) and the build tree (build/bin/dsc, build/share/dsc linked to the
-// source tree's models/ and data/) are found the same way. No path of the build machine is
-// compiled in.
+// ancestor folder (up to four levels up) holds share/dsc; last the share/dsc of the install a
+// program was compiled against (below). An installed tree (P/bin/dsc, P/lib/..., P/share/dsc)
+// and the build tree (build/bin/dsc, build/share/dsc linked to the source tree's models/ and
+// data/) are found the same way. No path of the build machine is compiled into dsc itself.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -41,4 +41,19 @@ std::string data_search_description();
 // The folders shipped_resource_dir() looks in, in order (for messages and tests).
 std::vector<std::filesystem::path> resource_search_roots();
 
+// Adds `share_dir` (an install's P/share/dsc) to the end of resource_search_roots(). Returns true.
+bool add_install_resource_dir(const std::filesystem::path& share_dir);
+
 }  // namespace dsc
+
+// A program linked statically against an install sits anywhere, so the running code's location
+// says nothing of the install: the CMake package (dsc::dsc) defines DSC_INSTALL_SHARE_DIR,
+// P/share/dsc of the prefix it was found in, for the programs compiled against it, and this
+// header registers it once at start-up (before main). With pkg-config a program passes it
+// itself: -DDSC_INSTALL_SHARE_DIR="\"$(pkg-config --variable=datadir dsc)\"" (a quoted define
+// in the .pc file's Cflags would reach the compiler with its backslashes from a shell's $(...)).
+#ifdef DSC_INSTALL_SHARE_DIR
+namespace dsc::detail {
+inline const bool install_share_dir_registered = add_install_resource_dir(DSC_INSTALL_SHARE_DIR);
+}  // namespace dsc::detail
+#endif

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <system_error>
 
@@ -40,13 +41,27 @@ void add_ancestors(std::vector<std::filesystem::path>& roots, const std::filesys
   }
 }
 
+// The install folders programs registered (add_install_resource_dir), in order.
+std::vector<std::filesystem::path>& install_dirs() {
+  static std::vector<std::filesystem::path> dirs;
+  return dirs;
+}
+
 }  // namespace
+
+bool add_install_resource_dir(const std::filesystem::path& share_dir) {
+  auto& dirs = install_dirs();
+  if (!share_dir.empty() && std::find(dirs.begin(), dirs.end(), share_dir) == dirs.end()) dirs.push_back(share_dir);
+  return true;
+}
 
 std::vector<std::filesystem::path> resource_search_roots() {
   std::vector<std::filesystem::path> roots;
   add_ancestors(roots, this_module());
   add_ancestors(roots, canonical_or_empty("/proc/self/exe"));
   for (auto& r : roots) r = r / "share" / "dsc";
+  for (const auto& d : install_dirs())
+    if (std::find(roots.begin(), roots.end(), d) == roots.end()) roots.push_back(d);
   return roots;
 }
 

@@ -74,6 +74,21 @@ TEST(Resources, SearchDescriptionNamesTheFoldersLookedIn) {
   for (const auto& r : dsc::resource_search_roots()) EXPECT_NE(text.find((r / "models").string()), std::string::npos);
 }
 
+TEST(Resources, AnInstallAProgramNamesIsLookedInLast) {
+  const auto before = dsc::resource_search_roots();
+  const auto shipped = dsc::shipped_resource_dir();  // the build tree's
+  ASSERT_FALSE(shipped.empty());
+  const auto install = std::filesystem::temp_directory_path() / "dsc-test-install" / "share" / "dsc";
+  EXPECT_TRUE(dsc::add_install_resource_dir(install));
+  EXPECT_TRUE(dsc::add_install_resource_dir(install));  // once only
+  auto expected = before;
+  expected.push_back(install);
+  EXPECT_EQ(dsc::resource_search_roots(), expected);
+  // The running code's own share/dsc (the build tree's) still comes first.
+  EXPECT_EQ(dsc::shipped_resource_dir(), shipped);
+  EXPECT_NE(dsc::model_search_description().find((install / "models").string()), std::string::npos);
+}
+
 TEST(ShippedData, KittiGroundTruthOfEverySequence) {
   const auto seq = dsc::shipped_data_dir() / "kitti" / "sequences";
   const std::pair<const char*, std::size_t> frames[] = {{"00", 4541}, {"01", 1101}, {"02", 4661}, {"03", 801},

@@ -37,7 +37,8 @@ cmake -S "$SRC/examples/consumer" -B "$T/consumer" -DCMAKE_BUILD_TYPE=Release \
 grep -q "shipped models in $P/share/dsc/models\$" "$T/consumer.log" ||
   { grep "shipped models" "$T/consumer.log"; fail "find_package(dsc): dsc_MODEL_DIR is not $P/share/dsc/models"; }
 cmake --build "$T/consumer" > "$T/consumer-build.log" 2>&1 || { tail -30 "$T/consumer-build.log"; fail "consumer build"; }
-# The model is the one the package names (no MODEL argument), from a folder outside both trees.
+# No MODEL argument: DscMethod::default_model_path() finds the install the program was built
+# against (dsc::dsc's DSC_INSTALL_SHARE_DIR), run from a folder outside both trees.
 mkdir "$T/elsewhere" && cd "$T/elsewhere" || exit 1
 "$T/consumer/dsc_consumer" "$SCAN" "" "$T/lib.dscd" > "$T/out.txt" || fail "consumer run"
 grep -q "key norm 1.0000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: DSC key not unit length"; }
@@ -47,8 +48,42 @@ cmp "$T/cli.dscd" "$T/lib.dscd" || fail "library and CLI descriptors differ"
 # pkg-config.
 PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --exists dsc || fail "pkg-config does not know dsc"
 # shellcheck disable=SC2046
-c++ -std=c++17 -O1 "$SRC/examples/consumer/main.cpp" $(PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --cflags --libs dsc) \
+SHARE=$(PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --variable=datadir dsc)
+c++ -std=c++17 -O1 "$SRC/examples/consumer/main.cpp" -DDSC_INSTALL_SHARE_DIR="\"$SHARE\"" \
+  $(PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --cflags --libs dsc) \
   -o "$T/pc_consumer" 2> "$T/pc.log" || { tail -20 "$T/pc.log"; fail "pkg-config build"; }
-"$T/pc_consumer" "$SCAN" "$P/share/dsc/models/dsc-default.dscm" "$T/pc.dscd" > /dev/null || fail "pkg-config consumer run"
+"$T/pc_consumer" "$SCAN" "" "$T/pc.dscd" > /dev/null || fail "pkg-config consumer run"
 cmp "$T/cli.dscd" "$T/pc.dscd" || fail "pkg-config consumer descriptors differ"
+# The C++ snippets of README.md ("The library") and docs/install.md ("Using the library from
+# CMake"), as written, built against the install with find_package(dsc) and run.
+snippet() {  # snippet FILE HEADING: the first cpp block after the heading
+  awk -v h="$2" '$0 == h {in_s = 1; next} in_s && /^## / {exit} in_s && /^```cpp$/ {code = 1; next}
+                 code && /^```$/ {exit} code {print}' "$1"
+}
+mkdir "$T/snippets" || exit 1
+snippet "$SRC/README.md" "## The library" > "$T/snippets/readme.cpp"
+snippet "$SRC/docs/install.md" "## Using the library from CMake" > "$T/snippets/install_md.cpp"
+grep -q "int main" "$T/snippets/readme.cpp" && grep -q "int main" "$T/snippets/install_md.cpp" || fail "snippets not found"
+cat > "$T/snippets/CMakeLists.txt" <<'EOF'
+cmake_minimum_required(VERSION 3.18)
+project(snippets LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(dsc 0.1 REQUIRED)
+foreach(s readme install_md)
+  add_executable(${s} ${s}.cpp)
+  target_link_libraries(${s} PRIVATE dsc::dsc)
+endforeach()
+EOF
+cmake -S "$T/snippets" -B "$T/snippets/build" -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=$P;$PREFIX_PATH" \
+  > "$T/snippets.log" 2>&1 && cmake --build "$T/snippets/build" >> "$T/snippets.log" 2>&1 ||
+  { tail -30 "$T/snippets.log"; fail "snippets build"; }
+"$T/snippets/build/readme" "$SCAN" "$T/sim/velodyne/000001.bin" > "$T/readme.txt" || fail "README snippet run"
+grep -q "^similarity -0\.[0-9]*$" "$T/readme.txt" || { cat "$T/readme.txt"; fail "README snippet: no similarity in (-1, 0]"; }
+# 32 scans at 1..32 s, all the same: only the last two have an older place outside the 30 s window.
+set --
+i=0
+while [ $i -lt 32 ]; do set -- "$@" "$SCAN"; i=$((i + 1)); done
+"$T/snippets/build/install_md" "$@" > "$T/install_md.txt" || fail "install.md snippet run"
+[ "$(grep -c " at 0.0000$" "$T/install_md.txt")" -eq 2 ] && [ "$(wc -l < "$T/install_md.txt")" -eq 2 ] ||
+  { cat "$T/install_md.txt"; fail "install.md snippet: not two matches at distance 0"; }
 echo "install_consumer: ok"
