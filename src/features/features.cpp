@@ -8,6 +8,7 @@
 
 #include "dsc/error.hpp"
 #include "polar_grid.hpp"
+#include "segment_stages.hpp"
 
 namespace dsc {
 
@@ -40,6 +41,37 @@ struct Accumulator {
   float max_z = 0.f;
   std::uint32_t n = 0;
 };
+
+inline void add_point(Accumulator& a, const Point& p) {
+  if (a.n == 0) {
+    a.ref[0] = p.x;
+    a.ref[1] = p.y;
+    a.ref[2] = p.z;
+    a.max_z = p.z;
+  }
+  a.max_z = std::max(a.max_z, p.z);
+  const double dx = p.x - a.ref[0], dy = p.y - a.ref[1], dz = p.z - a.ref[2];
+  a.s[0] += dx;
+  a.s[1] += dy;
+  a.s[2] += dz;
+  a.ss[0] += dx * dx;
+  a.ss[1] += dx * dy;
+  a.ss[2] += dx * dz;
+  a.ss[3] += dy * dy;
+  a.ss[4] += dy * dz;
+  a.ss[5] += dz * dz;
+  ++a.n;
+}
+
+// Centroids, heights and eigenvalues from the per-segment sums.
+SegmentFeatures finish(const std::vector<Accumulator>& acc, const FeatureConfig& config);
+
+void check_inputs(const Point* points, std::size_t count, const FeatureConfig& config) {
+  if (count > 0 && points == nullptr) throw Error("features: null points with a non-zero count");
+  config.segmentation.validate();
+  if (config.min_points < 1) throw Error("features: min_points must be at least 1");
+}
+
 }  // namespace
 
 SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureConfig& config) {
@@ -47,38 +79,22 @@ SegmentFeatures compute_segment_features(const PointCloud& cloud, const FeatureC
 }
 
 SegmentFeatures compute_segment_features(const Point* points, std::size_t count, const FeatureConfig& config) {
-  if (count > 0 && points == nullptr) throw Error("features: null points with a non-zero count");
+  check_inputs(points, count, config);
   const auto& seg = config.segmentation;
-  seg.validate();
-  if (config.min_points < 1) throw Error("features: min_points must be at least 1");
-  const int S = seg.num_segments();
-  std::vector<Accumulator> acc(static_cast<std::size_t>(S));
+  std::vector<Accumulator> acc(static_cast<std::size_t>(seg.num_segments()));
   const detail::PolarGrid grid(seg);
 
   grid.for_each(points, count, [&](std::size_t i, std::int32_t s) {
-    const Point& p = points[i];
-    if (s == kNoSegment || !std::isfinite(p.z)) return;
-    Accumulator& a = acc[static_cast<std::size_t>(s)];
-    if (a.n == 0) {
-      a.ref[0] = p.x;
-      a.ref[1] = p.y;
-      a.ref[2] = p.z;
-      a.max_z = p.z;
-    }
-    a.max_z = std::max(a.max_z, p.z);
-    const double dx = p.x - a.ref[0], dy = p.y - a.ref[1], dz = p.z - a.ref[2];
-    a.s[0] += dx;
-    a.s[1] += dy;
-    a.s[2] += dz;
-    a.ss[0] += dx * dx;
-    a.ss[1] += dx * dy;
-    a.ss[2] += dx * dz;
-    a.ss[3] += dy * dy;
-    a.ss[4] += dy * dz;
-    a.ss[5] += dz * dz;
-    ++a.n;
+    if (s != kNoSegment && std::isfinite(points[i].z)) add_point(acc[static_cast<std::size_t>(s)], points[i]);
   });
+  return finish(acc, config);
+}
 
+namespace {
+
+SegmentFeatures finish(const std::vector<Accumulator>& acc, const FeatureConfig& config) {
+  const auto& seg = config.segmentation;
+  const int S = seg.num_segments();
   SegmentFeatures f = SegmentFeatures::empty(seg.num_sectors, seg.num_rings);
 
   for (int s = 0; s < S; ++s) {
@@ -107,5 +123,28 @@ SegmentFeatures compute_segment_features(const Point* points, std::size_t count,
   }
   return f;
 }
+
+}  // namespace
+
+namespace detail {
+
+void segment_codes(const Point* points, std::size_t count, const SegmentationConfig& config, std::int32_t* codes) {
+  config.validate();
+  const PolarGrid grid(config);
+  grid.for_each(points, count, [&](std::size_t i, std::int32_t s) {
+    codes[i] = std::isfinite(points[i].z) ? s : kNoSegment;
+  });
+}
+
+SegmentFeatures features_from_codes(const Point* points, std::size_t count, const std::int32_t* codes,
+                                    const FeatureConfig& config) {
+  check_inputs(points, count, config);
+  std::vector<Accumulator> acc(static_cast<std::size_t>(config.segmentation.num_segments()));
+  for (std::size_t i = 0; i < count; ++i)
+    if (codes[i] != kNoSegment) add_point(acc[static_cast<std::size_t>(codes[i])], points[i]);
+  return finish(acc, config);
+}
+
+}  // namespace detail
 
 }  // namespace dsc

@@ -26,6 +26,9 @@ Scratch& scratch() {
   return s;
 }
 
+// Stage names of a branch's EdgeConv layers (the 4th and later share the last).
+constexpr std::size_t kStageNames = 4;
+
 }  // namespace
 
 FastNet::FastNet(const NetworkConfig& config, const NamedWeights& w) : config_(config) {
@@ -186,7 +189,7 @@ void FastNet::fourier_magnitude(const float* grid, float* spectrum) const {
 }
 
 void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, const std::int32_t* knn, int k, int n,
-                          float* out, int out_stride) const {
+                          float* out, int out_stride, const char* const* stage_names, StageClock* clock) const {
   Scratch& s = scratch();
   const float slope = config_.leaky_relu_slope;
   const float* x = x0;
@@ -208,6 +211,7 @@ void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, con
     if (L.polar) {
       polar_layer(L, x, knn, k, n, dst, stride);
       x = dst;
+      lap(clock, stage_names[std::min<std::size_t>(l, kStageNames - 1)]);
       continue;
     }
     s.y.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(C2));
@@ -229,10 +233,11 @@ void FastNet::edge_branch(const std::vector<Layer>& layers, const float* x0, con
       }
     }
     x = dst;
+    lap(clock, stage_names[std::min<std::size_t>(l, kStageNames - 1)]);
   }
 }
 
-std::vector<float> FastNet::forward(const GraphInput& g) const {
+std::vector<float> FastNet::forward(const GraphInput& g, StageClock* clock) const {
   if (g.k_euclidean != config_.k_euclidean || g.k_eigen != config_.k_eigen)
     throw Error("dsc model: graph built with other k than the network's", Error::Kind::Internal);
   Scratch& s = scratch();
@@ -257,10 +262,14 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
       }
       xe = s.input.data();
     }
-    edge_branch(euclidean_, xe, g.knn_euclidean.data(), g.k_euclidean, n, X, D);
-    edge_branch(eigen_, g.eigen.data(), g.knn_eigen.data(), g.k_eigen, n, X + config_.euclidean_widths.back(), D);
+    static constexpr const char* kEuclidean[kStageNames] = {"euclidean 0", "euclidean 1", "euclidean 2", "euclidean 3+"};
+    static constexpr const char* kEigen[kStageNames] = {"eigen 0", "eigen 1", "eigen 2", "eigen 3+"};
+    edge_branch(euclidean_, xe, g.knn_euclidean.data(), g.k_euclidean, n, X, D, kEuclidean, clock);
+    edge_branch(eigen_, g.eigen.data(), g.knn_eigen.data(), g.k_eigen, n, X + config_.euclidean_widths.back(), D,
+                kEigen, clock);
   }
   netvlad_.forward(X, n, V);
+  lap(clock, "netvlad");
   if (config_.has_layout()) {
     // Per node h = LeakyReLU(W x + b) [n, C], max per cell (an empty cell stays 0), L2-normalised.
     const int C = config_.layout_width;
@@ -288,12 +297,15 @@ std::vector<float> FastNet::forward(const GraphInput& g) const {
         }
       }
     }
+    lap(clock, "layout pooling");
     if (fourier) fourier_magnitude(s.pool.data(), V + KD);
     l2_normalize(V + KD, static_cast<std::size_t>(config_.layout_output_dim()));
+    lap(clock, "layout readout");
   }
   std::vector<float> out(fc_b_);
   cblas_sgemv(CblasRowMajor, CblasNoTrans, config_.output_dim, fc_in, 1.f, fc_w_.data(), fc_in, V, 1, 1.f, out.data(), 1);
   l2_normalize(out.data(), out.size());
+  lap(clock, "fc");
   return out;
 }
 

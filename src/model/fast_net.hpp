@@ -20,6 +20,7 @@
 #include "dsc/dsc_method.hpp"
 #include "fast_netvlad.hpp"
 #include "graph.hpp"
+#include "stage_clock.hpp"
 
 namespace dsc::model {
 
@@ -28,8 +29,9 @@ class FastNet {
   // Throws dsc::Error if a weight is missing or has the wrong size for `config`.
   FastNet(const NetworkConfig& config, const NamedWeights& weights);
 
-  // output_dim floats, unit L2 norm.
-  std::vector<float> forward(const GraphInput& graph) const;
+  // output_dim floats, unit L2 norm. With a clock, each stage's time is added to it (EdgeConv
+  // layers as "euclidean 0", ..., "eigen 1"; "layout", "netvlad", "fc").
+  std::vector<float> forward(const GraphInput& graph, StageClock* clock = nullptr) const;
 
   const NetworkConfig& config() const { return config_; }
 
@@ -44,7 +46,7 @@ class FastNet {
                    int stride) const;
   void fourier_magnitude(const float* grid, float* spectrum) const;
   void edge_branch(const std::vector<Layer>& layers, const float* x0, const std::int32_t* knn, int k,
-                   int n, float* out, int out_stride) const;
+                   int n, float* out, int out_stride, const char* const* stage_names, StageClock* clock) const;
 
   NetworkConfig config_;
   std::vector<Layer> euclidean_, eigen_;

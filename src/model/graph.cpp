@@ -205,7 +205,7 @@ int layout_cell(float x, float y, const NetworkConfig& config) {
   return sector * R + ring;
 }
 
-GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config) {
+GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config, StageClock* clock) {
   const auto& seg = config.features.segmentation;
   if (f.num_sectors != seg.num_sectors || f.num_rings != seg.num_rings)
     throw Error("dsc: segment features are " + std::to_string(f.num_sectors) + " x " +
@@ -243,8 +243,11 @@ GraphInput build_graph(const SegmentFeatures& f, const NetworkConfig& config) {
     }
     transform_eigenvalues(&f.eigenvalues[3 * s], config.eigen_transform, config.eigen_log_epsilon, &g.eigen[3 * i]);
   }
+  lap(clock, "node features");
   g.knn_euclidean = knn_graph(g.euclidean, g.num_nodes, g.k_euclidean);
+  lap(clock, "knn euclidean");
   g.knn_eigen = knn_graph(g.eigen, g.num_nodes, g.k_eigen);
+  lap(clock, "knn eigen");
   return g;
 }
 

@@ -8,6 +8,7 @@
 
 #include "dsc/dsc_method.hpp"
 #include "dsc/features.hpp"
+#include "stage_clock.hpp"
 
 namespace dsc::model {
 
@@ -54,8 +55,9 @@ constexpr float kPhaseEpsilon = 1e-4f;
 int layout_cell(float x, float y, const NetworkConfig& config);
 
 // Valid nodes, their features and both kNN graphs. The features must come from the same
-// segmentation as config.features (Ns x Nr), else dsc::Error.
-GraphInput build_graph(const SegmentFeatures& features, const NetworkConfig& config);
+// segmentation as config.features (Ns x Nr), else dsc::Error. With a clock, the stages' times
+// are added to it ("node features", "knn euclidean", "knn eigen").
+GraphInput build_graph(const SegmentFeatures& features, const NetworkConfig& config, StageClock* clock = nullptr);
 
 // NetworkConfig as JSON (the model file's "config" entry; every field, names as in the struct,
 // eigen_transform as "raw" | "log" | "ratios", euclidean_frame as "sensor" | "polar"; a file without

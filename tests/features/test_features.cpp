@@ -1,11 +1,16 @@
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 
 #include "dsc/features.hpp"
+#include "dsc/segmentation.hpp"
+#include "segment_stages.hpp"
 
 TEST(Features, CentroidAndCountsOnHandMadeSegment) {
   dsc::PointCloud cloud;
@@ -95,4 +100,25 @@ TEST(Features, PointsBeyondRangeAndNaNAreIgnored) {
   for (auto c : f.counts) total += c;
   EXPECT_EQ(total, 1u);
   EXPECT_EQ(f.num_valid(), 0);
+}
+
+// The two stages the per-stage benchmark times (binning, then moments and eigenvalues) give the
+// one-pass features bit for bit.
+TEST(Features, StagesEqualTheOnePass) {
+  dsc::PointCloud cloud;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-70.f, 70.f), h(-3.f, 5.f);
+  for (int i = 0; i < 50000; ++i) cloud.points.push_back({u(rng), u(rng), h(rng), 0.f});
+  cloud.points.push_back({1.f, 2.f, std::numeric_limits<float>::quiet_NaN(), 0.f});
+  const dsc::FeatureConfig config;
+  const auto one_pass = dsc::compute_segment_features(cloud, config);
+  std::vector<std::int32_t> codes(cloud.size());
+  dsc::detail::segment_codes(cloud.points.data(), cloud.size(), config.segmentation, codes.data());
+  EXPECT_EQ(codes, dsc::segment_indices(cloud, config.segmentation));
+  const auto staged = dsc::detail::features_from_codes(cloud.points.data(), cloud.size(), codes.data(), config);
+  EXPECT_EQ(staged.centroids, one_pass.centroids);
+  EXPECT_EQ(staged.eigenvalues, one_pass.eigenvalues);
+  EXPECT_EQ(staged.max_z, one_pass.max_z);
+  EXPECT_EQ(staged.counts, one_pass.counts);
+  EXPECT_EQ(staged.mask, one_pass.mask);
 }
