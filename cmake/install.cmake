@@ -20,13 +20,34 @@ add_library(dsc_library INTERFACE)
 target_link_libraries(dsc_library INTERFACE ${DSC_LIBRARY_PARTS})
 set_target_properties(dsc_library PROPERTIES EXPORT_NAME dsc)
 add_library(dsc::dsc ALIAS dsc_library)
-foreach(t ${DSC_LIBRARY_PARTS})
+
+# dsc::dsc_core: what a program that describes scans and keeps a place database needs (DSC on
+# the fast path, the baselines, the database and loop closure, the readers), without LibTorch
+# and without the simulator's Embree in every build: a full build's dsc_model carries the
+# LibTorch network for training, so this target takes the torch-free build of the same sources
+# (dsc_model_inference, what the Python module links; the descriptors are the same bit for bit).
+# Link dsc::dsc or dsc::dsc_core, not both (the two model libraries define the same symbols).
+if(TARGET dsc_model_inference)
+  set_target_properties(dsc_model_inference PROPERTIES EXCLUDE_FROM_ALL FALSE)  # installed
+  set(DSC_CORE_LIBRARY_PARTS dsc_model_inference)
+else()
+  set(DSC_CORE_LIBRARY_PARTS dsc_model)
+endif()
+list(APPEND DSC_CORE_LIBRARY_PARTS dsc_baselines dsc_index dsc_io dsc_features dsc_core)
+add_library(dsc_core_library INTERFACE)
+target_link_libraries(dsc_core_library INTERFACE ${DSC_CORE_LIBRARY_PARTS})
+set_target_properties(dsc_core_library PROPERTIES EXPORT_NAME dsc_core)
+add_library(dsc::dsc_core ALIAS dsc_core_library)
+set(DSC_INSTALLED_PARTS ${DSC_LIBRARY_PARTS} ${DSC_CORE_LIBRARY_PARTS})
+list(REMOVE_DUPLICATES DSC_INSTALLED_PARTS)
+
+foreach(t ${DSC_INSTALLED_PARTS})
   string(REGEX REPLACE "^dsc_" "" short ${t})
   set_target_properties(${t} PROPERTIES EXPORT_NAME ${short})
 endforeach()
 
 set(DSC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dsc)
-install(TARGETS ${DSC_LIBRARY_PARTS} dsc_library EXPORT dscTargets
+install(TARGETS ${DSC_INSTALLED_PARTS} dsc_library dsc_core_library EXPORT dscTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

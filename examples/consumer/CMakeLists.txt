@@ -7,7 +7,9 @@ set(CMAKE_CXX_STANDARD 17)
 
 find_package(dsc 0.1 REQUIRED)
 add_executable(dsc_consumer main.cpp)
-target_link_libraries(dsc_consumer PRIVATE dsc::dsc)
+# dsc::dsc_core is enough to describe and look up scans: it links no LibTorch in any build.
+set(DSC_CONSUMER_TARGET dsc::dsc CACHE STRING "dsc::dsc or dsc::dsc_core")
+target_link_libraries(dsc_consumer PRIVATE ${DSC_CONSUMER_TARGET})
 # The package's variables name the install it was found in (the program itself finds its model
 # through dsc::dsc, dsc/resources.hpp).
 if(NOT EXISTS "${dsc_MODEL_DIR}/dsc-default.dscm")

@@ -45,6 +45,20 @@ grep -q "key norm 1.0000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: DS
 grep -q "best match frame 7 at 0.000000" "$T/out.txt" || { cat "$T/out.txt"; fail "consumer: database lookup"; }
 cmp "$T/cli.dscd" "$T/lib.dscd" || fail "library and CLI descriptors differ"
 
+# dsc::dsc_core: the same bytes, and neither LibTorch nor Embree among the libraries it loads
+# (where the install has LibTorch, the dsc::dsc consumer shows it does load it).
+cmake -S "$SRC/examples/consumer" -B "$T/core-consumer" -DCMAKE_BUILD_TYPE=Release -DDSC_CONSUMER_TARGET=dsc::dsc_core \
+  "-DCMAKE_PREFIX_PATH=$P;$PREFIX_PATH" > "$T/core.log" 2>&1 && cmake --build "$T/core-consumer" >> "$T/core.log" 2>&1 ||
+  { tail -30 "$T/core.log"; fail "dsc::dsc_core consumer build"; }
+"$T/core-consumer/dsc_consumer" "$SCAN" "" "$T/core.dscd" > /dev/null || fail "dsc::dsc_core consumer run"
+cmp "$T/cli.dscd" "$T/core.dscd" || fail "dsc::dsc_core consumer and CLI descriptors differ"
+ldd "$T/core-consumer/dsc_consumer" > "$T/core.ldd" || fail "ldd of the dsc::dsc_core consumer"
+if grep -E "libtorch|libc10|libembree" "$T/core.ldd"; then fail "the dsc::dsc_core consumer loads LibTorch or Embree"; fi
+if grep -q "^set(dsc_WITH_TRAINING ON)" "$P/lib/cmake/dsc/dscConfig.cmake"; then
+  ldd "$T/consumer/dsc_consumer" | grep -q "libtorch_cpu" || fail "the dsc::dsc consumer of a LibTorch install loads no libtorch_cpu"
+fi
+echo "dsc::dsc_core consumer: $(wc -l < "$T/core.ldd") shared libraries, dsc::dsc consumer: $(ldd "$T/consumer/dsc_consumer" | wc -l)"
+
 # pkg-config.
 PKG_CONFIG_PATH="$P/lib/pkgconfig" pkg-config --exists dsc || fail "pkg-config does not know dsc"
 # shellcheck disable=SC2046
