@@ -46,6 +46,17 @@ foreach(t ${DSC_INSTALLED_PARTS})
   set_target_properties(${t} PROPERTIES EXPORT_NAME ${short})
 endforeach()
 
+# -DBUILD_SHARED_LIBS=ON: versioned shared libraries (libdsc_core.so.0.1.0, SONAME
+# libdsc_core.so.0.1: the package's compatibility is SameMinorVersion) that find each other in
+# their folder; the CLI finds them in ../lib.
+foreach(t ${DSC_INSTALLED_PARTS})
+  get_target_property(type ${t} TYPE)
+  if(type STREQUAL "SHARED_LIBRARY")
+    set_target_properties(${t} PROPERTIES VERSION ${PROJECT_VERSION}
+      SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR} INSTALL_RPATH "$ORIGIN")
+  endif()
+endforeach()
+
 set(DSC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dsc)
 install(TARGETS ${DSC_INSTALLED_PARTS} dsc_library dsc_core_library EXPORT dscTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -62,7 +73,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/dsc/sources DESTINATION ${CMAKE_
 
 if(TARGET dsc)
   # Keep the paths of external shared libraries (LibTorch lives outside the system folders).
-  set_target_properties(dsc PROPERTIES INSTALL_RPATH_USE_LINK_PATH TRUE)
+  set_target_properties(dsc PROPERTIES INSTALL_RPATH_USE_LINK_PATH TRUE INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
   install(TARGETS dsc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dsc/models

@@ -4,7 +4,8 @@
 #                 tests start fast)
 #  dsc_eval       + the pair lists of sources (dsc_sources) and the cache fingerprints of methods
 #                 (dsc_methods): what `dsc eval` uses. Nothing online links it.
-add_library(dsc_eval_core
+# Both are the tool's, not the installed library's: static also under BUILD_SHARED_LIBS.
+add_library(dsc_eval_core STATIC
   ground_truth.cpp
   metrics.cpp
   perturb.cpp
@@ -22,6 +23,6 @@ target_include_directories(dsc_eval_core PUBLIC ${PROJECT_SOURCE_DIR}/include PR
 target_link_libraries(dsc_eval_core PUBLIC dsc_core Threads::Threads PRIVATE dsc_index)
 dsc_warnings(dsc_eval_core)
 
-add_library(dsc_eval methods.cpp pair_sets.cpp)
+add_library(dsc_eval STATIC methods.cpp pair_sets.cpp)
 target_link_libraries(dsc_eval PUBLIC dsc_eval_core dsc_sources dsc_methods)
 dsc_warnings(dsc_eval)

@@ -6,7 +6,7 @@
 #                         FAISS) gives the same descriptors (DSC, PointNetVLAD) and loop closures
 #                         bit for bit and, installed, as a library without LibTorch (skipped
 #                         when that build is absent).
-if(TARGET dsc)
+if(TARGET dsc AND TARGET dsc_sim)  # install_consumer renders its scan with dsc simulate
   add_test(NAME install_consumer COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.sh)
   set_tests_properties(install_consumer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE ENVIRONMENT
     "BUILD=${CMAKE_BINARY_DIR};SRC=${PROJECT_SOURCE_DIR};CONFIG=$<CONFIG>;PREFIX_PATH=${CMAKE_PREFIX_PATH}")

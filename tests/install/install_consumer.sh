@@ -57,6 +57,13 @@ if grep -E "libtorch|libc10|libembree" "$T/core.ldd"; then fail "the dsc::dsc_co
 if grep -q "^set(dsc_WITH_TRAINING ON)" "$P/lib/cmake/dsc/dscConfig.cmake"; then
   ldd "$T/consumer/dsc_consumer" | grep -q "libtorch_cpu" || fail "the dsc::dsc consumer of a LibTorch install loads no libtorch_cpu"
 fi
+# A shared build (-DBUILD_SHARED_LIBS=ON): versioned libraries with SONAMEs, loaded by the
+# consumer and the CLI from the moved prefix.
+if [ -e "$P/lib/libdsc_core.so" ]; then
+  readelf -d "$P/lib/libdsc_core.so" | grep -q "SONAME.*\[libdsc_core\.so\.0\.1\]" || fail "libdsc_core.so: no SONAME libdsc_core.so.0.1"
+  ldd "$T/consumer/dsc_consumer" | grep -q "=> $P/lib/libdsc_core\.so\.0\.1 " || fail "the consumer does not load the install's libdsc_core"
+  ldd "$P/bin/dsc" | grep -q "=> $P/lib/libdsc_core\.so\.0\.1 " || fail "the CLI does not load the install's libdsc_core"
+fi
 echo "dsc::dsc_core consumer: $(wc -l < "$T/core.ldd") shared libraries, dsc::dsc consumer: $(ldd "$T/consumer/dsc_consumer" | wc -l)"
 
 # pkg-config.
