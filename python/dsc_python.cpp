@@ -364,8 +364,12 @@ PYBIND11_MODULE(dsc, m) {
                             "Online loop closure: each scan queries the frames older than exclude_seconds, "
                             "then joins the map.")
       .def(py::init([](const py::object& method, double exclude_seconds, std::optional<double> threshold,
-                       double positive_distance, bool verify, int verify_candidates) {
+                       double positive_distance, bool verify, int verify_candidates,
+                       std::optional<Eigen::Matrix4d> lidar_to_pose, int track_frames) {
              dsc::LoopClosureConfig c;
+             if (lidar_to_pose) c.lidar_to_pose = *lidar_to_pose;
+             if (track_frames < 0) throw dsc::Error("LoopClosure: track_frames must be >= 0");
+             c.track_frames = track_frames;
              c.exclude_seconds = exclude_seconds;
              c.positive_distance_m = positive_distance;
              c.verify = verify;
@@ -379,13 +383,17 @@ PYBIND11_MODULE(dsc, m) {
              return PyLoopClosure{dsc::LoopPipeline(mp, dsc::LoopPipelineConfig{c, 1})};
            }),
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
-           "verify"_a = false, "verify_candidates"_a = 3,
+           "verify"_a = false, "verify_candidates"_a = 3, "lidar_to_pose"_a = py::none(),
+           "track_frames"_a = dsc::LoopClosureConfig{}.track_frames,
            "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported or, with verify, "
            "verified (None: no bound, as dsc loop); positive_distance (m): without verify a match this close to "
            "the query's pose counts as correct, and frames with an older frame this close are the revisits of "
            "the recall; verify: report a match only when verifying the two scans (an initial pose search over "
            "every yaw, Open3D point-to-plane ICP) accepts it, trying the best verify_candidates; a verified "
-           "loop counts as correct when its pose is within 0.5 m and 2 degrees of the truth.")
+           "loop counts as correct when its pose is within 0.5 m and 2 degrees of the truth; lidar_to_pose: the "
+           "calibration of the camera_pose given to process() (a KITTI sequence's Tr; None: they are LiDAR "
+           "poses); track_frames: after a loop, its match's map neighbours are verified first for this many "
+           "frames (dsc loop --track-frames).")
       .def_property_readonly(
           "threshold", [](const PyLoopClosure& lc) { return lc.pipeline.closure().config().threshold; },
           "The distance bound in use (inf: none).")
@@ -505,7 +513,9 @@ PYBIND11_MODULE(dsc, m) {
       .def_property_readonly("camera_poses", [](const dsc::io::KittiSequence& s) { return s.trajectory().camera_poses; },
                              "KITTI camera-0 poses (4x4) of the scans, when poses.txt is there")
       .def("lidar_pose", [](const dsc::io::KittiSequence& s, std::size_t i) { return s.trajectory().lidar_pose(i); },
-           "i"_a, "The 4x4 LiDAR pose of the i-th scan.");
+           "i"_a, "The 4x4 LiDAR pose of the i-th scan.")
+      .def_property_readonly("Tr", [](const dsc::io::KittiSequence& s) { return s.trajectory().Tr; },
+                             "calib.txt's Tr (4x4, LiDAR -> camera 0; the identity without one)");
 
   py::class_<dsc::sources::OpenedSource>(
       m, "Sequence",
@@ -522,7 +532,9 @@ PYBIND11_MODULE(dsc, m) {
                              [](const dsc::sources::OpenedSource& o) { return o.source->trajectory().camera_poses; },
                              "KITTI camera-0 poses (4x4) of the frames, where the recording has ground truth")
       .def("lidar_pose", [](const dsc::sources::OpenedSource& o, std::size_t i) { return o.source->lidar_pose(i); },
-           "i"_a, "The 4x4 LiDAR pose of frame i.");
+           "i"_a, "The 4x4 LiDAR pose of frame i.")
+      .def_property_readonly("Tr", [](const dsc::sources::OpenedSource& o) { return o.source->trajectory().Tr; },
+                             "the recording's LiDAR -> camera-0 calibration (4x4; the identity without one)");
   m.def(
       "open",
       [](const std::filesystem::path& path, const std::string& format, const std::string& topic, bool allow_sparse) {

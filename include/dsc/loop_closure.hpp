@@ -60,8 +60,9 @@ struct LoopClosureConfig {
   // Loop tracking: for this many frames after a frame's verified loop to map frame j, the map
   // frames next to j (the next one in the direction the matches move, j itself, the previous
   // one) are verified first, before the descriptor's candidates: a revisit continues, also
-  // where the place is seen too far to the side for the descriptor to rank it. 0: off.
-  int track_frames = 0;
+  // where the place is seen too far to the side for the descriptor to rank it. 0: off. Chosen
+  // on the validation drives (docs/experiments.md): 5.
+  int track_frames = 5;
   RegistrationConfig registration;
   // A query's scan is made ready for registration (normals, dsc/registration.hpp) once for all
   // its candidates, and the prepared scans of this many map frames are kept between queries,

@@ -272,6 +272,7 @@ TEST(LoopClosure, GateRegistersOnlyCandidatesWithinTheThreshold) {
     cfg.verify = true;
     cfg.verify_candidates = 3;
     cfg.threshold = threshold;
+    cfg.track_frames = 0;  // the descriptor's candidates alone
     dsc::LoopClosure lc(method, cfg);
     std::vector<std::optional<dsc::LoopMatch>> out;
     const float keys[] = {0.0f, 0.3f, 0.9f, 0.55f};
@@ -374,6 +375,7 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
   std::vector<std::size_t> registrations;
   auto run = [&](std::size_t cache, bool worker_prepared = true) {
     dsc::LoopClosureConfig cfg;
+    cfg.track_frames = 0;  // the counts below are the descriptor's candidates'
     cfg.verify = true;
     cfg.verify_candidates = 3;
     cfg.prepared_cache = cache;
@@ -431,4 +433,43 @@ TEST(LoopClosure, EntryPayloadRoundTrip) {
     const std::vector<float> bad(p.begin(), p.begin() + std::ptrdiff_t(cut));
     EXPECT_THROW(dsc::unpack_entry(bad, key, 2), dsc::Error) << cut;
   }
+}
+
+// Loop tracking: street A driven again. Frame 3 revisits map frame 0 (its key nearest), frame 4
+// revisits map frame 1 but its key is nearest to street B's frame 2 (a look-alike). With one
+// candidate a frame and no tracking, frame 4 verifies B only and reports nothing; with tracking
+// it verifies frame 0's neighbour in the map first (frame 1) and reports that loop, correct by
+// its pose; B is not tried.
+TEST(LoopClosure, TrackingVerifiesTheLastMatchsNeighboursFirst) {
+  const auto a = dsc::test::scene_points(1), b = dsc::test::scene_points(2);
+  auto method = std::make_shared<FakeMethod>(true);
+  auto run = [&](int track_frames) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    cfg.verify_candidates = 1;
+    cfg.track_frames = track_frames;
+    dsc::LoopClosure lc(method, cfg);
+    const Eigen::Matrix4d p0 = dsc::test::pose_xyz_yaw(0, 0, 0, 0), p1 = dsc::test::pose_xyz_yaw(4, 0, 0, 0);
+    EXPECT_FALSE(lc.process(desc({0.0f}), 0, 0.0, p0, lc.prepare(dsc::test::scan_from(a, p0, 0.01, 1))));
+    lc.process(desc({1.0f}), 1, 1.0, p1, lc.prepare(dsc::test::scan_from(a, p1, 0.01, 2)));
+    lc.process(desc({5.0f}), 2, 2.0, at(500, 0), lc.prepare(dsc::test::scan_from(b, Eigen::Matrix4d::Identity(), 0.01, 3)));
+    const Eigen::Matrix4d q3 = dsc::test::pose_xyz_yaw(0.5, 0.3, 0, 0.05), q4 = dsc::test::pose_xyz_yaw(4.5, 0.3, 0, 0.05);
+    const auto m3 = lc.process(desc({0.1f}), 3, 100.0, q3, lc.prepare(dsc::test::scan_from(a, q3, 0.01, 4)));
+    EXPECT_TRUE(m3 && m3->reported && m3->match == 0);
+    auto m4 = lc.process(desc({4.9f}), 4, 101.0, q4, lc.prepare(dsc::test::scan_from(a, q4, 0.01, 5)));
+    return std::make_pair(m4, lc.summary());
+  };
+  const auto [off, off_summary] = run(0);
+  ASSERT_TRUE(off);
+  EXPECT_FALSE(off->reported);
+  EXPECT_EQ(off->match, 2);
+  ASSERT_EQ(off->tried.size(), 1u);
+  const auto [on, on_summary] = run(5);
+  ASSERT_TRUE(on);
+  ASSERT_TRUE(on->reported);
+  EXPECT_EQ(on->match, 1);
+  EXPECT_EQ(on->registrations, 1);
+  EXPECT_EQ(on_summary.correct, 2u);
+  EXPECT_EQ(on_summary.wrong(), 0u);
+  EXPECT_EQ(off_summary.correct, 1u);
 }

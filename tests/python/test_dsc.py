@@ -225,7 +225,7 @@ def test_verified_loop_closure_has_no_gate_by_default(cli, sim_sequence, net, tm
     ungated = cli_loops(cli, sim_sequence, tmp_path / "ungated.csv", "--threshold", "inf")
     assert expected == ungated
     seq = dsc.KittiSequence(sim_sequence)
-    lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True)
+    lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True, lidar_to_pose=seq.Tr)
     assert lc.threshold == math.inf
     assert dsc.LoopClosure(net).threshold == math.inf
     assert dsc.LoopClosure(net, verify=True, threshold=0.5).threshold == 0.5
