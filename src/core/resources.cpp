@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <mutex>
 #include <system_error>
 
 namespace dsc {
@@ -41,7 +42,12 @@ void add_ancestors(std::vector<std::filesystem::path>& roots, const std::filesys
   }
 }
 
-// The install folders programs registered (add_install_resource_dir), in order.
+// The install folders programs registered (add_install_resource_dir), in order; registering
+// may happen on any thread, while others look up.
+std::mutex& install_dirs_mutex() {
+  static std::mutex m;
+  return m;
+}
 std::vector<std::filesystem::path>& install_dirs() {
   static std::vector<std::filesystem::path> dirs;
   return dirs;
@@ -50,6 +56,7 @@ std::vector<std::filesystem::path>& install_dirs() {
 }  // namespace
 
 bool add_install_resource_dir(const std::filesystem::path& share_dir) {
+  const std::lock_guard<std::mutex> lock(install_dirs_mutex());
   auto& dirs = install_dirs();
   if (!share_dir.empty() && std::find(dirs.begin(), dirs.end(), share_dir) == dirs.end()) dirs.push_back(share_dir);
   return true;
@@ -60,6 +67,7 @@ std::vector<std::filesystem::path> resource_search_roots() {
   add_ancestors(roots, this_module());
   add_ancestors(roots, canonical_or_empty("/proc/self/exe"));
   for (auto& r : roots) r = r / "share" / "dsc";
+  const std::lock_guard<std::mutex> lock(install_dirs_mutex());
   for (const auto& d : install_dirs())
     if (std::find(roots.begin(), roots.end(), d) == roots.end()) roots.push_back(d);
   return roots;
