@@ -23,9 +23,8 @@ echo "== 1. Evaluation on the simulated demo drive (DSC vs Scan Context, ISC, M2
   --pairs generated --rotate --occlude --out "$OUT/eval"
 
 echo
-# No --threshold: dsc loop registers only candidates within the model's own gate (the shipped
-# model's file holds 0.71, chosen on the validation city drive: docs/loop_closure.md); a real
-# deployment checks it on a run with ground truth.
+# The defaults: the best 3 candidates of every frame are verified (an initial pose search, ICP,
+# acceptance on the registration's evidence; docs/loop_closure.md).
 echo "== 2. Online loop closure (dsc loop, DSC descriptors in the exact database) =="
 "$DSC" loop --sim demo --sim-root data --method dsc "${MODEL_ARGS[@]}" \
   --out "$OUT/loops.csv" --save-db "$OUT/demo.dscdb"
