@@ -5,8 +5,10 @@ get_filename_component(DSC_SHARED_DATA_BENCH "${CMAKE_SOURCE_DIR}/../shared/data
 foreach(src ${DSC_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   string(REGEX REPLACE "^bench_" "" component ${name})
-  # bench_sim needs the simulator; bench_descriptor times the LibTorch forward beside the fast path.
-  if(component IN_LIST DSC_SKIPPED_COMPONENTS OR (name STREQUAL "bench_descriptor" AND NOT DSC_BUILD_TRAINING))
+  # bench_sim needs the simulator; bench_descriptor times the LibTorch forward beside the fast path,
+  # bench_database FAISS beside the exact database.
+  if(component IN_LIST DSC_SKIPPED_COMPONENTS OR (name STREQUAL "bench_descriptor" AND NOT DSC_BUILD_TRAINING)
+     OR (name STREQUAL "bench_database" AND NOT DSC_HAVE_FAISS))
     continue()
   endif()
   add_executable(${name} ${src})

@@ -418,6 +418,9 @@ TEST(Database, ConcurrentReadersSeeAPrefix) {
 // ---- Approximate (FAISS IVF-Flat) ------------------------------------------------------------
 
 TEST(ApproximateIndex, AllCellsProbedIsExactAndWindowHonoured) {
+#ifndef DSC_TEST_FAISS
+  GTEST_SKIP() << "dsc::ApproximateIndex needs FAISS (DSC_WITH_FAISS)";
+#endif
   std::mt19937_64 rng(31);
   Database db(32);
   const auto pts = clustered(rng, 2000, 32, 10, 0.05f);

@@ -215,6 +215,7 @@ TEST(LoopClosure, DescriptorPayloadRoundTrip) {
 // (its key is nearer); registration rejects B and accepts A with the known relative pose. The
 // same holds on a map saved and loaded (the geometry travels in the payload).
 TEST(LoopClosure, VerificationRejectsTheLookAlikeAndGivesThePose) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const auto a = dsc::test::scene_points(1), b = dsc::test::scene_points(2);
   const Eigen::Matrix4d query_pose = dsc::test::pose_xyz_yaw(1.5, 0.4, 0.0, 12.0 * M_PI / 180.0);
   auto method = std::make_shared<FakeMethod>(true);
@@ -265,6 +266,7 @@ TEST(LoopClosure, VerificationRejectsTheLookAlikeAndGivesThePose) {
 // reported, although its geometry matches (without the gate it is accepted); frame 3 registers
 // frames 1 and 2 (0.25, 0.35) and never frame 0 (0.55).
 TEST(LoopClosure, GateRegistersOnlyCandidatesWithinTheThreshold) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const auto a = dsc::test::scene_points(1), b = dsc::test::scene_points(2);
   auto method = std::make_shared<FakeMethod>(true);
   auto run = [&](double threshold) {
@@ -313,6 +315,7 @@ TEST(LoopClosure, GateRegistersOnlyCandidatesWithinTheThreshold) {
 // pose search recovers the pose with the descriptor's yaw, with a yaw turned around (a yaw
 // signature matching the street end to end) and without any, also against a saved map.
 TEST(LoopClosure, VerificationNeedsNoYawFromTheDescriptor) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const auto a = dsc::test::scene_points(1);
   const double heading = 170.0 * M_PI / 180.0;
   const Eigen::Matrix4d query_pose = dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, heading);
@@ -370,6 +373,7 @@ TEST(LoopClosure, LoopPoseErrorIsInTheGroundPlane) {
 // and fitness bit for bit with the cache off, with one slot (evicting all the time), with the
 // default, and with the query scans made ready at their first candidate instead of in prepare().
 TEST(LoopClosure, PreparedScanCacheChangesNothing) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const std::vector<std::vector<Eigen::Vector3d>> streets{dsc::test::scene_points(1), dsc::test::scene_points(2)};
   auto method = std::make_shared<FakeMethod>(true);
   std::vector<std::size_t> registrations;
@@ -441,6 +445,7 @@ TEST(LoopClosure, EntryPayloadRoundTrip) {
 // it verifies frame 0's neighbour in the map first (frame 1) and reports that loop, correct by
 // its pose; B is not tried.
 TEST(LoopClosure, TrackingVerifiesTheLastMatchsNeighboursFirst) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const auto a = dsc::test::scene_points(1), b = dsc::test::scene_points(2);
   auto method = std::make_shared<FakeMethod>(true);
   auto run = [&](int track_frames) {

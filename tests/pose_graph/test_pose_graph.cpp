@@ -43,6 +43,7 @@ double max_position_error(const std::vector<Eigen::Matrix4d>& a, const std::vect
 // pulls the optimised square back: the end meets the start, every pose within 0.35 m of the
 // truth (from 4.5 m), and the ATE falls more than 5-fold.
 TEST(PoseGraph, SquareLoopWithKnownDrift) {
+  if (!dsc::pose_graph_optimizer_available()) GTEST_SKIP() << "optimising needs Ceres (DSC_WITH_CERES)";
   const auto truth = square();
   std::vector<Eigen::Matrix4d> odo{truth[0]};
   for (std::size_t i = 1; i < truth.size(); ++i) {
@@ -68,6 +69,7 @@ TEST(PoseGraph, SquareLoopWithKnownDrift) {
 
 // Exact odometry and a consistent loop: nothing moves.
 TEST(PoseGraph, ConsistentGraphStays) {
+  if (!dsc::pose_graph_optimizer_available()) GTEST_SKIP() << "optimising needs Ceres (DSC_WITH_CERES)";
   const auto truth = square();
   dsc::PoseGraph g = dsc::odometry_graph(truth, dsc::odometry_information(0.05, 0.01));
   g.edges.push_back({5, 35, truth[5].inverse() * truth[35], dsc::odometry_information(0.05, 0.01), true});
@@ -82,6 +84,7 @@ TEST(PoseGraph, ConsistentGraphStays) {
 // Vertex 1's x axis is the world's y axis, so A pins world y at 0 and leaves world x to B: the
 // optimum is (1, 0, 0). Read in the first vertex's frame, A would pin world x instead: (0, 1, 0).
 TEST(PoseGraph, LoopInformationIsInTheSecondVertexFrame) {
+  if (!dsc::pose_graph_optimizer_available()) GTEST_SKIP() << "optimising needs Ceres (DSC_WITH_CERES)";
   const Eigen::Matrix4d turned = pose(0, 0, 0, M_PI / 2);
   dsc::Information6 sure_of_x = dsc::Information6::Identity() * 1e6;
   sure_of_x(1, 1) = 1e-4;
