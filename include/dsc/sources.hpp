@@ -124,7 +124,8 @@ struct SimSourceOptions {
   // same world, as one sequence. The second pass drives up to revisit_lateral_m to the side,
   // with up to revisit_yaw_deg of yaw jitter, reverse over a share revisit_reverse of its
   // stretches, 10 000 s later (every parked car and pedestrian drawn anew), seen by
-  // revisit_sensor (empty: the drive's sensor). Poses and times are those of both passes.
+  // revisit_sensor (empty: the drive's sensor; another one is mounted at the drive's sensor's
+  // height). Poses and times are those of both passes.
   bool revisit = false;
   double revisit_lateral_m = 2.5;
   double revisit_yaw_deg = 3.0;

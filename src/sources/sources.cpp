@@ -112,10 +112,12 @@ OpenedSource revisit_drive(OpenedSource plain, const SimSourceOptions& options) 
   rc.reverse_fraction = options.revisit_reverse;
   rc.validate();
   const std::string sensor = options.revisit_sensor.empty() ? options.sensor : options.revisit_sensor;
+  // Another LiDAR rides at the first one's height: the world's road lies that far below it.
+  sim::SensorConfig second = sim::SensorConfig::preset(sensor);
+  second.mount_height = sim->raycaster().sensor().mount_height;
   auto pass = std::make_shared<sim::SimulatedSequence>(sim->world_ptr(),
                                                        sim::revisit_pass(sim->trajectory(), rc, options.seed),
-                                                       sim::SensorConfig::preset(sensor), options.seed,
-                                                       sim->name() + "-revisit");
+                                                       std::move(second), options.seed, sim->name() + "-revisit");
   OpenedSource o = plain;
   o.label = plain.label + "+revisit";
   o.id = plain.id + "-revisit-" + sensor + "-" + id_hash(rc.describe()).substr(0, 8);

@@ -32,7 +32,10 @@ def main():
     for log in sorted(glob.glob(os.path.join(out, "log_*.txt"))):
         s = os.path.basename(log)[4:-4]
         text = open(log).read()
-        frames, secs, fps, _ = num(r"(\d+) frames in ([\d.]+) s \(([\d.]+) frames/s\), (\d+) loop", text)
+        done = num(r"(\d+) frames in ([\d.]+) s \(([\d.]+) frames/s\), (\d+) loop", text)
+        if not done:
+            continue  # a run still going (or stopped)
+        frames, secs, fps, _ = done
         proposed, cands, _, cpu = num(r"verification: (\d+) frames had candidates verified, (\d+) candidates, "
                                       r"([\d.]+) ms each \(wall\), ([\d.]+) ms CPU", text)
         (revisits,) = num(r"recall is over the\s+(\d+) frames", text, int)

@@ -7,16 +7,13 @@ loop (relative pose within 0.5 m / 2 degrees of the truth), and every wrong loop
     tools/experiments/revisit_benchmark.py NAME=F.csv [NAME=F.csv ...]
 """
 import csv
-import math
 import statistics
 import sys
 
 BANDS = [(0.0, 3.0), (3.0, 6.0), (6.0, 10.0)]
 
 
-def table(name, path):
-    with open(path) as f:
-        rows = list(csv.DictReader(f))
+def table(name, rows):
     cells, errors, wrong, loops = [], [], 0, 0
     for lo, hi in BANDS:
         band = [r for r in rows if lo <= float(r["nearest_m"]) < hi]
@@ -35,9 +32,15 @@ def table(name, path):
 def main(args):
     print("| drive | recall 0-3 m | recall 3-6 m | recall 6-10 m | loops | wrong | median error (m) |")
     print("|---|---|---|---|---|---|---|")
+    pooled = []
     for a in args:
         name, _, path = a.partition("=")
-        table(name, path)
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+        pooled += rows
+        table(name, rows)
+    if len(args) > 1:
+        table("pooled", pooled)
 
 
 if __name__ == "__main__":
