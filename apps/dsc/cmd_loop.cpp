@@ -177,6 +177,9 @@ int run_loop(const LoopArgs& a) {
   if ((a.optimize || !a.g2o.empty() || !a.out_trajectory.empty()) && !verify)
     throw dsc::Error("loop: --optimize, --g2o and --out-trajectory need verified loops (drop --no-verify)");
   if (!a.out_trajectory.empty() && !a.optimize) throw dsc::Error("loop: --out-trajectory needs --optimize");
+  if (!a.out_odometry.empty() && a.odometry.empty() && !a.simulate_drift && !a.optimize && a.g2o.empty())
+    throw dsc::Error("loop: --out-odometry writes the pose graph's odometry: give --odometry, --simulate-drift, "
+                     "--optimize or --g2o");
   // The initial yaw of a verification: the method's own (Scan Context's column shift, DSC's yaw
   // signature), else a Scan Context of the two scans (M2DP has none).
   dsc::MethodPtr yaw_method;
@@ -212,7 +215,9 @@ int run_loop(const LoopArgs& a) {
   // Outputs: checked before the work (a path that cannot be written is refused now, not after
   // the run); the CSV is opened now (its temporary is removed on SIGINT / SIGTERM) and
   // committed only after the map was saved, so a failed map leaves the old CSV.
-  if (!a.save_db.empty()) dsc::check_output(a.save_db);
+  for (const std::string* path : {&a.save_db, &a.g2o, &a.out_trajectory, &a.out_odometry, &a.plot,
+                                  &a.registrations_out, &a.frames_out, &a.relocalised})
+    if (!path->empty()) dsc::check_output(*path);
   std::optional<dsc::AtomicFile> csv_file;
   if (!a.out.empty()) csv_file.emplace(a.out);
   std::string csv;

@@ -30,6 +30,21 @@ expect_code 2 "--out FIFO" -- timeout 20 "$DSC" loop --sequence "$T/seq" --metho
 grep -q "$T/fifo: is a FIFO" "$T/stderr" || fail "--out FIFO message: $(cat "$T/stderr")"
 [ -p "$T/fifo" ] && [ -d "$T/folder" ] || fail "--out replaced a FIFO or a folder"
 expect_code 2 "--save-db folder" -- "$DSC" loop --sequence "$T/seq" --method sc --save-db "$T/folder"
+# Every output is checked before the run: an unwritable --g2o / --plot / --frames-out leaves no
+# loops CSV and no map behind; --out-odometry without a pose graph is refused.
+for opt in --g2o --out-trajectory --frames-out --registrations-out --relocalised; do
+  rm -f "$T/early.csv" "$T/early.dscdb"
+  extra=""
+  [ "$opt" = --out-trajectory ] && extra="--optimize"
+  # shellcheck disable=SC2086
+  expect_code 2 "$opt in a missing folder" -- "$DSC" loop --sequence "$T/seq" --method sc --out "$T/early.csv" \
+    --save-db "$T/early.dscdb" $extra "$opt" "$T/missing/x"
+  grep -q "$T/missing/x" "$T/stderr" || fail "$opt message: $(cat "$T/stderr")"
+  [ ! -e "$T/early.csv" ] && [ ! -e "$T/early.dscdb" ] || fail "$opt: outputs written before the refusal"
+done
+expect_code 2 "--out-odometry alone" -- "$DSC" loop --sequence "$T/seq" --method sc --out-odometry "$T/odo.txt"
+grep -q -- "--out-odometry" "$T/stderr" || fail "--out-odometry message: $(cat "$T/stderr")"
+expect_code 2 "--stride 0" -- "$DSC" loop --sequence "$T/seq" --method sc --stride 0
 # A 255-byte output name works.
 LONG=$(printf '%0255d' 0)
 expect_code 0 "255-byte --out" -- "$DSC" loop --sequence "$T/seq" --method sc --out "$T/$LONG"
