@@ -59,8 +59,9 @@ struct RegistrationConfig {
   // Fitness: the share of the query's structure points (surface normal with |z| < max_normal_z:
   // walls, poles, vehicles; not the ground, which matches ground anywhere) that have a match
   // point within fine_distance after the alignment, counted over the points the match scan can
-  // see (that land within min_range..max_range of the match's sensor): two scans 9 m apart share
-  // less of their fields of view, not less of their fit.
+  // see (that land within min_range..max_range of the match's sensor and within the elevations
+  // its own points span): two scans 9 m apart, or of two LiDARs with other vertical fields of
+  // view, share less of what they see, not less of their fit.
   double max_normal_z = 0.7;
   double min_fitness = 0.85;
   double max_rmse = 0.55;            // metres, RMSE of those correspondences

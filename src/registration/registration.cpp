@@ -101,6 +101,8 @@ struct SearchGrid {
 struct PreparedScan::Impl {
   O3Cloud cloud;
   SearchGrid grid;
+  // The elevations (radians, from the sensor) the scan's points span: 1st to 99th percentile.
+  double min_elevation = -M_PI / 2, max_elevation = M_PI / 2;
   // FPFH features for the global registration, made at the first use (thread-safe).
   mutable std::once_flag fpfh_once;
   mutable std::shared_ptr<o3r::Feature> fpfh;
@@ -160,6 +162,15 @@ PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   if (pc.points_.size() > std::size_t(c.neighbours))
     pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(c.neighbours), /*fast_normal_computation=*/true);
   impl->grid = search_grid(pc, c);
+  if (!pc.points_.empty()) {
+    std::vector<double> elevation;
+    elevation.reserve(pc.points_.size());
+    for (const auto& p : pc.points_) elevation.push_back(std::atan2(p.z(), p.head<2>().norm()));
+    std::sort(elevation.begin(), elevation.end());
+    const std::size_t n = elevation.size() - 1;
+    impl->min_elevation = elevation[n / 100];
+    impl->max_elevation = elevation[n - n / 100];
+  }
   PreparedScan out;
   out.impl_ = std::move(impl);
   out.neighbours_ = c.neighbours;
@@ -214,6 +225,7 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
   // the ground matches ground anywhere, so it says nothing about the place. Counted over the
   // points that land where the match scan sees (min_range..max_range of its sensor, in x-y).
   const double r0 = c.min_range * c.min_range, r1 = c.max_range * c.max_range;
+  const double e0 = target.impl()->min_elevation, e1 = target.impl()->max_elevation;
   auto fitness = [&](const o3r::CorrespondenceSet& corr, const Eigen::Matrix4d& pose) {
     const Eigen::Matrix3d R = pose.topLeftCorner<3, 3>();
     const Eigen::Vector3d t = pose.topRightCorner<3, 1>();
@@ -221,8 +233,9 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     std::size_t total = 0;
     for (std::size_t i = 0; i < src->points_.size(); ++i) {
       if (!is_structure(*src, i, c)) continue;
-      const double d = (R * src->points_[i] + t).head<2>().squaredNorm();
-      seen[i] = d >= r0 && d <= r1;
+      const Eigen::Vector3d x = R * src->points_[i] + t;
+      const double d = x.head<2>().squaredNorm(), e = std::atan2(x.z(), std::sqrt(d));
+      seen[i] = d >= r0 && d <= r1 && e >= e0 && e <= e1;
       total += std::size_t(seen[i]);
     }
     std::size_t matched = 0;
