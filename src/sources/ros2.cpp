@@ -40,7 +40,13 @@ class Db3 {
     // Every statement is bounded in time: the handler runs every kProgressSteps VM instructions
     // and interrupts a statement past its deadline (query() fails naming the file).
     sqlite3_progress_handler(db_, kProgressSteps, &Db3::past_deadline, this);
-    for (const char* table : {"topics", "messages"}) require_table(table);
+    try {
+      for (const char* table : {"topics", "messages"}) require_table(table);
+    } catch (...) {
+      sqlite3_close(db_);  // a constructor that throws runs no destructor
+      db_ = nullptr;
+      throw;
+    }
   }
   ~Db3() { sqlite3_close(db_); }
   Db3(const Db3&) = delete;
