@@ -30,7 +30,7 @@ def candidate(r):
     """One row of `dsc loop --registrations-out` (with ground truth) as the replays read it; the
     descriptor distance, rotation error and coarse fitness where the row has them."""
     x = dict(fit=float(r["fitness"]), rmse=float(r["rmse"]), con=float(r["constraint"]),
-             tdist=float(r["true_distance_m"]), est_t=float(r.get("revisit_offset_m", r.get("est_translation_m"))),
+             tdist=float(r["true_distance_m"]), est_t=float(r.get("offset_m", r.get("revisit_offset_m", r.get("est_translation_m")))),
              err=float(r["error_m"]))
     for key, column in (("dist", "distance"), ("err_deg", "error_deg"), ("coarse", "coarse_fitness")):
         if r.get(column, "") != "":
