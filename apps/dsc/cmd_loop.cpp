@@ -404,9 +404,7 @@ int run_loop(const LoopArgs& a) {
                        : dsc::odometry_graph(odometry, dsc::odometry_information(a.odometry_sigma_t.value_or(0.02),
                                                                                  a.odometry_sigma_r.value_or(0.001)));
   };
-  dsc::PoseGraph g = drift_model ? pipeline.pose_graph(odometry, dsc::DriftConfig{})
-                                 : pipeline.pose_graph(odometry, dsc::odometry_information(a.odometry_sigma_t.value_or(0.02),
-                                                                                           a.odometry_sigma_r.value_or(0.001)));
+  dsc::PoseGraph g = pipeline.with_session_loops(odometry_graph());
   if (!a.out_odometry.empty()) write_trajectory(a.out_odometry, odometry);
   if (!a.g2o.empty()) {
     dsc::write_g2o(a.g2o, g);

@@ -142,6 +142,10 @@ struct LoopPoseError {
   double planar_m = 0.0, translation_m = 0.0, yaw_deg = 0.0;
 };
 LoopPoseError loop_pose_error(const Eigen::Matrix4d& truth, const Eigen::Matrix4d& estimate);
+// The true relative pose of a loop (the query's LiDAR in the match's LiDAR frame) from the two
+// frames' ground-truth poses in the frame `lidar_to_pose` maps to (KITTI's camera 0 with Tr).
+Eigen::Matrix4d true_loop_pose(const Eigen::Matrix4d& match_pose, const Eigen::Matrix4d& query_pose,
+                               const Eigen::Matrix4d& lidar_to_pose);
 
 // Precision/recall of `outcomes` at `threshold`, and the best F1 over all thresholds
 // (recall = correct / frames with a revisit).

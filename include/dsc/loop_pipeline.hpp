@@ -7,7 +7,7 @@
 //   for (...) if (const auto f = p.process(cloud, id, time); f.match && f.match->reported) ...
 //   // or a whole recording, describe() and prepare() on worker threads, the map in order:
 //   p.run(source, dsc::stream_plan(source, {}), [&](const dsc::LoopFrame& f) { ... });
-//   dsc::PoseGraph g = p.pose_graph(odometry, dsc::odometry_information(0.02, 0.001));
+//   dsc::PoseGraph g = p.with_session_loops(dsc::odometry_graph(odometry, dsc::odometry_information(0.02, 0.001)));
 //
 // The CSV files of `dsc loop` are written from the same results (loop_csv_line, ...).
 #include <cstddef>
@@ -85,11 +85,9 @@ class LoopPipeline {
 
   // Verified loops whose both frames this pipeline streamed, in order.
   const std::vector<SessionLoop>& session_loops() const noexcept { return session_loops_; }
-  // The pose graph of the streamed frames: odometry edges between consecutive frames of
-  // `odometry` (LiDAR poses, one per streamed frame) with `information`, plus the session loops.
-  PoseGraph pose_graph(const std::vector<Eigen::Matrix4d>& odometry, const Information6& information) const;
-  // The same with each odometry step weighed by the drift model's own information.
-  PoseGraph pose_graph(const std::vector<Eigen::Matrix4d>& odometry, const DriftConfig& drift) const;
+  // `graph` (an odometry graph of the streamed frames, vertex i = stream position i: e.g.
+  // dsc::odometry_graph) with the session loops added as loop edges.
+  PoseGraph with_session_loops(PoseGraph graph) const;
 
   const LoopClosure& closure() const noexcept { return closure_; }
   const LoopPipelineConfig& config() const noexcept { return config_; }
@@ -100,7 +98,6 @@ class LoopPipeline {
 
  private:
   LoopFrame finish(std::size_t index, const StreamedFrame& frame, Descriptor d, std::optional<FrameGeometry> g);
-  PoseGraph with_loops(PoseGraph g) const;
 
   MethodPtr method_;
   LoopPipelineConfig config_;

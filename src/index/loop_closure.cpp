@@ -323,6 +323,12 @@ LoopPoseError loop_pose_error(const Eigen::Matrix4d& truth, const Eigen::Matrix4
   return e;
 }
 
+Eigen::Matrix4d true_loop_pose(const Eigen::Matrix4d& match_pose, const Eigen::Matrix4d& query_pose,
+                               const Eigen::Matrix4d& lidar_to_pose) {
+  // Tr^-1 P_m^-1 P_q Tr: the LiDAR poses Tr^-1 P Tr, relative.
+  return lidar_to_pose.inverse() * match_pose.inverse() * query_pose * lidar_to_pose;
+}
+
 LoopOutcome LoopClosure::outcome(FrameId id, double time, const Eigen::Matrix4d& camera_pose,
                                  const std::optional<LoopMatch>& out) const {
   const Eigen::Vector2d xz(camera_pose(0, 3), camera_pose(2, 3));
@@ -341,10 +347,8 @@ LoopOutcome LoopClosure::outcome(FrameId id, double time, const Eigen::Matrix4d&
     o.correct = o.match_m < config_.positive_distance_m;
     return o;
   }
-  const Eigen::Matrix4d& Tr = config_.lidar_to_pose;
-  const Eigen::Matrix4d Tr_inv = Tr.inverse();
-  const Eigen::Matrix4d truth = (Tr_inv * pose_[j] * Tr).inverse() * (Tr_inv * camera_pose * Tr);
-  const LoopPoseError e = loop_pose_error(truth, out->registration->pose);
+  const LoopPoseError e =
+      loop_pose_error(true_loop_pose(pose_[j], camera_pose, config_.lidar_to_pose), out->registration->pose);
   o.error_m = e.planar_m;
   o.error_deg = e.yaw_deg;
   o.error_3d_m = e.translation_m;

@@ -103,17 +103,9 @@ void LoopPipeline::run(const FrameSource& source, const std::vector<StreamedFram
   }
 }
 
-PoseGraph LoopPipeline::with_loops(PoseGraph g) const {
+PoseGraph LoopPipeline::with_session_loops(PoseGraph g) const {
   for (const auto& l : session_loops_) g.edges.push_back({l.match, l.query, l.pose, l.information, true});
   return g;
-}
-
-PoseGraph LoopPipeline::pose_graph(const std::vector<Eigen::Matrix4d>& odometry, const Information6& information) const {
-  return with_loops(odometry_graph(odometry, information));
-}
-
-PoseGraph LoopPipeline::pose_graph(const std::vector<Eigen::Matrix4d>& odometry, const DriftConfig& drift) const {
-  return with_loops(odometry_graph(odometry, drift));
 }
 
 std::string loop_csv_header(bool verify, bool with_yaw) {
@@ -157,8 +149,6 @@ std::string registrations_csv_header() {
 
 std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipeline) {
   if (!f.match) return {};
-  const Eigen::Matrix4d& Tr = pipeline.config().closure.lidar_to_pose;
-  const Eigen::Matrix4d Tr_inv = Tr.inverse();
   const auto& pose = f.frame.camera_pose;
   std::string out;
   for (const auto& tr : f.match->tried) {
@@ -169,8 +159,8 @@ std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipe
     line << f.match->query << ',' << tr.frame << ',' << tr.distance << ',' << rg.search_score << ',' << rg.fitness
          << ',' << rg.rmse << ',' << rg.constraint << ',' << int(rg.accepted) << ',' << sensor_offset(rg.pose);
     if (pose && e.pose) {
-      const Eigen::Matrix4d Lq = Tr_inv * *pose * Tr, Lm = Tr_inv * *e.pose * Tr;
-      const LoopPoseError pe = loop_pose_error(Lm.inverse() * Lq, rg.pose);
+      const LoopPoseError pe =
+          loop_pose_error(true_loop_pose(*e.pose, *pose, pipeline.config().closure.lidar_to_pose), rg.pose);
       line << ',' << (Eigen::Vector2d((*pose)(0, 3), (*pose)(2, 3)) - Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3))).norm()
            << ',' << pe.planar_m << ',' << pe.yaw_deg;
     } else {
