@@ -7,6 +7,8 @@
 // and the semantic one, which needs a SemanticKITTI label per point (PointCloud::labels):
 //   SemanticScanContext  "ssc"   Li et al., "SSC: Semantic Scan Context for Large-Scale Place
 //                                Recognition", IROS 2021 (+ the defaults of its public code)
+//                        "ssc-nicp" the same without the global ICP pre-alignment (the DSC
+//                                paper's SSC-NICP): class images compared at every sector shift
 // Design choices, defaults and measured numbers: docs/baselines.md.
 //
 // Common behaviour:
@@ -227,6 +229,10 @@ struct SemanticScanContextConfig {
   double point_cell = 0.1;
   int key_ring_group = 5;
   int candidates = 10;             // key candidates re-ranked by similarity()
+  // false: SSC-NICP ("ssc-nicp"). No two-step global ICP: the score is the bin agreement of the
+  // two class images at the sector shift that maximises it (all num_sectors shifts, first
+  // maximum), no translation, no re-binning; the descriptor keeps no points (aux = signature).
+  bool pre_align = true;
 };
 
 // Descriptor layout: rows = num_rings, cols = num_sectors, values = class image (evaluation
@@ -247,10 +253,11 @@ class SemanticScanContext : public Method {
  public:
   explicit SemanticScanContext(SemanticScanContextConfig config = {});
 
-  std::string name() const override { return "ssc"; }
+  std::string name() const override { return config_.pre_align ? "ssc" : "ssc-nicp"; }
   // Throws dsc::Error (BadInput) for a non-empty cloud without one label per point.
   Descriptor describe(const PointCloud& cloud) const override;
-  // The score in [0, 1] (0 where no bin is non-empty in either image).
+  // The score in [0, 1] (0 where no bin is non-empty in either image): score_at(a, b, align(a, b)),
+  // or without pre_align shift_match(a, b).first.
   double similarity(const Descriptor& a, const Descriptor& b) const override;
   RetrievalTraits retrieval() const override { return {false, config_.candidates}; }
   std::optional<double> relative_yaw(const Descriptor& a, const Descriptor& b) const override;
@@ -259,6 +266,9 @@ class SemanticScanContext : public Method {
   Alignment align(const Descriptor& a, const Descriptor& b) const;
   // The score of a against b moved by `pose` (no search).
   double score_at(const Descriptor& a, const Descriptor& b, const Alignment& pose) const;
+  // SSC-NICP's match: the largest bin agreement of a's class image with b's turned by a whole
+  // number of sectors, and that shift i (a's sector j against b's sector j + i, as Alignment).
+  std::pair<double, int> shift_match(const Descriptor& a, const Descriptor& b) const;
 
   // Evaluation class (0..19, dsc/semantic.hpp) of each bin of `cloud` moved by `pose`.
   std::vector<std::uint8_t> class_image(const PointCloud& cloud, const Alignment& pose = {}) const;
@@ -271,7 +281,7 @@ class SemanticScanContext : public Method {
   SemanticScanContextConfig config_;
 };
 
-// The baselines by name ("sc", "isc", "m2dp", "iris", "ssc") with default configurations; throws
+// The baselines by name ("sc", "isc", "m2dp", "iris", "ssc", "ssc-nicp") with default configurations; throws
 // dsc::Error (BadInput) naming the unknown name.
 MethodPtr make_baseline(const std::string& name);
 

@@ -33,7 +33,7 @@ std::filesystem::path pointnetvlad_model_path(const MethodOptions& options);
 std::filesystem::path default_model_path();
 
 // Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris",
-// "ssc" (when the baselines are built), "pointnetvlad" (with the model library).
+// "ssc", "ssc-nicp" (when the baselines are built), "pointnetvlad" (with the model library).
 std::vector<std::string> available_methods();
 
 // "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)
@@ -55,7 +55,7 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 std::string method_origin(const std::string& name, const MethodOptions& options);
 
 // Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods() less
-// "ssc", which needs labelled scans, and "pointnetvlad", which is named explicitly.
+// "ssc" and "ssc-nicp", which need labelled scans, and "pointnetvlad", which is named explicitly.
 std::vector<std::string> parse_method_list(const std::string& list);
 
 }  // namespace dsc

@@ -143,7 +143,7 @@ Descriptor SemanticScanContext::describe(const PointCloud& cloud) const {
       if (c >= kFirstStatic) d.key[static_cast<std::size_t>(r / config_.key_ring_group) * kStaticClasses + (c - kFirstStatic)] += unit;
     }
   d.aux = std::move(signature);
-  d.aux.insert(d.aux.end(), kept.begin(), kept.end());
+  if (config_.pre_align) d.aux.insert(d.aux.end(), kept.begin(), kept.end());
   return d;
 }
 
@@ -263,11 +263,45 @@ double SemanticScanContext::score_at(const Descriptor& a, const Descriptor& b, c
   return valid ? static_cast<double>(equal) / static_cast<double>(valid) : 0.0;
 }
 
+std::pair<double, int> SemanticScanContext::shift_match(const Descriptor& a, const Descriptor& b) const {
+  check_ssc(a, config_);
+  check_ssc(b, config_);
+  const int R = config_.num_rings, S = config_.num_sectors;
+  // b's image with each row written twice, so that a shift is a contiguous window.
+  std::vector<std::uint8_t> ia(a.values.size()), ib2(2 * b.values.size());
+  for (std::size_t k = 0; k < ia.size(); ++k) ia[k] = static_cast<std::uint8_t>(a.values[k]);
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < 2 * S; ++s)
+      ib2[static_cast<std::size_t>(r) * 2 * S + s] = static_cast<std::uint8_t>(b.values[static_cast<std::size_t>(r) * S + s % S]);
+  double best = -1.0;
+  int best_shift = 0;
+  for (int i = 0; i < S; ++i) {
+    int valid = 0, equal = 0;
+    for (int r = 0; r < R; ++r) {
+      const std::uint8_t* pa = ia.data() + static_cast<std::size_t>(r) * S;
+      const std::uint8_t* pb = ib2.data() + static_cast<std::size_t>(r) * 2 * S + i;
+      for (int j = 0; j < S; ++j) {
+        const int any = (pa[j] | pb[j]) != 0;
+        valid += any;
+        equal += any & (pa[j] == pb[j]);
+      }
+    }
+    const double score = valid ? static_cast<double>(equal) / valid : 0.0;
+    if (score > best) {
+      best = score;
+      best_shift = i;
+    }
+  }
+  return {best, best_shift};
+}
+
 double SemanticScanContext::similarity(const Descriptor& a, const Descriptor& b) const {
+  if (!config_.pre_align) return shift_match(a, b).first;
   return score_at(a, b, align(a, b));
 }
 
 std::optional<double> SemanticScanContext::relative_yaw(const Descriptor& a, const Descriptor& b) const {
+  if (!config_.pre_align) return shift_to_yaw(-shift_match(a, b).second, config_.num_sectors);
   return align(a, b).yaw;
 }
 

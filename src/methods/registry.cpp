@@ -68,7 +68,7 @@ std::vector<std::string> available_methods() {
   names.push_back("dsc");
 #endif
 #ifdef DSC_HAVE_BASELINES
-  for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc"}) names.push_back(n);
+  for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc", "ssc-nicp"}) names.push_back(n);
 #endif
 #ifdef DSC_HAVE_MODEL
   names.push_back("pointnetvlad");
@@ -210,7 +210,8 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 std::vector<std::string> parse_method_list(const std::string& list) {
   if (list == "all") {  // every method that reads points alone: SSC needs per-point labels
     auto names = available_methods();
-    names.erase(std::remove(names.begin(), names.end(), std::string("ssc")), names.end());
+    for (const char* semantic : {"ssc", "ssc-nicp"})
+      names.erase(std::remove(names.begin(), names.end(), std::string(semantic)), names.end());
     // PointNetVLAD needs its own model file and is named explicitly.
     names.erase(std::remove(names.begin(), names.end(), std::string("pointnetvlad")), names.end());
     return names;

@@ -3,6 +3,7 @@
 // real reverse revisit of KITTI 08 with its real SemanticKITTI labels.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -195,6 +196,101 @@ TEST(SemanticScanContext, NeedsLabelsAndRejectsForeignDescriptors) {
   bad.key_ring_group = 7;  // not a divisor of 50
   EXPECT_THROW(SemanticScanContext{bad}, Error);
   EXPECT_EQ(make_baseline("ssc")->name(), "ssc");
+}
+
+namespace {
+
+SemanticScanContext ssc_nicp() {
+  SemanticScanContextConfig cfg;
+  cfg.pre_align = false;
+  return SemanticScanContext(cfg);
+}
+
+// Bin agreement of a's class image with b's turned by `shift` sectors (a's sector j against
+// b's sector j + shift), written out.
+double agreement_at(const Descriptor& a, const Descriptor& b, int shift) {
+  int valid = 0, equal = 0;
+  for (int r = 0; r < 50; ++r)
+    for (int j = 0; j < 360; ++j) {
+      const float ca = a.values[static_cast<std::size_t>(r) * 360 + j];
+      const float cb = b.values[static_cast<std::size_t>(r) * 360 + (j + shift) % 360];
+      if (ca == 0.f && cb == 0.f) continue;
+      ++valid;
+      equal += ca == cb;
+    }
+  return valid ? static_cast<double>(equal) / valid : 0.0;
+}
+
+// A point at the centre of bin (ring, sector): range ring + 0.5 m, azimuth -180 + sector + 0.5
+// degrees (sector = floor((pi + atan2(y, x)) / 1 degree)).
+void add_at_bin(PointCloud& c, int ring, int sector, std::uint16_t label) {
+  const double a = (-180.0 + sector + 0.5) * M_PI / 180.0, r = ring + 0.5;
+  add(c, r * std::cos(a), r * std::sin(a), 0, label);
+}
+
+}  // namespace
+
+TEST(SemanticScanContextNicp, HandMadeBinsMatchAtTheirTurn) {
+  const SemanticScanContext nicp = ssc_nicp();
+  EXPECT_EQ(nicp.name(), "ssc-nicp");
+  PointCloud a, b;
+  add_at_bin(a, 10, 100, sem::kBuilding);
+  add_at_bin(a, 5, 200, sem::kPole);
+  add_at_bin(a, 30, 350, sem::kVegetation);
+  // b: the same bins 30 sectors on (wrapping for the last), plus one bin that a lacks.
+  add_at_bin(b, 10, 130, sem::kBuilding);
+  add_at_bin(b, 5, 230, sem::kPole);
+  add_at_bin(b, 30, 20, sem::kVegetation);
+  add_at_bin(b, 40, 0, sem::kFence);
+  const Descriptor da = nicp.describe(a), db = nicp.describe(b);
+  // Shift 30: 3 agreeing bins among the 4 non-empty in either image.
+  const auto [score, shift] = nicp.shift_match(da, db);
+  EXPECT_EQ(shift, 30);
+  EXPECT_DOUBLE_EQ(score, 0.75);
+  EXPECT_DOUBLE_EQ(nicp.similarity(da, db), 0.75);
+  EXPECT_NEAR(*nicp.relative_yaw(da, db), -30.0 * M_PI / 180.0, 1e-12);
+  // The other way round: shift 330, same score. Against itself 1; empty images 0.
+  EXPECT_EQ(nicp.shift_match(db, da).second, 330);
+  EXPECT_DOUBLE_EQ(nicp.similarity(db, da), 0.75);
+  EXPECT_DOUBLE_EQ(nicp.similarity(da, da), 1.0);
+  const Descriptor e = nicp.describe(PointCloud{});
+  EXPECT_DOUBLE_EQ(nicp.similarity(e, e), 0.0);
+  EXPECT_DOUBLE_EQ(nicp.similarity(da, e), 0.0);
+  // No points kept: aux is the range signature alone.
+  EXPECT_EQ(da.aux.size(), 3u * 360u);
+  EXPECT_EQ(make_baseline("ssc-nicp")->name(), "ssc-nicp");
+  EXPECT_THROW(nicp.similarity(da, ScanContext().describe(a)), Error);
+}
+
+TEST(SemanticScanContextNicp, DiffersFromSscExactlyByThePreAlignment) {
+  const SemanticScanContext ssc, nicp = ssc_nicp();
+  const PointCloud scene = street(2);
+  const Descriptor a = ssc.describe(scene), an = nicp.describe(scene);
+  // Same image, same key, same signature: only the points SSC re-bins are left out.
+  EXPECT_EQ(an.values, a.values);
+  EXPECT_EQ(an.key, a.key);
+  ASSERT_GT(a.aux.size(), an.aux.size());
+  EXPECT_TRUE(std::equal(an.aux.begin(), an.aux.end(), a.aux.begin()));
+  // The scene seen from 3 m along the street and 1 m across: SSC's ICP finds the translation,
+  // SSC-NICP can only turn the image. At the identity pose both score the same pair alike.
+  const PointCloud shifted = moved(scene, 0, -3.0, -1.0);
+  const Descriptor b = ssc.describe(shifted), bn = nicp.describe(shifted);
+  EXPECT_DOUBLE_EQ(ssc.score_at(a, b, SscAlignment{}), agreement_at(an, bn, 0));
+  double best = -1;
+  int best_shift = -1;
+  for (int i = 0; i < 360; ++i)
+    if (const double v = agreement_at(an, bn, i); v > best) best = v, best_shift = i;
+  const auto [score, shift] = nicp.shift_match(an, bn);
+  EXPECT_DOUBLE_EQ(score, best);
+  EXPECT_EQ(shift, best_shift);
+  EXPECT_GT(ssc.similarity(a, b), score + 0.05);
+  // A pure turn by whole degrees is what SSC-NICP handles: the image turns by whole sectors.
+  for (double deg : {37.0, -150.0}) {
+    const Descriptor t = nicp.describe(moved(scene, deg, 0, 0));
+    EXPECT_EQ(nicp.shift_match(an, t).second, static_cast<int>(std::lround(std::fmod(deg + 360.0, 360.0)))) << deg;
+    EXPECT_GT(nicp.similarity(an, t), 0.97) << deg;
+    EXPECT_NEAR(*nicp.relative_yaw(an, t), -deg * M_PI / 180.0, 1e-9) << deg;
+  }
 }
 
 TEST(SemanticScanContext, PointCellMergesWithoutChangingTheRanking) {

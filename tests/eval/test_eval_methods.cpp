@@ -16,10 +16,11 @@ using namespace dsc::eval;
 
 TEST(EvalMethods, FactoryKnowsTheBaselines) {
   const auto names = available_methods();
-  for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc"})
+  for (const char* n : {"sc", "isc", "m2dp", "iris", "ssc", "ssc-nicp"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
   // The probe scan is labelled, so the semantic method gets a fingerprint too.
   EXPECT_NE(make_method_entry("ssc").fingerprint, make_method_entry("sc").fingerprint);
+  EXPECT_NE(make_method_entry("ssc-nicp").fingerprint, make_method_entry("ssc").fingerprint);
   EXPECT_THROW(make_method("nope"), dsc::Error);
   const auto a = make_method_entry("sc"), b = make_method_entry("sc");
   EXPECT_EQ(a.fingerprint, b.fingerprint);
