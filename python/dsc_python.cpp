@@ -357,7 +357,8 @@ PYBIND11_MODULE(dsc, m) {
           "key"_a, "k"_a = 1, "t_query"_a = kInf, "exclude_seconds"_a = 0.0,
           "The k nearest keys as [(frame, L2 distance)], nearest first, among entries with time <= "
           "t_query - exclude_seconds. Releases the GIL.")
-      .def("save", &dsc::Database::save, "path"_a, "Writes the database atomically.")
+      .def("save", [](const dsc::Database& db, const std::filesystem::path& p) { db.save(p); }, "path"_a,
+           "Writes the database atomically.")
       .def_static("load", [](const std::filesystem::path& p) { return dsc::Database::load(p); }, "path"_a);
 
   py::class_<PyLoopClosure>(m, "LoopClosure",

@@ -151,7 +151,11 @@ int run_loop(const LoopArgs& a) {
   lc_config.positive_distance_m = a.positive_distance;
   lc_config.lidar_to_pose = traj.Tr;
   std::optional<dsc::Database> map;
+  // Which method and model made the map: a loaded map is continued only by them; a saved one records them.
+  const dsc::MapOrigin origin{method->name(), dsc::method_made_from(a.method, mo)};
   if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
+  if (const std::string w = map ? dsc::check_map_origin(map->origin(), origin, a.load_db) : ""; !w.empty())
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (verify && !dsc::registration_available())
     throw dsc::Error("loop: this dsc was built without Open3D (DSC_WITH_OPEN3D=OFF) and cannot verify loops; pass "
                      "--no-verify for unverified loop closures");
@@ -356,7 +360,7 @@ int run_loop(const LoopArgs& a) {
                  relocalised.poses.size());
   }
   const bool save_map = !a.save_db.empty() && lc.has_map();
-  if (save_map) lc.database().save(a.save_db);
+  if (save_map) lc.database().save(a.save_db, origin);
   if (csv_file) csv_file->commit();
   if (save_map) std::fprintf(stderr, "saved %zu entries to %s\n", lc.database().size(), a.save_db.c_str());
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

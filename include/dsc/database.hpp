@@ -62,6 +62,22 @@ struct Entry {
   std::optional<Eigen::Matrix4d> pose;
 };
 
+// Which method made a map's keys, saved with the map so that a map is continued only by the
+// method and model that made it (check_map_origin). `method` is Method::name() ("dsc",
+// "dsc-yaw8", "sc", "pointnetvlad", ...), `made_from` what the method was made from
+// (method_made_from: "model <FNV-1a of the model file>", "random-init SEED" or "default").
+// Empty: unknown (a map saved without one, or a file of format version 1).
+struct MapOrigin {
+  std::string method;
+  std::string made_from;
+
+  bool known() const noexcept { return !method.empty(); }
+  // "method dsc, model 0123456789abcdef" (or "unknown").
+  std::string text() const;
+  bool operator==(const MapOrigin& o) const noexcept { return method == o.method && made_from == o.made_from; }
+  bool operator!=(const MapOrigin& o) const noexcept { return !(*this == o); }
+};
+
 // Counters of the last query on the calling thread (to explain speed; see query_stats()).
 struct QueryStats {
   std::size_t scanned = 0;     // rows whose int8 bounds were computed
@@ -123,10 +139,17 @@ class Database {
   // The kernel queries use ("avx512-vnni", "avx2", "portable").
   std::string kernel_name() const;
 
-  // Versioned, checksummed binary file (layout in docs/database.md), written atomically. A
-  // missing, truncated or corrupt file is a dsc::Error naming it. Safe while a writer adds: it
-  // saves the prefix published when save() starts.
+  // The method that made the keys (loaded with the map, saved with it). Set it before sharing
+  // the database between threads: set_origin() is not synchronised with save().
+  const MapOrigin& origin() const noexcept;
+  void set_origin(MapOrigin origin);
+
+  // Versioned, checksummed binary file (layout in docs/database.md), written atomically, with
+  // origin() or the origin given. A missing, truncated or corrupt file is a dsc::Error naming
+  // it. Safe while a writer adds: it saves the prefix published when save() starts. Files of
+  // format version 1 (no origin) load with an unknown origin.
   void save(const std::filesystem::path& path) const;
+  void save(const std::filesystem::path& path, const MapOrigin& origin) const;
   static Database load(const std::filesystem::path& path, DatabaseConfig config = {});
 
   struct Impl;
@@ -134,6 +157,12 @@ class Database {
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+// Whether `map` (loaded from `map_path`) may be continued by the method `run`: throws dsc::Error
+// (BadInput) naming the file and both origins when it was made by another method or model (its
+// keys are not comparable with the run's, whatever their dimension). A map of unknown origin
+// cannot be checked: it is accepted, and the returned warning says so (empty when checked).
+std::string check_map_origin(const MapOrigin& map, const MapOrigin& run, const std::string& map_path);
 
 // CRC-32 (IEEE 802.3, reflected 0xEDB88320), as zlib's crc32(); `crc` continues a running value.
 std::uint32_t crc32(const void* data, std::size_t bytes, std::uint32_t crc = 0) noexcept;

@@ -100,6 +100,7 @@ struct Database::Impl {
   // the times are sorted and the exclusion window is a prefix found by binary search.
   std::atomic<std::size_t> first_unsorted{std::numeric_limits<std::size_t>::max()};
   double last_time = -std::numeric_limits<double>::infinity();
+  MapOrigin origin;
 
   Impl(std::size_t d, DatabaseConfig c)
       : dim(d), groups((d + kGroupDims - 1) / kGroupDims), config(c) {
@@ -340,6 +341,8 @@ Database& Database::operator=(Database&&) noexcept = default;
 std::size_t Database::dim() const noexcept { return impl_->dim; }
 std::size_t Database::size() const noexcept { return impl_->count.load(std::memory_order_acquire); }
 std::string Database::kernel_name() const { return impl_->kernels.name; }
+const MapOrigin& Database::origin() const noexcept { return impl_->origin; }
+void Database::set_origin(MapOrigin origin) { impl_->origin = std::move(origin); }
 
 std::size_t Database::memory_bytes() const {
   std::lock_guard<std::mutex> lock(impl_->write_mutex);

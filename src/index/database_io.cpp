@@ -2,11 +2,13 @@
 //
 //   offset  size  field
 //   0       8     magic "DSCDB\r\n\x1a" (the CR LF and ^Z catch text-mode mangling, as PNG's)
-//   8       4     u32 version (1)
+//   8       4     u32 version (2; 1 is read too: no origin block)
 //   12      4     u32 dim
 //   16      8     u64 count
 //   24      8     u64 file size in bytes (truncation is named as such)
-//   32      ...   count entries:
+//   32      ...   version 2: the origin (MapOrigin), two strings of printable ASCII, each a u16
+//                 length (<= 1024) then its bytes: method, made_from (method empty: unknown)
+//   ...     ...   count entries:
 //                   i64 frame, f64 time, u8 flags (bit 0: pose present),
 //                   [12 f64: rows 0..2 of the 4x4 pose, row-major, if bit 0],
 //                   u32 payload length L, dim f32 key, L f32 payload
@@ -25,8 +27,10 @@ namespace dsc {
 namespace {
 
 constexpr char kMagic[8] = {'D', 'S', 'C', 'D', 'B', '\r', '\n', '\x1a'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersionWithoutOrigin = 1;
 constexpr std::size_t kHeaderBytes = 32;
+constexpr std::size_t kMaxOriginField = 1024;
 // Bounds that no real map reaches (keys are 20..256 floats, ids count frames, times are seconds
 // of a drive or since 1970): a file beyond them is corrupt or crafted.
 constexpr std::uint32_t kMaxDim = 65536;
@@ -95,6 +99,20 @@ class Reader {
     std::memcpy(out, data_.data() + pos_, n * sizeof(float));
     pos_ += n * sizeof(float);
   }
+  // A u16-length string of printable ASCII (an origin field).
+  std::string text(const char* what) {
+    const auto n = get<std::uint16_t>(what);
+    if (n > kMaxOriginField) {
+      throw file_error(path_, std::string("corrupt: ") + what + " of " + std::to_string(n) + " bytes (at most " +
+                                  std::to_string(kMaxOriginField) + ")");
+    }
+    need(n, what);
+    std::string s(data_.data() + pos_, n);
+    for (const char c : s)
+      if (c < 0x20 || c > 0x7e) throw file_error(path_, std::string("corrupt: ") + what + " is not printable text");
+    pos_ += n;
+    return s;
+  }
   std::size_t pos() const { return pos_; }
   void seek(std::size_t p) { pos_ = p; }
 
@@ -108,7 +126,37 @@ class Reader {
   std::string path_;
 };
 
+void check_origin_field(const std::string& s, const char* what) {
+  if (s.size() > kMaxOriginField)
+    throw Error(std::string("database: the origin's ") + what + " is longer than " + std::to_string(kMaxOriginField) +
+                    " bytes",
+                Error::Kind::BadInput);
+  for (const char c : s)
+    if (c < 0x20 || c > 0x7e)
+      throw Error(std::string("database: the origin's ") + what + " is not printable ASCII", Error::Kind::BadInput);
+}
+
 }  // namespace
+
+std::string MapOrigin::text() const {
+  if (!known()) return "unknown";
+  std::string t = "method " + method;
+  if (made_from.rfind("model ", 0) == 0) return t + ", " + made_from;
+  return t + (made_from.empty() ? "" : " (" + made_from + ")");
+}
+
+std::string check_map_origin(const MapOrigin& map, const MapOrigin& run, const std::string& map_path) {
+  if (!map.known()) {
+    return map_path + ": the map records no method (a file of database format version 1): it cannot be checked to be " +
+           "of " + run.text() + "; continuing it as such";
+  }
+  if (map != run) {
+    throw file_error(map_path, "the map was made by " + map.text() + ", this run describes with " + run.text() +
+                                   ": their descriptors are not comparable (continue a map with the method and "
+                                   "model that made it)");
+  }
+  return {};
+}
 
 std::uint32_t crc32(const void* data, std::size_t bytes, std::uint32_t crc) noexcept {
   static const std::array<std::uint32_t, 256> table = make_crc_table();
@@ -118,11 +166,15 @@ std::uint32_t crc32(const void* data, std::size_t bytes, std::uint32_t crc) noex
   return ~crc;
 }
 
-void Database::save(const std::filesystem::path& path) const {
+void Database::save(const std::filesystem::path& path) const { save(path, origin()); }
+
+void Database::save(const std::filesystem::path& path, const MapOrigin& origin) const {
+  check_origin_field(origin.method, "method");
+  check_origin_field(origin.made_from, "made_from");
   if (!little_endian()) throw Error("database files are little-endian; this host is not", Error::Kind::Internal);
   const std::size_t n = size();
   const std::size_t d = dim();
-  std::uint64_t total = kHeaderBytes + 4;
+  std::uint64_t total = kHeaderBytes + 2 + origin.method.size() + 2 + origin.made_from.size() + 4;
   for (std::size_t i = 0; i < n; ++i) {
     total += 8 + 8 + 1 + 4 + 4 * d + 4 * payload(i).size();
     if (entry(i).pose) total += 12 * 8;
@@ -134,6 +186,10 @@ void Database::save(const std::filesystem::path& path) const {
   w.put(static_cast<std::uint32_t>(d));
   w.put(static_cast<std::uint64_t>(n));
   w.put(total);
+  for (const std::string* field : {&origin.method, &origin.made_from}) {
+    w.put(static_cast<std::uint16_t>(field->size()));
+    w.bytes(field->data(), field->size());
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const Entry e = entry(i);
     const std::vector<float>& pl = payload(i);
@@ -168,9 +224,9 @@ Database Database::load(const std::filesystem::path& path, DatabaseConfig config
   Reader hdr(data, kHeaderBytes, p);
   hdr.seek(sizeof kMagic);
   const auto version = hdr.get<std::uint32_t>("version");
-  if (version != kVersion) {
+  if (version != kVersion && version != kVersionWithoutOrigin) {
     throw file_error(p, "unsupported database version " + std::to_string(version) + " (this build reads " +
-                            std::to_string(kVersion) + ")");
+                            std::to_string(kVersionWithoutOrigin) + " and " + std::to_string(kVersion) + ")");
   }
   const auto dim = hdr.get<std::uint32_t>("dim");
   const auto count = hdr.get<std::uint64_t>("count");
@@ -195,9 +251,15 @@ Database Database::load(const std::filesystem::path& path, DatabaseConfig config
                             " need more than the " + std::to_string(size) + " bytes of the file");
   }
 
-  Database db(dim, config);
   Reader in(data, size - 4, p);
   in.seek(kHeaderBytes);
+  MapOrigin origin;
+  if (version >= 2) {
+    origin.method = in.text("origin method");
+    origin.made_from = in.text("origin made_from");
+  }
+  Database db(dim, config);
+  db.set_origin(std::move(origin));
   std::vector<float> key(dim);
   for (std::uint64_t i = 0; i < count; ++i) {
     const auto frame = in.get<std::int64_t>("entry");

@@ -100,6 +100,26 @@ done
 expect_code 0 "save a map" -- "$DSC" loop --sequence "$T/seq" --method sc --save-db "$T/sc.dscdb" --out "$T/sc.csv"
 expect_code 2 "map of another method" -- "$DSC" loop --sequence "$T/seq" --method m2dp --load-db "$T/sc.dscdb"
 grep -q "$T/sc.dscdb: " "$T/stderr" || fail "map of another method: message names no file: $(cat "$T/stderr")"
+grep -q "$T/sc.dscdb: the map was made by method sc (default), this run describes with method m2dp (default)" "$T/stderr" ||
+  fail "map of another method: $(cat "$T/stderr")"
+# A map records the network that made it: continued by the same model, refused by another model,
+# an untrained network, PointNetVLAD or another DSC variant (all 256-d), naming the map and both.
+MODELS="$HERE/../../models"
+expect_code 0 "save a DSC map" -- "$DSC" loop --sequence "$T/seq" --method dsc --no-verify --save-db "$T/dsc.dscdb" --out "$T/dsc.csv"
+expect_code 0 "DSC map, same model" -- "$DSC" loop --sequence "$T/seq" --method dsc --no-verify --load-db "$T/dsc.dscdb" \
+  --model "$MODELS/dsc-default.dscm" --out "$T/dsc2.csv"
+grep -q "loaded 40 entries from $T/dsc.dscdb" "$T/stderr" || fail "DSC map, same model: $(cat "$T/stderr")"
+[ "$(wc -l < "$T/dsc2.csv")" -eq 41 ] || fail "DSC map, same model: $(wc -l < "$T/dsc2.csv") CSV lines, expected 41"
+for other in "--method dsc --model $MODELS/dsc-heading.dscm" "--method dsc --model $MODELS/dsc-paper.dscm" \
+  "--method dsc --random-init 3" "--method pointnetvlad" "--method dsc-yaw8"; do
+  rm -f "$T/other.csv"
+  # shellcheck disable=SC2086
+  expect_code 2 "DSC map continued by $other" -- "$DSC" loop --sequence "$T/seq" $other --no-verify --load-db "$T/dsc.dscdb" \
+    --out "$T/other.csv"
+  grep -q "$T/dsc.dscdb: the map was made by method dsc, model [0-9a-f]\{16\}, this run describes with method " "$T/stderr" ||
+    fail "DSC map continued by $other: $(cat "$T/stderr")"
+  [ ! -e "$T/other.csv" ] || fail "DSC map continued by $other: CSV written"
+done
 "${PYTHON:-python3}" - "$T" <<'PY' || fail "crafted maps"
 import struct, sys, zlib
 t = sys.argv[1]
@@ -115,6 +135,20 @@ for f in id time dim; do
   expect_code 2 "crafted map ($f)" -- "$DSC" loop --sequence "$T/seq" --method sc --load-db "$T/$f.dscdb"
   grep -q "$T/$f.dscdb: corrupt" "$T/stderr" || fail "crafted map ($f): $(cat "$T/stderr")"
 done
+# A map of format version 1 records no method: continued, with a warning naming it.
+"${PYTHON:-python3}" - "$T/dsc.dscdb" "$T/v1.dscdb" <<'PY' || fail "version 1 map"
+import struct, sys, zlib
+b = open(sys.argv[1], "rb").read()
+dim, count, total = struct.unpack_from("<IQQ", b, 12)
+p = 32
+for _ in range(2):  # the origin's two strings
+    p += 2 + struct.unpack_from("<H", b, p)[0]
+body = b[:8] + struct.pack("<IIQQ", 1, dim, count, total - (p - 32)) + b[p:-4]
+open(sys.argv[2], "wb").write(body + struct.pack("<I", zlib.crc32(body)))
+PY
+expect_code 0 "version 1 map" -- "$DSC" loop --sequence "$T/seq" --method dsc --no-verify --load-db "$T/v1.dscdb" --out "$T/v1.csv"
+grep -q "warning: $T/v1.dscdb: the map records no method" "$T/stderr" || fail "version 1 map: $(cat "$T/stderr")"
+cmp -s "$T/v1.csv" "$T/dsc2.csv" || fail "version 1 map: loops differ from the same map of version 2"
 
 # `loop` commits its CSV and its map together: a map that cannot be written leaves the old CSV.
 echo old > "$T/keep.csv"

@@ -251,6 +251,7 @@ void write_plain(const fs::path& path, const std::string& bytes) {
 namespace {
 Database small_db(std::mt19937_64& rng, int n = 40) {
   Database db(8, DatabaseConfig{16});
+  db.set_origin({"dsc", "model 0123456789abcdef"});  // saved too: truncations and flips cut it
   for (int i = 0; i < n; ++i) {
     std::optional<Eigen::Matrix4d> pose;
     if (i % 3 == 0) {
@@ -273,6 +274,8 @@ TEST(DatabaseFile, SaveLoadRoundTrip) {
   const Database back = Database::load(path);
   ASSERT_EQ(back.size(), db.size());
   ASSERT_EQ(back.dim(), db.dim());
+  EXPECT_EQ(back.origin().method, "dsc");
+  EXPECT_EQ(back.origin().made_from, "model 0123456789abcdef");
   for (std::size_t i = 0; i < db.size(); ++i) {
     const auto a = db.entry(i), b = back.entry(i);
     EXPECT_EQ(a.frame, b.frame);
@@ -513,4 +516,88 @@ TEST(DatabaseFile, ImpossibleIdsTimesAndPosesRefused) {
   EXPECT_EQ(db.time(1), -1e11);
   EXPECT_TRUE(db.payload(0).empty());
   EXPECT_EQ(db.payload(1), std::vector<float>{2.f});
+}
+
+// ---- Origin: which method and model made a map ------------------------------------------------
+
+// The origin given to save() is the one loaded; a map continued by another method or model is
+// refused naming the file and both, the same one accepted.
+TEST(DatabaseFile, OriginSavedLoadedAndChecked) {
+  const auto dir = dsc::test::temp_dir("dborigin");
+  Database db(2);
+  db.add(std::vector<float>{1.f, 0.f}, 0, 0.0);
+  const dsc::MapOrigin made{"dsc", "model 00000000000000aa"};
+  db.save(dir / "map.dscdb", made);
+  EXPECT_FALSE(db.origin().known());  // save(path, origin) does not change the database's own
+  const Database back = Database::load(dir / "map.dscdb");
+  EXPECT_EQ(back.origin(), made);
+  const std::string path = (dir / "map.dscdb").string();
+  EXPECT_EQ(dsc::check_map_origin(back.origin(), made, path), "");
+  for (const dsc::MapOrigin& other : {dsc::MapOrigin{"dsc", "model 00000000000000bb"},
+                                      dsc::MapOrigin{"dsc-yaw8", "model 00000000000000aa"},
+                                      dsc::MapOrigin{"dsc", "random-init 7"},
+                                      dsc::MapOrigin{"pointnetvlad", "model 00000000000000aa"}}) {
+    try {
+      dsc::check_map_origin(back.origin(), other, path);
+      ADD_FAILURE() << "accepted a map of " << made.text() << " for " << other.text();
+    } catch (const dsc::Error& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(e.kind(), dsc::Error::Kind::BadInput);
+      EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+      EXPECT_NE(msg.find("made by method dsc, model 00000000000000aa"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("describes with " + other.text()), std::string::npos) << msg;
+    }
+  }
+  EXPECT_EQ(dsc::MapOrigin({"dsc", "random-init 7"}).text(), "method dsc (random-init 7)");
+  EXPECT_EQ(dsc::MapOrigin({"sc", "default"}).text(), "method sc (default)");
+  // Re-saved, a loaded map keeps its origin.
+  back.save(dir / "again.dscdb");
+  EXPECT_EQ(Database::load(dir / "again.dscdb").origin(), made);
+}
+
+// A map of format version 1 (no origin) loads with an unknown origin: accepted with a warning
+// naming the file.
+TEST(DatabaseFile, VersionOneMapHasUnknownOrigin) {
+  const auto path = dsc::test::temp_dir("dborigin_v1") / "old.dscdb";
+  dsc::write_file_atomic(path, crafted_db(2, 1, crafted_entry(5, 1.0, {1.f, 0.f}, {})));
+  const Database db = Database::load(path);
+  ASSERT_EQ(db.size(), 1u);
+  EXPECT_EQ(db.frame(0), 5);
+  EXPECT_FALSE(db.origin().known());
+  EXPECT_EQ(db.origin().text(), "unknown");
+  const std::string w = dsc::check_map_origin(db.origin(), {"sc", "default"}, path.string());
+  EXPECT_EQ(w.rfind(path.string() + ": the map records no method", 0), 0u) << w;
+  EXPECT_NE(w.find("method sc (default)"), std::string::npos) << w;
+}
+
+// Origin fields the format cannot hold are refused at save (nothing written) and at load.
+TEST(DatabaseFile, BadOriginFieldsRefused) {
+  const auto dir = dsc::test::temp_dir("dborigin_bad");
+  Database db(2);
+  db.add(std::vector<float>{1.f, 0.f}, 0, 0.0);
+  EXPECT_THROW(db.save(dir / "a.dscdb", {"dsc\n", "default"}), dsc::Error);
+  EXPECT_THROW(db.save(dir / "b.dscdb", {"dsc", std::string(1025, 'x')}), dsc::Error);
+  EXPECT_FALSE(fs::exists(dir / "a.dscdb"));
+  EXPECT_FALSE(fs::exists(dir / "b.dscdb"));
+  db.save(dir / "c.dscdb", {"dsc", std::string(1024, 'x')});
+  EXPECT_EQ(Database::load(dir / "c.dscdb").origin().made_from.size(), 1024u);
+  // Version 2 with a crafted origin: a control byte, a length past the limit.
+  auto v2 = [](const std::string& origin) {
+    std::string f("DSCDB\r\n\x1a", 8);
+    auto put = [&f](const auto& v) { f.append(reinterpret_cast<const char*>(&v), sizeof v); };
+    put(std::uint32_t{2});
+    put(std::uint32_t{2});
+    put(std::uint64_t{0});
+    put(std::uint64_t{32 + origin.size() + 4});
+    f += origin;
+    put(dsc::crc32(f.data(), f.size()));
+    return f;
+  };
+  auto field = [](const std::string& s, std::uint16_t n) { return std::string(reinterpret_cast<const char*>(&n), 2) + s; };
+  expect_refused(v2(field("ds\x01", 3) + field("default", 7)), "origin method is not printable text");
+  expect_refused(v2(field("dsc", 3) + field("", 2000)), "origin made_from of 2000 bytes");
+  expect_refused(v2(field("dsc", 3)), "origin made_from runs past the end");
+  const auto ok = dir / "v2.dscdb";
+  dsc::write_file_atomic(ok, v2(field("sc", 2) + field("default", 7)));
+  EXPECT_EQ(Database::load(ok).origin(), dsc::MapOrigin({"sc", "default"}));
 }
