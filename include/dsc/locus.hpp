@@ -9,14 +9,21 @@
 //   global       second-order (max of outer products) pooling, power         global_descriptor()
 //                Euclidean transform, row then whole L2 normalisation -> d x d (4096 for d = 64)
 //
-// No place-recognition method is made from these alone: without a trained segment descriptor
-// there is no Locus (docs/baselines.md). Every function is deterministic and thread-safe.
+// LocusMethod ("locus-sp", below) puts them together with a trained segment network (a small
+// SegMap-style 3-D CNN on each segment's voxel grid; models/locus.md). Every function is
+// deterministic and thread-safe.
+#include <array>
 #include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "dsc/method.hpp"
 #include "dsc/point_cloud.hpp"
 
 namespace dsc::locus {
@@ -92,5 +99,82 @@ Eigen::MatrixXf power_euclidean(const Eigen::MatrixXf& m, double alpha = 0.5);
 // each row L2-normalised, then the whole, flattened row-major (d * d values). Rows of zero norm
 // stay zero.
 std::vector<float> global_descriptor(const Features& f, const Features& g, double alpha = 0.5);
+
+// ---------------------------------------------------------------------------------------------
+// The segment network and the method.
+struct LocusConfig {
+  static constexpr std::uint32_t kFormatVersion = 1;
+  SegmentationConfig segmentation;
+  // A segment's voxel grid: grid_x x grid_y x grid_z cells (each a multiple of 4) in the
+  // segment's own frame: x along its principal horizontal axis (sign: third moment >= 0), y
+  // across, z up from its lowest point. Cell sizes: the extent over the cell count, at least
+  // min_cell metres. Value: 1 where a voxel centroid of the segment falls, else 0.
+  int grid_x = 16, grid_y = 16, grid_z = 8;
+  double min_cell = 0.2;
+  // Network: conv 3x3x3 (1 -> conv1) ReLU, max-pool 2, conv 3x3x3 (conv1 -> conv2) ReLU,
+  // max-pool 2, FC (flattened + the 3 extents / 10 m) -> hidden ReLU, FC -> feature_dim, L2
+  // normalisation.
+  int conv1 = 8, conv2 = 16, hidden = 128, feature_dim = 64;
+  // Descriptor: spatial pooling over spatial_k neighbours (weights softmax(-pooling_beta * d)),
+  // the power Euclidean transform with power_alpha. A scan with fewer than spatial_k + 1
+  // segments has no descriptor (Descriptor::aux = {0}: it matches nothing, similarity -2).
+  int spatial_k = 7;
+  double pooling_beta = 0.1;
+  double power_alpha = 0.5;
+
+  void validate() const;  // throws dsc::Error (BadInput) naming the bad field
+  int flat_size() const { return conv2 * (grid_x / 4) * (grid_y / 4) * (grid_z / 4) + 3; }
+};
+
+// The network's input of one segment: the grid, z-major ([z][y][x], grid_z*grid_y*grid_x
+// values), and the extents (x, y, z in the segment's frame, metres).
+struct SegmentInput {
+  std::vector<float> grid;
+  std::array<float, 3> extent{};
+};
+SegmentInput segment_input(const Segment& segment, const LocusConfig& config = {});
+
+// One weight tensor (row-major; conv weights [out, in, z, y, x] as LibTorch's Conv3d).
+struct LocusTensor {
+  std::string name;
+  std::vector<std::int64_t> shape;
+  std::vector<float> data;
+};
+// The tensors of a network of `config`, in file order: conv1.weight/bias, conv2.weight/bias,
+// fc1.weight/bias, fc2.weight/bias.
+std::vector<std::pair<std::string, std::vector<std::int64_t>>> locus_tensor_shapes(const LocusConfig& config);
+
+class LocusMethod : public Method {
+ public:
+  // Throws dsc::Error when the tensors do not fit the configuration.
+  LocusMethod(LocusConfig config, std::vector<LocusTensor> tensors);
+  // He-uniform weights, zero biases, from `seed` (SplitMix64): an untrained network.
+  static LocusMethod random_init(std::uint64_t seed, const LocusConfig& config = {});
+  // The model file (magic "DSCLOCUS", the container of docs/model.md): throws dsc::Error naming
+  // the file when it is missing, truncated, corrupt or does not fit its configuration.
+  static LocusMethod load(const std::filesystem::path& path);
+  void save(const std::filesystem::path& path) const;
+  // $DSC_LOCUS_MODEL when set, else models/locus.dscm as dsc::model_path finds it.
+  static std::filesystem::path default_model_path();
+
+  std::string name() const override { return "locus-sp"; }
+  // 1 x feature_dim^2 (4096) unit vector, key == values, aux = {1}; a scan with too few
+  // segments: zeros, aux = {0}.
+  Descriptor describe(const PointCloud& cloud) const override;
+  // -L2 distance; -2 (the farthest two unit vectors can be) when either scan has no descriptor.
+  double similarity(const Descriptor& a, const Descriptor& b) const override;
+
+  // The unit feature of each segment input (rows in order).
+  Features segment_features(const std::vector<SegmentInput>& inputs) const;
+  // The global descriptor of segments already cut (empty when there are too few).
+  std::vector<float> describe_segments(const std::vector<Segment>& segments) const;
+
+  const LocusConfig& config() const noexcept { return config_; }
+  const std::vector<LocusTensor>& tensors() const noexcept { return tensors_; }
+
+ private:
+  LocusConfig config_;
+  std::vector<LocusTensor> tensors_;
+};
 
 }  // namespace dsc::locus

@@ -1,5 +1,5 @@
 add_library(dsc_baselines polar.cpp scan_context.cpp intensity_scan_context.cpp m2dp.cpp lidar_iris.cpp
-  semantic_scan_context.cpp factory.cpp locus.cpp)
+  semantic_scan_context.cpp factory.cpp)
 target_link_libraries(dsc_baselines PUBLIC dsc_core)
 target_include_directories(dsc_baselines PRIVATE ${NANOFLANN_INCLUDE_DIR})
 # sqrt without errno and selects without FP-trap worries let the binning loops vectorise

@@ -10,7 +10,7 @@
 #include "dsc/error.hpp"
 #include "dsc/io.hpp"
 #include "dsc/locus.hpp"
-#include "test_util.hpp"
+#include "test_data.hpp"
 
 using namespace dsc;
 using namespace dsc::locus;

@@ -1,0 +1,146 @@
+// dsc train-locus: Locus's segment network on the segments of simulated drives, checkpoints
+// scored by Locus-SP's F1max on the validation drive (models/locus.md).
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "cli.hpp"
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+#include "dsc/eval/ground_truth.hpp"
+#include "dsc/eval/metrics.hpp"
+#include "dsc/eval/sources.hpp"
+#include "dsc/locus_train.hpp"
+#include "dsc/train.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace lc = dsc::locus;
+
+struct Args {
+  std::string train = "01,03,04,09,10";
+  std::uint64_t sim_seed = 1;
+  std::size_t stride = 2;
+  std::size_t max_frames = 0;
+  std::string val = "val-city";
+  std::uint64_t val_seed = 2;
+  int val_stride = 4;
+  std::string sim_root;
+  lc::LocusTrainConfig cfg;
+  int max_frame_gap = 10;
+  std::string out = "train-locus-out";
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+dsc::eval::OpenedSource open_sim(const std::string& nn, std::uint64_t seed, const std::string& root) {
+  dsc::cli::SimArgs sim;
+  sim.root = root;
+  sim.seed = seed;
+  return dsc::eval::open_simulated(nn, dsc::cli::sim_source_options(sim));
+}
+
+int run(const Args& a) {
+  if (a.stride < 1 || a.val_stride < 1 || a.max_frame_gap < 1)
+    throw dsc::Error("--stride, --val-stride and --max-frame-gap must be >= 1");
+  const lc::LocusConfig& net = a.cfg.network;
+  net.validate();
+  fs::create_directories(a.out);
+  // Training segments: every stride-th frame of each drive; frame ids drive * 10^7 + frame, so
+  // no pair crosses drives.
+  lc::SegmentSet set;
+  const auto drives = split(a.train);
+  for (std::size_t d = 0; d < drives.size(); ++d) {
+    const auto src = open_sim(drives[d], a.sim_seed, a.sim_root);
+    std::size_t n = src.source->size();
+    if (a.max_frames) n = std::min(n, a.max_frames);
+    const auto poses = dsc::sources::rendered_lidar_poses(*src.source, n);
+    if (!poses) throw dsc::Error(drives[d] + ": not a simulated source");
+    const std::size_t before = set.size();
+    for (std::size_t i = 0; i < n; i += a.stride)
+      set.add_frame(static_cast<std::uint32_t>(d * 10000000 + i), lc::segment_cloud(src.source->frame(i), net.segmentation),
+                    (*poses)[i], net);
+    std::fprintf(stderr, "sim-%s (world %llu): %zu frames, %zu segments\n", drives[d].c_str(),
+                 static_cast<unsigned long long>(a.sim_seed), (n + a.stride - 1) / a.stride, set.size() - before);
+  }
+  lc::PairConfig pc;
+  pc.max_frame_gap = a.max_frame_gap;
+  const auto pairs = lc::same_object_pairs(set, pc);
+  std::fprintf(stderr, "%zu segments, %zu same-object pairs\n", set.size(), pairs.size());
+
+  // Validation: the protocol pairs of the validation drive at val_stride, segments cut once.
+  const auto vsrc = open_sim(a.val, a.val_seed, a.sim_root);
+  dsc::eval::GroundTruthConfig gt;
+  const auto vpairs = dsc::train::protocol_validation_pairs(vsrc.source->trajectory(), gt, a.val_stride);
+  std::map<std::uint32_t, std::vector<lc::Segment>> vsegs;
+  for (const auto f : dsc::eval::frames_of(vpairs)) vsegs[f] = lc::segment_cloud(vsrc.source->frame(f), net.segmentation);
+  std::size_t positives = 0;
+  for (const auto& p : vpairs) positives += p.label;
+  std::fprintf(stderr, "validation %s (world %llu): %zu frames, %zu pairs (%zu positive)\n", a.val.c_str(),
+               static_cast<unsigned long long>(a.val_seed), vsegs.size(), vpairs.size(), positives);
+  auto validate = [&](const lc::LocusMethod& m) {
+    std::map<std::uint32_t, dsc::Descriptor> desc;
+    for (const auto& [f, segs] : vsegs) {
+      dsc::Descriptor d;
+      d.values = m.describe_segments(segs);
+      d.aux = {d.values.empty() ? 0.f : 1.f};
+      if (d.values.empty()) d.values.assign(static_cast<std::size_t>(net.feature_dim) * net.feature_dim, 0.f);
+      desc[f] = std::move(d);
+    }
+    std::vector<double> scores;
+    std::vector<int> labels;
+    for (const auto& p : vpairs) {
+      scores.push_back(m.similarity(desc.at(p.query), desc.at(p.database)));
+      labels.push_back(p.label);
+    }
+    return dsc::eval::pair_metrics(scores, labels).f1_max;
+  };
+
+  std::string log = "checkpoint,step,train_s,loss,val_f1max\n";
+  int index = 0;
+  const auto result = lc::train_locus(a.cfg, set, pairs, validate, [&](const lc::LocusCheckpoint& c) {
+    char line[160];
+    std::snprintf(line, sizeof line, "%d,%d,%.1f,%.4f,%.4f\n", index++, c.step, c.seconds, c.loss, c.validation);
+    log += line;
+    std::fprintf(stderr, "step %d: %.0f s, loss %.4f, validation F1max %.4f\n", c.step, c.seconds, c.loss, c.validation);
+    dsc::write_file_atomic(fs::path(a.out) / "train_log.csv", log);
+  });
+  result.best_model.save(fs::path(a.out) / "best.dscm");
+  const auto& b = result.checkpoints[result.best];
+  std::printf("best checkpoint: step %d (validation F1max %.4f); wrote %s\n", b.step, b.validation,
+              (fs::path(a.out) / "best.dscm").string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+DSC_COMMAND("train-locus", "Train Locus's segment network on simulated drives (models/locus.md)", [](CLI::App& sub) {
+  auto a = std::make_shared<Args>();
+  sub.add_option("--train", a->train, "simulated training drives")->capture_default_str();
+  sub.add_option("--sim-seed", a->sim_seed, "world seed of the training drives")->capture_default_str();
+  sub.add_option("--stride", a->stride, "use every N-th frame of a training drive")->capture_default_str();
+  sub.add_option("--max-frames", a->max_frames, "only the first N frames of each drive (quick runs)");
+  sub.add_option("--val", a->val, "validation drive")->capture_default_str();
+  sub.add_option("--val-seed", a->val_seed, "world seed of the validation drive")->capture_default_str();
+  sub.add_option("--val-stride", a->val_stride, "protocol pairs over every N-th validation frame")->capture_default_str();
+  sub.add_option("--sim-root", a->sim_root, "folder of the real KITTI trajectories (default: the data folder)");
+  sub.add_option("--max-frame-gap", a->max_frame_gap, "same-object pairs from frames at most N apart")->capture_default_str();
+  sub.add_option("--batch", a->cfg.batch, "pairs per step")->capture_default_str();
+  sub.add_option("--lr", a->cfg.lr, "Adam learning rate")->capture_default_str();
+  sub.add_option("--temperature", a->cfg.temperature, "InfoNCE temperature")->capture_default_str();
+  sub.add_option("--steps-per-checkpoint", a->cfg.steps_per_checkpoint, "steps between validations")->capture_default_str();
+  sub.add_option("--max-checkpoints", a->cfg.max_checkpoints, "at most this many")->capture_default_str();
+  sub.add_option("--time-budget", a->cfg.time_budget_s, "seconds of training (validation excluded)")->capture_default_str();
+  sub.add_option("--seed", a->cfg.seed, "weights and batches")->capture_default_str();
+  sub.add_option("--out", a->out, "output folder: best.dscm, train_log.csv")->capture_default_str();
+  return [a] { return run(*a); };
+});
