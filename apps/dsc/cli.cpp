@@ -137,11 +137,20 @@ void add_input_options(CLI::App& sub, InputArgs& a, bool repeatable) {
   sub.add_option("--poses-tolerance", a.options.poses_tolerance_s,
                  "tum: seconds within which a frame's nearest pose must lie")
       ->capture_default_str();
-  sub.add_option_function<std::uint64_t>(
-         "--max-chunk-mib", [&a](std::uint64_t mib) { a.options.max_chunk_bytes = mib << 20; },
-         "bags (ROS 1, MCAP): the most uncompressed MiB a chunk may declare; larger chunks are refused (default: " +
-             std::to_string(sources::InputOptions{}.max_chunk_bytes >> 20) + ")")
-      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 20));
+  // A size limit given in MiB: `field` in bytes, 1 MiB to `max_mib`.
+  const auto mib_option = [&sub](const char* name, std::uint64_t& field, const std::string& help, std::uint64_t max_mib) {
+    sub.add_option_function<std::uint64_t>(
+           name, [&field](std::uint64_t mib) { field = mib << 20; }, help + " (default: " + std::to_string(field >> 20) + ")")
+        ->check(CLI::Range(std::uint64_t{1}, max_mib));
+  };
+  mib_option("--max-chunk-mib", a.options.max_chunk_bytes,
+             "bags (ROS 1, MCAP): the most uncompressed MiB a chunk may declare, ROS 2 bags compressed by message: a "
+             "message; larger ones are refused",
+             std::uint64_t{1} << 20);
+  mib_option("--max-file-mib", a.options.max_file_bytes,
+             "ROS 2 bags compressed by file (zstd): the most MiB one storage file may decompress to, in a temporary "
+             "file under TMPDIR",
+             std::uint64_t{1} << 30);
 }
 
 std::vector<sources::OpenedSource> open_inputs(const InputArgs& a) {

@@ -89,6 +89,11 @@ struct InputOptions {
   // few MB (rosbag 768 KiB, MCAP writers 768 KiB to 4 MiB; a chunk grows only to hold one
   // bigger message). It also bounds the decompressed chunks kept in memory. Default 256 MiB.
   std::uint64_t max_chunk_bytes = std::uint64_t{256} << 20;
+  // ROS 2 bags compressed by file (zstd, *.db3.zstd): each storage file is decompressed to a
+  // temporary file (in TMPDIR, removed at once: it lives only while the bag is open) of at most
+  // this many bytes, and never more than the free space there less 64 MiB. Default 64 GiB.
+  // Bags compressed by message take max_chunk_bytes as the bound of one message.
+  std::uint64_t max_file_bytes = std::uint64_t{64} << 30;
 };
 
 // Opens PATH as a sequence (see the list at the top). Throws dsc::Error (bad input, naming the

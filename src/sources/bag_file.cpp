@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <memory>
+#include <vector>
 
 namespace dsc::sources::detail {
 
@@ -79,7 +81,152 @@ std::string wrong_size(const char* codec, std::size_t used, std::uint64_t size) 
                       : std::to_string(used) + " bytes, its header says " + std::to_string(size));
 }
 
+// Every zstd frame of `compressed` into `out`, until the data ends or `out` is full at its cap.
+struct ZstdResult {
+  std::size_t ret = 1;       // the last ZSTD_decompressStream result (0: a frame ended)
+  bool all_input = false;    // every byte of the input was consumed
+  bool complete() const { return !ZSTD_isError(ret) && ret == 0 && all_input; }
+};
+
+ZstdResult zstd_into(const std::string& compressed, Output& out) {
+  ZSTD_DCtx* ctx = ZSTD_createDCtx();
+  if (!ctx) throw Error("zstd: no context", Error::Kind::Internal);
+  ZSTD_inBuffer in{compressed.data(), compressed.size(), 0};
+  ZstdResult r;
+  while (!(r.ret == 0 && in.pos == in.size)) {  // every frame, as ZSTD_decompress
+    if (out.room() == 0 && !out.grow()) break;
+    ZSTD_outBuffer o{out.next(), out.room(), 0};
+    const std::size_t in_before = in.pos;
+    r.ret = ZSTD_decompressStream(ctx, &o, &in);
+    if (ZSTD_isError(r.ret)) break;
+    out.produced(o.pos);
+    if (o.pos == 0 && in.pos == in_before) break;  // no progress: the data ends early
+  }
+  ZSTD_freeDCtx(ctx);
+  r.all_input = in.pos == in.size;
+  return r;
+}
+
+std::string limit_text(std::uint64_t limit) {
+  return "the limit of " + std::to_string(limit) + " bytes (InputOptions::max_chunk_bytes, --max-chunk-mib)";
+}
+
 }  // namespace
+
+bool is_zstd_frame(const std::string& bytes) {
+  return bytes.size() >= 4 && static_cast<unsigned char>(bytes[0]) == 0x28 && static_cast<unsigned char>(bytes[1]) == 0xb5 &&
+         static_cast<unsigned char>(bytes[2]) == 0x2f && static_cast<unsigned char>(bytes[3]) == 0xfd;
+}
+
+std::string zstd_decompress_message(const std::string& compressed, std::uint64_t limit, const std::string& name) {
+  // The sizes the frames declare, summed (unknown where one declares none).
+  unsigned long long declared = 0;
+  bool known = true;
+  for (std::size_t at = 0; at < compressed.size() && known;) {
+    const char* p = compressed.data() + at;
+    const std::size_t left = compressed.size() - at;
+    const unsigned long long n = ZSTD_getFrameContentSize(p, left);
+    const std::size_t frame = ZSTD_findFrameCompressedSize(p, left);
+    if (n == ZSTD_CONTENTSIZE_ERROR || ZSTD_isError(frame))
+      throw file_error(name, "not zstd data (a damaged or truncated compressed message?)");
+    if (n == ZSTD_CONTENTSIZE_UNKNOWN) known = false;
+    else declared = n > ~0ull - declared ? ~0ull : declared + n;  // (saturated: beyond any limit)
+    at += frame;
+  }
+  if (known && declared > limit)
+    throw file_error(name, "zstd data declares " + std::to_string(declared) + " bytes uncompressed, more than " +
+                               limit_text(limit));
+  const std::uint64_t size = known ? declared : limit;
+  Output out(size, compressed.size());
+  const ZstdResult r = zstd_into(compressed, out);
+  if (ZSTD_isError(r.ret)) throw file_error(name, std::string("zstd data does not decompress: ") + ZSTD_getErrorName(r.ret));
+  if (out.used() > size)
+    throw file_error(name, known ? "zstd data decompresses to more than the " + std::to_string(size) + " bytes it declares"
+                                 : "zstd data decompresses to more than " + limit_text(limit));
+  if (!r.complete()) throw file_error(name, "zstd data ends early (a truncated compressed message?)");
+  if (known && out.used() != size) throw file_error(name, wrong_size("zstd", out.used(), size));
+  return out.take();
+}
+
+void zstd_decompress_file(const std::filesystem::path& from, int to_fd, const std::filesystem::path& to_dir,
+                          std::uint64_t limit) {
+  const std::string name = from.string();
+  std::uint64_t in_size = 0;
+  const int in_fd = open_regular_file(from, &in_size);
+  const std::unique_ptr<ZSTD_DCtx, std::size_t (*)(ZSTD_DCtx*)> ctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{in_fd};
+  if (!ctx) throw Error("zstd: no context", Error::Kind::Internal);
+  // What the temporary may take: the limit, and the free space of its file system less 64 MiB.
+  std::error_code ec;
+  const std::filesystem::space_info space = std::filesystem::space(to_dir, ec);
+  constexpr std::uint64_t kMargin = std::uint64_t{64} << 20;
+  const std::uint64_t room = ec ? limit : (space.available > kMargin ? space.available - kMargin : 0);
+  // n: the size the first frame declares, or (streaming) the bytes written so far.
+  auto too_big = [&](std::uint64_t n, bool declared) {
+    if (n <= limit && n <= room) return;
+    const std::string bound =
+        n > limit ? "the limit of " + std::to_string(limit) + " bytes (InputOptions::max_file_bytes, --max-file-mib)"
+                  : "the " + std::to_string(room) + " bytes free in " + to_dir.string() +
+                        " less a margin (TMPDIR chooses the folder)";
+    throw file_error(name, declared ? "the compressed storage file declares " + std::to_string(n) +
+                                          " bytes uncompressed, more than " + bound
+                                    : "the compressed storage file decompresses to more than " + bound);
+  };
+  auto emit = [&](const char* p, std::size_t n) {
+    for (std::size_t done = 0; done < n;) {
+      const ssize_t w = ::write(to_fd, p + done, n - done);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        throw file_error(name, std::string("cannot write its decompressed copy: ") + std::strerror(errno));
+      }
+      done += static_cast<std::size_t>(w);
+    }
+  };
+  std::vector<char> in_buf(ZSTD_DStreamInSize()), out_buf(ZSTD_DStreamOutSize());
+  std::uint64_t read_total = 0, written = 0;
+  bool first = true;
+  std::size_t ret = 1;
+  while (true) {
+    const ssize_t got = ::read(in_fd, in_buf.data(), in_buf.size());
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      throw file_error(name, std::string("read failed: ") + std::strerror(errno));
+    }
+    if (got == 0) break;
+    read_total += static_cast<std::uint64_t>(got);
+    if (first) {  // the first frame's declared size, where its header has one, before any output
+      first = false;
+      const unsigned long long declared = ZSTD_getFrameContentSize(in_buf.data(), static_cast<std::size_t>(got));
+      if (declared == ZSTD_CONTENTSIZE_ERROR) throw file_error(name, "not zstd data (is this a compressed ROS 2 storage file?)");
+      if (declared != ZSTD_CONTENTSIZE_UNKNOWN) too_big(declared, true);
+    }
+    ZSTD_inBuffer in{in_buf.data(), static_cast<std::size_t>(got), 0};
+    while (in.pos < in.size) {
+      ZSTD_outBuffer o{out_buf.data(), out_buf.size(), 0};
+      ret = ZSTD_decompressStream(ctx.get(), &o, &in);
+      if (ZSTD_isError(ret)) throw file_error(name, std::string("zstd data does not decompress: ") + ZSTD_getErrorName(ret));
+      written += o.pos;
+      too_big(written, false);
+      emit(out_buf.data(), o.pos);
+    }
+  }
+  // Output still buffered in the decoder (a frame's last block), then the frame must have ended.
+  while (ret != 0) {
+    ZSTD_inBuffer in{nullptr, 0, 0};
+    ZSTD_outBuffer o{out_buf.data(), out_buf.size(), 0};
+    ret = ZSTD_decompressStream(ctx.get(), &o, &in);
+    if (ZSTD_isError(ret)) throw file_error(name, std::string("zstd data does not decompress: ") + ZSTD_getErrorName(ret));
+    if (o.pos == 0) break;
+    written += o.pos;
+    too_big(written, false);
+    emit(out_buf.data(), o.pos);
+  }
+  if (read_total == 0) throw file_error(name, "empty file (is this a compressed ROS 2 storage file?)");
+  if (ret != 0) throw file_error(name, "zstd data ends early (a truncated compressed storage file?)");
+}
 
 std::string ChunkSpec::describe() const {
   return "chunk " + std::to_string(index) + " (at offset " + std::to_string(offset) + ")";
@@ -152,24 +299,11 @@ std::string decompress(const ChunkSpec& chunk, std::string compressed, std::uint
     return out.take();
   }
   if (codec == "zstd") {
-    ZSTD_DCtx* ctx = ZSTD_createDCtx();
-    if (!ctx) throw Error("zstd: no context", Error::Kind::Internal);
-    ZSTD_inBuffer in{compressed.data(), compressed.size(), 0};
-    std::size_t ret = 1;
-    while (!(ret == 0 && in.pos == in.size)) {  // every frame, as ZSTD_decompress
-      if (out.room() == 0 && !out.grow()) break;
-      ZSTD_outBuffer o{out.next(), out.room(), 0};
-      const std::size_t in_before = in.pos;
-      ret = ZSTD_decompressStream(ctx, &o, &in);
-      if (ZSTD_isError(ret)) break;
-      out.produced(o.pos);
-      if (o.pos == 0 && in.pos == in_before) break;  // no progress: the data ends early
-    }
-    ZSTD_freeDCtx(ctx);
-    if (!ZSTD_isError(ret) && out.used() > size) throw file_error(name, wrong_size("zstd", out.used(), size));
-    if (ZSTD_isError(ret) || ret != 0 || in.pos != in.size || out.used() != size)
+    const ZstdResult r = zstd_into(compressed, out);
+    if (!ZSTD_isError(r.ret) && out.used() > size) throw file_error(name, wrong_size("zstd", out.used(), size));
+    if (!r.complete() || out.used() != size)
       throw file_error(name, std::string("zstd data does not decompress: ") +
-                                 (ZSTD_isError(ret) ? ZSTD_getErrorName(ret) : wrong_size("zstd", out.used(), size)));
+                                 (ZSTD_isError(r.ret) ? ZSTD_getErrorName(r.ret) : wrong_size("zstd", out.used(), size)));
     return out.take();
   }
   throw file_error(name, "compression '" + codec + "' is not supported (none, bz2, lz4, zstd)");

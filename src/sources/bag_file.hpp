@@ -54,6 +54,22 @@ void check_chunk_size(const ChunkSpec& chunk, std::uint64_t limit, const std::st
 // the data truly decompresses to; errors name `name` and the chunk.
 std::string decompress(const ChunkSpec& chunk, std::string compressed, std::uint64_t limit, const std::string& name);
 
+// The zstd frames of one message (a ROS 2 bag compressed by message) decompressed into at most
+// `limit` bytes: a frame header that declares more is refused before anything is decoded, data
+// that declares no size is decoded into a buffer that stops one byte past the limit. Errors name
+// `name` (the file and the message).
+std::string zstd_decompress_message(const std::string& compressed, std::uint64_t limit, const std::string& name);
+
+// Whether `bytes` begin with a zstd frame's magic number (28 b5 2f fd): a CDR message begins with
+// its encapsulation header (00 00/01 ...), never with it.
+bool is_zstd_frame(const std::string& bytes);
+
+// Decompresses the zstd file `from` into the open file `to_fd` (streamed through small buffers),
+// at most `limit` bytes (and no more than the free space of `to_dir`, less a margin): a frame
+// header declaring more is refused before anything is written. Errors name `from`.
+void zstd_decompress_file(const std::filesystem::path& from, int to_fd, const std::filesystem::path& to_dir,
+                          std::uint64_t limit);
+
 // The last few chunks decompressed, shared by threads (the loop's workers read neighbouring
 // frames, which lie in the same chunk): at most `capacity` chunks and `max_bytes` bytes (the
 // newest chunk is always kept).

@@ -70,9 +70,10 @@ std::string detect_format(const fs::path& path) {
   const std::string e = lower_ext(path);
   if (e == ".bag") return "rosbag";
   if (e == ".db3") return "ros2";
+  if (e == ".zstd" && lower_ext(path.stem()) == ".db3") return "ros2";  // a ROS 2 storage file compressed by file
   if (e == ".mcap") return "mcap";
   if (e == ".bin" || e == ".pcd" || e == ".ply") return "file";
-  throw file_error(path.string(), "unknown kind of input (known: .bag, .db3, .mcap, .bin/.pcd/.ply scans, or a folder); "
+  throw file_error(path.string(), "unknown kind of input (known: .bag, .db3, .db3.zstd, .mcap, .bin/.pcd/.ply scans, or a folder); "
                                   "--format forces a kind (" + format_list() + ")");
 }
 

@@ -1,12 +1,19 @@
 // ROS 2 bags in sqlite3 storage (.db3): topics(id, name, type, serialization_format) and
 // messages(id, topic_id, timestamp, data) with CDR-serialised sensor_msgs/msg/PointCloud2.
-// Opening lists the message ids of the topic; frame(i) selects one row.
+// Opening lists the message ids of the topic; frame(i) selects one row. Bags compressed with zstd
+// (metadata.yaml's compression_format: zstd): by file (compression_mode FILE: each storage file is
+// NAME.db3.zstd, decompressed to a temporary file that is unlinked as soon as sqlite has it open)
+// or by message (MESSAGE: each row's data is a zstd frame of the CDR bytes).
 #include <sqlite3.h>
 
 #include <unistd.h>
 
+#include <stdlib.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -29,10 +36,11 @@ std::string text(sqlite3_stmt* st, int col) {
 
 class Db3 {
  public:
-  explicit Db3(const fs::path& path) : path_(path.string()) {
+  // `shown`: the name errors give (the compressed file a temporary was decompressed from).
+  explicit Db3(const fs::path& path, const std::string& shown = {}) : path_(shown.empty() ? path.string() : shown) {
     std::uint64_t size = 0;
     ::close(open_regular_file(path, &size));  // a FIFO or device named *.db3 is refused, not waited on
-    if (sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_FULLMUTEX, nullptr) != SQLITE_OK) {
+    if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_FULLMUTEX, nullptr) != SQLITE_OK) {
       const std::string e = db_ ? sqlite3_errmsg(db_) : "out of memory";
       sqlite3_close(db_);
       throw file_error(path_, "not an sqlite3 database: " + e);
@@ -100,13 +108,41 @@ class Db3 {
   mutable std::chrono::steady_clock::time_point deadline_{};
 };
 
+bool compressed_file(const fs::path& f) { return f.extension() == ".zstd"; }
+
+// A storage file compressed by file, decompressed into a temporary (TMPDIR) that is unlinked once
+// sqlite has opened it: nothing is left behind, whatever ends the process.
+std::unique_ptr<Db3> open_compressed_db3(const fs::path& file, const InputOptions& options) {
+  fs::path dir;
+  try {
+    dir = fs::temp_directory_path();
+  } catch (const fs::filesystem_error& e) {
+    throw file_error(file.string(), std::string("no folder for its decompressed copy: ") + e.what());
+  }
+  std::string tmpl = (dir / "dsc-ros2-XXXXXX.db3").string();
+  const int fd = ::mkstemps(tmpl.data(), 4);
+  if (fd < 0)
+    throw file_error(file.string(), "cannot create its decompressed copy in " + dir.string() + ": " + std::strerror(errno));
+  struct Temporary {
+    int fd;
+    std::string path;
+    ~Temporary() {
+      ::close(fd);
+      ::unlink(path.c_str());
+    }
+  } tmp{fd, tmpl};
+  zstd_decompress_file(file, tmp.fd, dir, options.max_file_bytes);
+  return std::make_unique<Db3>(tmp.path, file.string());  // open (and its tables checked) before the unlink
+}
+
 class Ros2Bag : public Recording {
  public:
-  Ros2Bag(const std::vector<fs::path>& files, const std::string& name, const InputOptions& options, InputInfo& info) {
+  Ros2Bag(const std::vector<fs::path>& files, const std::string& name, const InputOptions& options, InputInfo& info)
+      : max_message_(options.max_chunk_bytes) {
     name_ = name;
     const std::string& topic = options.topic;
     std::map<std::string, TopicInfo> topics;
-    for (const auto& f : files) dbs_.push_back(std::make_unique<Db3>(f));
+    for (const auto& f : files) dbs_.push_back(compressed_file(f) ? open_compressed_db3(f, options) : std::make_unique<Db3>(f));
     std::vector<std::map<std::string, sqlite3_int64>> ids(dbs_.size());  // per file: topic -> id
     for (std::size_t k = 0; k < dbs_.size(); ++k) {
       std::map<sqlite3_int64, std::string> names;
@@ -152,7 +188,7 @@ class Ros2Bag : public Recording {
     }
     if (!rows_.empty()) {
       const std::string bytes = message(0);
-      info.fields = pointcloud2_fields(decode_cdr_pointcloud2(bytes, files.front().string()));
+      info.fields = pointcloud2_fields(decode_cdr_pointcloud2(bytes, dbs_[rows_[0].file]->path() + " (message 0)"));
     }
   }
 
@@ -185,9 +221,13 @@ class Ros2Bag : public Recording {
         },
         &r.id);
     if (!found) db.fail("message row " + std::to_string(r.id) + " vanished");
+    // Compressed by message: the row holds zstd frames of the CDR bytes, one message's worth.
+    if (is_zstd_frame(out))
+      return zstd_decompress_message(out, max_message_, db.path() + " (message " + std::to_string(i) + ")");
     return out;
   }
 
+  std::uint64_t max_message_;
   std::vector<std::unique_ptr<Db3>> dbs_;
   std::vector<Row> rows_;
   std::map<std::string, std::string> formats_;
@@ -215,8 +255,52 @@ std::vector<fs::path> ros2_bag_files(const fs::path& path, const std::string& ex
   return {path};
 }
 
+namespace {
+
+// metadata.yaml's compression_format / compression_mode ("" where absent or empty).
+struct Ros2Compression {
+  std::string format, mode;
+};
+
+Ros2Compression ros2_compression(const fs::path& dir) {
+  Ros2Compression c;
+  const fs::path meta = dir / "metadata.yaml";
+  std::error_code ec;
+  if (!fs::exists(meta, ec)) return c;
+  const std::string text = read_text(meta, std::size_t{1} << 20);
+  std::size_t at = 0;
+  while (at < text.size()) {
+    std::size_t end = text.find('\n', at);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(at, end - at);
+    at = end + 1;
+    line.erase(0, line.find_first_not_of(" \t"));
+    for (auto [key, value] : {std::pair<const char*, std::string*>{"compression_format:", &c.format},
+                              {"compression_mode:", &c.mode}}) {
+      if (line.rfind(key, 0) != 0) continue;
+      std::string v = line.substr(std::strlen(key));
+      v.erase(0, v.find_first_not_of(" \t"));
+      v.erase(v.find_last_not_of(" \t\r") + 1);
+      if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
+      *value = v;
+    }
+  }
+  if (!c.format.empty() && c.format != "zstd")
+    throw file_error(meta.string(), "compression_format '" + c.format + "' is not supported (zstd, or none)");
+  if (c.mode == "NONE" || c.format.empty()) c.mode.clear();
+  if (!c.mode.empty() && c.mode != "FILE" && c.mode != "MESSAGE")
+    throw file_error(meta.string(), "compression_mode '" + c.mode + "' is not one of FILE, MESSAGE");
+  return c;
+}
+
+}  // namespace
+
 OpenedSource open_ros2(const fs::path& path, const InputOptions& options) {
-  return open_ros2_bag<Ros2Bag>(path, options, "ros2", ".db3", "bag receive timestamps");
+  std::error_code ec;
+  // Compressed by file: the folder's *.db3.zstd (or one such file); by message: plain .db3 files
+  // whose rows are zstd frames (recognised by their magic number).
+  const bool by_file = fs::is_directory(path, ec) ? ros2_compression(path).mode == "FILE" : compressed_file(path);
+  return open_ros2_bag<Ros2Bag>(path, options, "ros2", by_file ? ".zstd" : ".db3", "bag receive timestamps");
 }
 
 }  // namespace dsc::sources::detail

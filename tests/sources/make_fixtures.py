@@ -15,6 +15,12 @@ OUT/bag_odd.bag     the same frames in odd PointCloud2 layouts (float64 + paddin
 OUT/bag_two.bag     two PointCloud2 topics;  OUT/bag_noz.bag  a cloud without z
 OUT/ros2.db3, OUT/ros2_dir/{metadata.yaml, ros2_dir_0.db3, ros2_dir_1.db3}  ROS 2 sqlite3 bags (CDR;
                     the folder form split in two files, one message big-endian CDR)
+OUT/ros2_zstd_file/  the ROS 2 folder bag compressed by file as `ros2 bag record --compression-mode file
+                    --compression-format zstd` writes it: metadata.yaml (compression_format: zstd,
+                    compression_mode: FILE), NAME_0.db3.zstd (a frame with its size),
+                    NAME_1.db3.zstd (streamed: no size in the frame header)
+OUT/ros2_zstd_message/  compressed by message (compression_mode: MESSAGE): every row's data a zstd
+                    frame of its CDR bytes (with the size, or streamed without it, alternately)
 OUT/{none,lz4,zstd}.mcap  MCAP with the same messages (chunked where compressed)
 OUT/tum.txt         the KITTI ground truth as TUM LiDAR poses (z up), times of times.txt
 """
@@ -234,6 +240,49 @@ def write_db3(path, msgs):
     db.close()
 
 
+def zstd_compress(data, streamed):
+    """A zstd frame with its content size in the header, or (streamed) without."""
+    import zstandard
+    c = zstandard.ZstdCompressor(level=1)
+    if not streamed:
+        return c.compress(data)
+    o = c.compressobj()
+    return o.compress(data) + o.flush()
+
+
+def ros2_metadata(path, files, mode, count):
+    """rosbag2's metadata.yaml (version 5) with its compression fields."""
+    lines = ["rosbag2_bagfile_information:", "  version: 5", "  storage_identifier: sqlite3",
+             "  duration:", "    nanoseconds: 0", "  starting_time:", "    nanoseconds_since_epoch: 0",
+             "  message_count: %d" % count, "  topics_with_message_count: []",
+             "  compression_format: zstd", "  compression_mode: %s" % mode, "  relative_file_paths:"]
+    lines += ["    - %s" % f for f in files]
+    open(path, "w").write("\n".join(lines) + "\n")
+
+
+def write_ros2_zstd(out, msgs):
+    """The folder bag of ros2_dir compressed by file and by message (rosbag2's layouts)."""
+    name = "ros2_zstd_file"
+    d = os.path.join(out, name)
+    os.makedirs(d)
+    halves = [msgs[: len(msgs) // 2], msgs[len(msgs) // 2:]]
+    files = []
+    for k, part in enumerate(halves):
+        plain = os.path.join(d, "%s_%d.db3" % (name, k))
+        write_db3(plain, part)
+        data = open(plain, "rb").read()
+        os.remove(plain)
+        files.append("%s_%d.db3.zstd" % (name, k))
+        open(os.path.join(d, files[-1]), "wb").write(zstd_compress(data, streamed=(k == 1)))
+    ros2_metadata(os.path.join(d, "metadata.yaml"), files, "FILE", len(msgs))
+    name = "ros2_zstd_message"
+    d = os.path.join(out, name)
+    os.makedirs(d)
+    comp = [(topic, typ, ns, zstd_compress(data, streamed=(i % 2 == 1))) for i, (topic, typ, ns, data) in enumerate(msgs)]
+    write_db3(os.path.join(d, "%s_0.db3" % name), comp)
+    ros2_metadata(os.path.join(d, "metadata.yaml"), ["%s_0.db3" % name], "MESSAGE", len(msgs))
+
+
 def ns_of(t):
     s, n = stamp(t)
     return s * 1000000000 + n
@@ -346,6 +395,7 @@ def main():
     open(os.path.join(d, "metadata.yaml"), "w").write("rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n")
     write_db3(os.path.join(d, "ros2_dir_0.db3"), msgs[: len(msgs) // 2])
     write_db3(os.path.join(d, "ros2_dir_1.db3"), msgs[len(msgs) // 2:])
+    write_ros2_zstd(out, msgs)
     write_db3(os.path.join(out, "ros2_noz.db3"), [("/points", "sensor_msgs/msg/PointCloud2", 1, cdr_msg(layout_no_z(clouds[0]), times[0]))])
     mm = [(topic, ns, data) for topic, _, ns, data in msgs]
     for comp in ("none", "lz4", "zstd"):

@@ -10,7 +10,9 @@ fail() { echo "FAIL: $*"; exit 1; }
 
 "$DSC" describe --random-init 1 --input "$FX/kitti" --out "$T/ref.dscd" >/dev/null 2>&1 || fail "describe kitti"
 "$DSC" loop --method sc --exclude-seconds 0.15 --input "$FX/kitti" --out "$T/ref.csv" 2>/dev/null || fail "loop kitti"
-for IN in bag_lz4.bag bag_odd.bag ros2_dir zstd.mcap ply_ascii; do
+mkdir "$T/unpacked"
+export TMPDIR="$T/unpacked"  # the decompressed copies of ros2_zstd_file's storage files: none may stay
+for IN in bag_lz4.bag bag_odd.bag ros2_dir ros2_zstd_file ros2_zstd_message zstd.mcap ply_ascii; do
   "$DSC" describe --random-init 1 --input "$FX/$IN" --out "$T/$IN.dscd" >/dev/null 2>&1 || fail "describe $IN"
   cmp -s "$T/ref.dscd" "$T/$IN.dscd" || fail "descriptors of $IN differ from the KITTI folder's"
   "$DSC" loop --method sc --exclude-seconds 0.15 --sequence "$FX/$IN" --out "$T/$IN.csv" 2>/dev/null || fail "loop $IN"
@@ -54,5 +56,11 @@ head -c 100000 "$FX/bag_lz4.bag" > "$T/cut.bag"
 [ $? -eq 2 ] && [ ! -e "$T/bad3" ] || fail "truncated bag"
 "$DSC" pairs --input "$FX/bag_none.bag" --out "$T/bad4" 2>/dev/null
 [ $? -eq 2 ] && [ ! -e "$T/bad4" ] || fail "pairs without poses"
+# A storage file compressed by file that decompresses beyond --max-file-mib: exit 2 naming it.
+"$DSC" describe --random-init 1 --input "$FX/ros2_zstd_file" --max-file-mib 1 --out "$T/bad5" 2>"$T/err5"
+[ $? -eq 2 ] && [ ! -e "$T/bad5" ] || fail "storage file beyond --max-file-mib"
+grep -q "ros2_zstd_file_0.db3.zstd: the compressed storage file declares [0-9]* bytes uncompressed, more than the limit of 1048576" "$T/err5" ||
+  fail "message of a storage file beyond --max-file-mib: $(cat "$T/err5")"
+[ -z "$(ls "$T/unpacked")" ] || fail "decompressed copies left in TMPDIR: $(ls "$T/unpacked")"
 [ -z "$(ls "$T" | grep tmp)" ] || fail "temporary file left behind"
 echo "sources_cli: ok"

@@ -1,7 +1,8 @@
-// What a recording cannot make the readers do: decompress a chunk beyond the declared-size limit
-// (decompression bombs, written here by hand), wait on a FIFO named like a recording or a scan,
+// What a recording cannot make the readers do: decompress a chunk, a ROS 2 message or a ROS 2
+// storage file beyond the size limits (decompression bombs, written here by hand), wait on a FIFO named like a recording or a scan,
 // or run a query of a .db3 whose `messages` is a (recursive) view.
 #include <sqlite3.h>
+#include <stdlib.h>
 #include <sys/stat.h>
 
 #include <cstdint>
@@ -57,6 +58,15 @@ std::string zstd_zeros(std::uint64_t n) {
     f.append(reinterpret_cast<const char*>(&header), 3);
     f += '\0';
   } while (n > 0);
+  return f;
+}
+
+// The same zeros in a frame whose header states no content size (what a streaming compressor
+// writes): only the decoder's output tells how much it holds.
+std::string zstd_zeros_unsized(std::uint64_t n) {
+  std::string f = zstd_zeros(n);
+  f.erase(4, 10);                // the frame header byte, the window descriptor and the 8-byte size
+  f.insert(4, "\x00\x38", 2);  // no content size, not single-segment, a 2^17-byte window
   return f;
 }
 
@@ -258,6 +268,109 @@ TEST(Bounds, Db3WhoseMessagesOrTopicsAreViewsIsRefused) {
   // Both tables (no messages): the same layout opens, with no PointCloud2 message to read.
   const fs::path ok = db3_with_view("tables.db3", "");
   EXPECT_EQ(open_input(ok).source->size(), 0u);
+}
+
+// A ROS 2 .db3 of one PointCloud2 message whose data is `data`.
+fs::path db3_with_message(const std::string& name, const std::string& data) {
+  const fs::path p = temp(name);
+  fs::remove(p);
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);
+  EXPECT_EQ(sqlite3_exec(db,
+                         "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, serialization_format TEXT);"
+                         "INSERT INTO topics VALUES (1, '/points', 'sensor_msgs/msg/PointCloud2', 'cdr');"
+                         "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp INTEGER, data BLOB);",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, "INSERT INTO messages(topic_id, timestamp, data) VALUES (1, 5, ?)", -1, &st, nullptr), SQLITE_OK);
+  sqlite3_bind_blob(st, 1, data.data(), static_cast<int>(data.size()), SQLITE_TRANSIENT);
+  EXPECT_EQ(sqlite3_step(st), SQLITE_DONE);
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return p;
+}
+
+// Compressed by message: a message whose zstd frame declares more than the limit is refused before
+// it is decoded; one that declares nothing is stopped one byte past the limit.
+TEST(Bounds, Ros2MessageCompressedBeyondTheLimitIsRefused) {
+  const fs::path bomb = db3_with_message("message_bomb.db3", zstd_zeros(kBomb));
+  dsc::test::expect_file_error([&] { open_input(bomb); }, bomb,
+                               "(message 0): zstd data declares 1610612736 bytes uncompressed, more than the limit of "
+                               "268435456 bytes (InputOptions::max_chunk_bytes, --max-chunk-mib)");
+  const fs::path unsized = db3_with_message("message_unsized.db3", zstd_zeros_unsized(kBomb));
+  InputOptions o;
+  o.max_chunk_bytes = kSmall;
+  dsc::test::expect_file_error([&] { open_input(unsized, o); }, unsized,
+                               "(message 0): zstd data decompresses to more than the limit of 1179648 bytes");
+  // Within the limit, the zeros are decoded: a CDR PointCloud2 of no fields.
+  const fs::path zeros = db3_with_message("message_zeros.db3", zstd_zeros_unsized(1000));
+  dsc::test::expect_file_error([&] { open_input(zeros, o).source->frame(0); }, zeros,
+                               "(message 0): PointCloud2 has no x field (fields: none)");
+  const fs::path cut = db3_with_message("message_cut.db3", zstd_zeros(kSmall).substr(0, 40));
+  dsc::test::expect_file_error([&] { open_input(cut); }, cut, "(message 0): ");
+}
+
+// TMPDIR for one scope (the folder of the decompressed copies of compressed storage files).
+class TempDirScope {
+ public:
+  explicit TempDirScope(const fs::path& dir) : dir_(dir) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const char* old = std::getenv("TMPDIR");
+    if (old) old_ = old;
+    had_ = old != nullptr;
+    ::setenv("TMPDIR", dir.c_str(), 1);
+  }
+  ~TempDirScope() {
+    if (had_) ::setenv("TMPDIR", old_.c_str(), 1);
+    else ::unsetenv("TMPDIR");
+  }
+  bool empty() const { return fs::is_empty(dir_); }
+
+ private:
+  fs::path dir_;
+  std::string old_;
+  bool had_ = false;
+};
+
+// Compressed by file: the decompressed copy is bounded (by InputOptions::max_file_bytes: a frame
+// declaring more is refused before anything is written, one declaring nothing is stopped at the
+// limit) and never left behind, whether the bag opens or not.
+TEST(Bounds, Ros2StorageFileCompressedBeyondTheLimitIsRefusedAndLeavesNothing) {
+  const fs::path bomb = temp("bomb.db3.zstd"), unsized = temp("unsized.db3.zstd"), zeros = temp("zeros.db3.zstd"),
+                 cut = temp("cut.db3.zstd");
+  const TempDirScope tmp(temp("tmpdir"));  // (after temp(): testing::TempDir() follows TMPDIR)
+  InputOptions o;
+  o.max_file_bytes = std::uint64_t{1} << 20;
+  std::ofstream(bomb, std::ios::binary) << zstd_zeros(kBomb);
+  EXPECT_EQ(dsc::sources::detect_format(bomb), "ros2");
+  dsc::test::expect_file_error([&] { open_input(bomb, o); }, bomb,
+                               "the compressed storage file declares 1610612736 bytes uncompressed, more than the limit "
+                               "of 1048576 bytes (InputOptions::max_file_bytes, --max-file-mib)");
+  EXPECT_TRUE(tmp.empty());
+  std::ofstream(unsized, std::ios::binary) << zstd_zeros_unsized(kBomb);
+  dsc::test::expect_file_error([&] { open_input(unsized, o); }, unsized,
+                               "the compressed storage file decompresses to more than the limit of 1048576 bytes");
+  EXPECT_TRUE(tmp.empty());
+  // Zeros within the limit decompress, and are no sqlite3 database.
+  std::ofstream(zeros, std::ios::binary) << zstd_zeros_unsized(4096);
+  dsc::test::expect_file_error([&] { open_input(zeros, o); }, zeros, "zeros.db3.zstd");
+  EXPECT_TRUE(tmp.empty());
+  if (!fs::exists(kFx / "ros2_zstd_file")) GTEST_SKIP() << "no fixtures in " << kFx;
+  // A storage file cut short is refused naming it.
+  const fs::path part = kFx / "ros2_zstd_file" / "ros2_zstd_file_0.db3.zstd";
+  const std::string whole = slurp(part);
+  std::ofstream(cut, std::ios::binary) << whole.substr(0, whole.size() / 2);
+  dsc::test::expect_file_error([&] { open_input(cut); }, cut, "zstd data ends early");
+  EXPECT_TRUE(tmp.empty());
+  // A bag that opens keeps no file in TMPDIR either (its copies are unlinked once open), and reads.
+  {
+    const auto s = open_input(kFx / "ros2_zstd_file");
+    EXPECT_TRUE(tmp.empty());
+    EXPECT_GT(s.source->frame(s.source->size() - 1).size(), 0u);
+  }
+  EXPECT_TRUE(tmp.empty());
 }
 
 }  // namespace
