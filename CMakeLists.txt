@@ -69,6 +69,24 @@ endif()
 if(DSC_WITH_CERES)
   find_package(Ceres REQUIRED)        # pose graph (libceres-dev)
 endif()
+# Live ROS 2 (dsc ros2, src/ros2): DDS through Eclipse Cyclone DDS's C API (cyclonedds-dev and
+# cyclonedds-tools' idlc, whose generated C is compiled as C).
+set(DSC_WITH_ROS2_DDS AUTO CACHE STRING "ROS 2 over DDS, Cyclone DDS (dsc ros2): ON, OFF or AUTO (when found)")
+set_property(CACHE DSC_WITH_ROS2_DDS PROPERTY STRINGS ON OFF AUTO)
+set(DSC_HAVE_ROS2_DDS OFF)
+if(DSC_WITH_ROS2_DDS STREQUAL "AUTO" OR DSC_WITH_ROS2_DDS)
+  if(DSC_WITH_ROS2_DDS STREQUAL "AUTO")
+    find_package(CycloneDDS QUIET)
+    find_program(DSC_IDLC idlc)
+  else()
+    find_package(CycloneDDS REQUIRED)
+    find_program(DSC_IDLC idlc REQUIRED)
+  endif()
+  if(CycloneDDS_FOUND AND DSC_IDLC)
+    enable_language(C)
+    set(DSC_HAVE_ROS2_DDS ON)
+  endif()
+endif()
 find_package(PkgConfig REQUIRED)
 if(DSC_BUILD_PLOTS OR DSC_BUILD_SIMULATOR OR DSC_BUILD_TRAINING)
   # the simulator's bird's-eye views and the training curve are PNGs too
@@ -78,7 +96,7 @@ find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 find_library(OPENBLAS_LIBRARY openblas REQUIRED)
 message(STATUS "dsc: training ${DSC_BUILD_TRAINING}, simulator ${DSC_BUILD_SIMULATOR}, plots ${DSC_BUILD_PLOTS}, "
-               "FAISS ${DSC_HAVE_FAISS}, Open3D ${DSC_WITH_OPEN3D}, Ceres ${DSC_WITH_CERES}")
+               "FAISS ${DSC_HAVE_FAISS}, Open3D ${DSC_WITH_OPEN3D}, Ceres ${DSC_WITH_CERES}, ROS 2 DDS ${DSC_HAVE_ROS2_DDS}")
 
 # Strict warnings for our own targets only.
 function(dsc_warnings target)
@@ -90,7 +108,7 @@ function(dsc_warnings target)
 endfunction()
 
 # Libraries are one folder per concept under src/; each folder defines dsc_<concept>.
-set(DSC_COMPONENTS core io features model baselines methods registration pose_graph index sim sources eval train)
+set(DSC_COMPONENTS core io features model baselines methods registration pose_graph index sim sources eval train ros2)
 set(DSC_SKIPPED_COMPONENTS)
 if(NOT DSC_BUILD_SIMULATOR)
   list(APPEND DSC_SKIPPED_COMPONENTS sim)

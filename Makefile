@@ -3,11 +3,11 @@ BUILD ?= build
 JOBS  ?= $(shell nproc)
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release -DDSC_BUILD_PYTHON=ON
 # The torch-free library and CLI (describe, unverified loop, eval --input): no LibTorch, Embree,
-# cairo, FAISS, Open3D, Ceres. `make test` builds it too and checks that it gives the full
+# cairo, FAISS, Open3D, Ceres, Cyclone DDS. `make test` builds it too and checks that it gives the full
 # build's bytes.
 LIGHT_FLAGS ?= -DDSC_BUILD_TRAINING=OFF -DDSC_BUILD_SIMULATOR=OFF -DDSC_BUILD_PLOTS=OFF \
                -DDSC_WITH_FAISS=OFF -DDSC_WITH_OPEN3D=OFF -DDSC_WITH_CERES=OFF \
-               -DDSC_BUILD_TESTS=OFF -DDSC_BUILD_BENCH=OFF -DDSC_BUILD_PYTHON=OFF
+               -DDSC_BUILD_TESTS=OFF -DDSC_BUILD_BENCH=OFF -DDSC_BUILD_PYTHON=OFF -DDSC_WITH_ROS2_DDS=OFF
 
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 20

@@ -67,7 +67,7 @@ install(EXPORT dscTargets NAMESPACE dsc:: DESTINATION ${DSC_CMAKE_DIR})
 # Public headers of the installed parts (the simulator, training and evaluation headers belong
 # to the tool, not to the library).
 file(GLOB DSC_PUBLIC_HEADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/dsc/*.hpp)
-list(FILTER DSC_PUBLIC_HEADERS EXCLUDE REGEX "/(simulator|train)\\.hpp$")
+list(FILTER DSC_PUBLIC_HEADERS EXCLUDE REGEX "/(simulator|train|ros2)\\.hpp$")
 install(FILES ${DSC_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dsc)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/dsc/sources DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dsc)
 

@@ -8,6 +8,7 @@ PKGS=(build-essential cmake ccache pkg-config
       libcairo2-dev libgtest-dev libbenchmark-dev
       libopen3d-dev libceres-dev
       libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev
+      cyclonedds-dev cyclonedds-tools   # dsc ros2: ROS 2 over DDS (Eclipse Cyclone DDS, C API and idlc)
       clang libclang-rt-14-dev libomp-dev llvm-14   # clang, libFuzzer, its OpenMP, llvm-symbolizer: `make fuzz`
       pybind11-dev python3-dev python3-pytest   # Python bindings and their tests
       python3-numpy python3-rosbag python3-sensor-msgs python3-roslz4 python3-lz4 python3-zstandard)

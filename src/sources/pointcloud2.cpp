@@ -6,61 +6,21 @@
 #include "dsc/byte_order.hpp"
 #include "dsc/error.hpp"
 #include "dsc/sources/parse.hpp"
+#include "message_reader.hpp"
 
 namespace dsc::sources {
 
 namespace {
 
-// Bounds-checked reader of a serialised message. CDR aligns each primitive to its size, relative
-// to the first byte after the 4-byte encapsulation header (`base`); ROS 1 does not align.
-class Reader {
- public:
-  Reader(std::string_view bytes, const std::string& name, std::size_t pos, bool align, bool big)
-      : b_(bytes), name_(name), base_(pos), pos_(pos), align_(align), big_(big) {}
-
-  template <typename T>
-  T get(const char* what) {
-    if (align_) {
-      const std::size_t rel = (pos_ - base_) % sizeof(T);
-      if (rel) pos_ += sizeof(T) - rel;
-    }
-    need(sizeof(T), what);
-    const T v = load_bytes<T>(reinterpret_cast<const unsigned char*>(b_.data()) + pos_, big_);
-    pos_ += sizeof(T);
-    return v;
-  }
-  std::string_view bytes(std::size_t n, const char* what) {
-    need(n, what);
-    const std::string_view v = b_.substr(pos_, n);
-    pos_ += n;
-    return v;
-  }
-  std::string string(const char* what) {
-    const auto n = get<std::uint32_t>(what);
-    std::string_view s = bytes(n, what);
-    if (align_ && !s.empty() && s.back() == '\0') s.remove_suffix(1);  // CDR strings count their NUL
-    return std::string(s);
-  }
-  void need(std::size_t n, const char* what) const {
-    if (pos_ > b_.size() || b_.size() - pos_ < n)
-      throw file_error(name_, std::string("truncated PointCloud2 message: ") + what + " needs " + std::to_string(n) +
-                                  " bytes at offset " + std::to_string(pos_) + " of " + std::to_string(b_.size()));
-  }
-
- private:
-  std::string_view b_;
-  const std::string& name_;
-  std::size_t base_, pos_;
-  bool align_, big_;
-};
+using Reader = detail::MessageReader;
 
 PointCloud2 decode(Reader& r, bool cdr, const std::string& name) {
   PointCloud2 m;
   if (!cdr) r.get<std::uint32_t>("header.seq");
-  const auto sec = cdr ? static_cast<double>(r.get<std::int32_t>("header.stamp.sec"))
-                       : static_cast<double>(r.get<std::uint32_t>("header.stamp.sec"));
-  const auto nsec = r.get<std::uint32_t>("header.stamp.nanosec");
-  m.stamp = sec + 1e-9 * nsec;
+  m.stamp_sec = cdr ? std::int64_t{r.get<std::int32_t>("header.stamp.sec")}
+                   : std::int64_t{r.get<std::uint32_t>("header.stamp.sec")};
+  m.stamp_nanosec = r.get<std::uint32_t>("header.stamp.nanosec");
+  m.stamp = static_cast<double>(m.stamp_sec) + 1e-9 * m.stamp_nanosec;
   m.frame_id = r.string("header.frame_id");
   m.height = r.get<std::uint32_t>("height");
   m.width = r.get<std::uint32_t>("width");
@@ -126,17 +86,12 @@ const PointField* find(const PointCloud2& m, std::initializer_list<const char*> 
 }  // namespace
 
 PointCloud2 decode_ros1_pointcloud2(std::string_view bytes, const std::string& name) {
-  Reader r(bytes, name, 0, false, false);
+  Reader r = detail::ros1_reader(bytes, name, "PointCloud2");
   return decode(r, false, name);
 }
 
 PointCloud2 decode_cdr_pointcloud2(std::string_view bytes, const std::string& name) {
-  if (bytes.size() < 4) throw file_error(name, "truncated CDR message: no encapsulation header");
-  const auto kind = static_cast<unsigned char>(bytes[1]);
-  if (bytes[0] != 0 || kind > 1)
-    throw file_error(name, "CDR encapsulation " + std::to_string(static_cast<unsigned char>(bytes[0])) + "," +
-                               std::to_string(kind) + " is not plain CDR (big or little endian)");
-  Reader r(bytes, name, 4, true, kind == 0);
+  Reader r = detail::cdr_reader(bytes, name, "PointCloud2");
   return decode(r, true, name);
 }
 

@@ -37,6 +37,8 @@ struct PointField {
 // A sensor_msgs/PointCloud2 message; `data` points into the buffer it was decoded from.
 struct PointCloud2 {
   double stamp = 0;  // header.stamp, seconds
+  std::int64_t stamp_sec = 0;      // header.stamp exactly: seconds (ROS 1 uint32, ROS 2 int32)
+  std::uint32_t stamp_nanosec = 0;  // and nanoseconds
   std::string frame_id;
   std::uint32_t height = 0, width = 0;
   std::vector<PointField> fields;
