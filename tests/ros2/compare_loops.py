@@ -1,11 +1,12 @@
-"""compare_loops.py LOOP.csv ROS2.csv DDS.csv MIN_LOOPS: the loops of `dsc ros2` equal `dsc loop`'s.
+"""compare_loops.py LOOP.csv ROS2.csv DDS.csv MIN_LOOPS [OPTIONS]: the loops of `dsc ros2` equal `dsc loop`'s.
 
 LOOP.csv: `dsc loop --out` on the recording; ROS2.csv: `dsc ros2 --out` on the same recording
 replayed over DDS (the same CSV: must be byte for byte the same); DDS.csv: what a subscriber
 received on <prefix>/loop_closure and <prefix>/loop_pose (ros2_peer listen, %.17g). Every loop of
 LOOP.csv must have come on both topics: the same frames and stamps, the pose and the information
 equal to the digits LOOP.csv prints (9 and 6 significant), the covariance the inverse of the
-information. Exit 1 with the first difference.
+information. OPTIONS are the runs' options: with --load-db the query times of the CSVs are the
+stamps shifted by one offset (after the loaded map's last time). Exit 1 with the first difference.
 """
 import csv
 import sys
@@ -33,6 +34,7 @@ def full_matrix(upper):
 
 def main():
     loop_path, ros2_path, dds_path, min_loops = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+    continued = "--load-db" in sys.argv[5:]
     loop_text = open(loop_path).read()
     ros2_text = open(ros2_path).read()
     if loop_text != ros2_text:
@@ -56,8 +58,13 @@ def main():
             fail("loop %d: frames %s,%s in the message, %d,%d in dsc loop" % (k, f[1], f[2], q, m))
         qt = int(f[3]) + 1e-9 * int(f[4])
         mt = int(f[5]) + 1e-9 * int(f[6])
-        if abs(qt - float(r[13])) > 1e-6 or abs(mt - float(r[14])) > 1e-6:
-            fail("loop %d: stamps %.9f %.9f, dsc loop's times %s %s" % (k, qt, mt, r[13], r[14]))
+        # The map's times of new frames are their stamps + one offset (0 but after a loaded map).
+        if k == 0:
+            offset = float(r[13]) - qt
+            if not continued and abs(offset) > 1e-6:
+                fail("loop 0: query stamp %.9f, dsc loop's time %s" % (qt, r[13]))
+        if abs(qt + offset - float(r[13])) > 1e-6 or abs(mt - float(r[14])) > 1e-6:
+            fail("loop %d: stamps %.9f %.9f (+ %.6f), dsc loop's times %s %s" % (k, qt, mt, offset, r[13], r[14]))
         if p[3:7] != f[3:7] or p[7] != f[7]:
             fail("loop %d: loop_pose stamps / frame differ from loop_closure's" % k)
         # x y z qx qy qz qw (the CSV at 9 significant digits); the sign of a quaternion is free.

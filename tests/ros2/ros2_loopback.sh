@@ -1,7 +1,8 @@
 #!/bin/sh
 # `dsc ros2` between a LiDAR driver and a back end, over loopback DDS only (CYCLONEDDS_URI, set
 # by ctest, restricts Cyclone DDS to lo). DSC, PEER (ros2_peer), PYTHON, SHARED, HERE from ctest.
-#  1. the 16 consecutive real KITTI 00 scans (skipped where ../shared/data is absent) and a
+#  1. the 16 consecutive real KITTI 00 scans (skipped where ../shared/data is absent; then again,
+#     continuing the map saved by the first pass) and a
 #     simulated drive that passes a street twice, each replayed as PointCloud2 at 10 Hz with reliable
 #     QoS: the loops a subscriber receives (both topics) and dsc ros2's CSV equal dsc loop's on the
 #     same scans (compare_loops.py); every cloud processed; the publisher leaving ends the node.
@@ -57,7 +58,7 @@ replay() {
   frames=$(($(wc -l <"$T/$name.latency.csv") - 1))
   grep -q "stopped: the publisher of /lidar/points left. $frames clouds received, $frames processed, 0 left unprocessed, 0 lost" \
     "$T/$name.ros2.log" || fail "$name: not every cloud was processed: $(grep stopped "$T/$name.ros2.log")"
-  "$PYTHON" "$HERE/compare_loops.py" "$T/$name.loop.csv" "$T/$name.ros2.csv" "$T/$name.dds.csv" "$min" || fail "$name: loops differ"
+  "$PYTHON" "$HERE/compare_loops.py" "$T/$name.loop.csv" "$T/$name.ros2.csv" "$T/$name.dds.csv" "$min" "$@" || fail "$name: loops differ"
   grep "latency" "$T/$name.ros2.log"
 }
 
@@ -66,6 +67,9 @@ if [ -d "$K/velodyne" ]; then
   # 1.56 s of driving: frames 0.5 s apart are candidates (4-5 m apart; the registration verifies them).
   replay kitti "$K" 1 --exclude-seconds 0.5
   [ "$(($(wc -l <"$T/kitti.latency.csv") - 1))" -eq 16 ] || fail "kitti: 16 clouds expected"
+  # The same scans again, continuing the map saved by the first replay: every frame a loop to its
+  # counterpart, ids after the map's, as dsc loop --load-db gives them.
+  replay kitti2 "$K" 12 --exclude-seconds 0.5 --load-db "$T/kitti.dscdb"
 else
   echo "skipping the real KITTI scans: $K is absent"
 fi
