@@ -3,8 +3,11 @@
 // (pointcloud2_points) and field list. The same bytes go through both decoders. Contract: a clean
 // refusal naming the message, or a message whose data lies inside the buffer and finite points,
 // no more than height x width and no more than the data holds (x alone takes 4 bytes a point).
+// The same bytes also go through the Livox CustomMsg decoders (dsc/sources/livox.hpp): no more
+// points than the bytes hold (19 a point), point_num equal to them, finite points out.
 #include <string_view>
 
+#include "dsc/sources/livox.hpp"
 #include "dsc/sources/parse.hpp"
 #include "fuzz_util.hpp"
 
@@ -23,6 +26,15 @@ void check(const dsc::sources::PointCloud2& m, std::string_view bytes) {
   if (c.size() > m.data.size() / 4) fuzz::finding("pointcloud2_points: more points than the data holds");
 }
 
+void check_livox(const dsc::sources::LivoxCustomMsg& m, std::string_view bytes) {
+  using namespace dsc;
+  if (m.points.size() > bytes.size() / 19) fuzz::finding("Livox CustomMsg: more points than the message holds");
+  if (m.points.size() != m.point_num) fuzz::finding("Livox CustomMsg: point_num differs from the points");
+  const PointCloud c = sources::livox_points(m);
+  fuzz::expect_finite_points(c, "livox_points");
+  if (c.size() > m.points.size()) fuzz::finding("livox_points: more points than the message");
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -31,5 +43,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   sources::PointCloud2 m;
   if (fuzz::accepts("fuzz.msg", [&] { m = sources::decode_ros1_pointcloud2(bytes, "fuzz.msg"); })) check(m, bytes);
   if (fuzz::accepts("fuzz.msg", [&] { m = sources::decode_cdr_pointcloud2(bytes, "fuzz.msg"); })) check(m, bytes);
+  sources::LivoxCustomMsg l;
+  if (fuzz::accepts("fuzz.msg", [&] { l = sources::decode_ros1_livox_custom(bytes, "fuzz.msg"); })) check_livox(l, bytes);
+  if (fuzz::accepts("fuzz.msg", [&] { l = sources::decode_cdr_livox_custom(bytes, "fuzz.msg"); })) check_livox(l, bytes);
   return 0;
 }

@@ -125,7 +125,7 @@ class Mcap : public Recording {
             ti.name = t;
             const auto s = schemas.find(channel_schema[id]);
             ti.type = s != schemas.end() ? s->second.first : "?";
-            channel_cloud[k][id] = is_pointcloud2_type(ti.type);
+            channel_cloud[k][id] = is_lidar_type(ti.type);
             if (enc != "cdr") encodings_[t] = enc;
           } else if (r.op == 0x05) {  // Message
             Cursor c(r.content, p, "Message");
@@ -136,7 +136,7 @@ class Mcap : public Recording {
             const auto it = channel_topic[k].find(ch);
             if (it == channel_topic[k].end()) throw file_error(p, "MCAP message on channel " + std::to_string(ch) + " before its Channel record");
             topics[it->second].messages++;
-            if (!channel_cloud[k][ch]) return;  // only a PointCloud2 topic can be read
+            if (!channel_cloud[k][ch]) return;  // only a LiDAR topic can be read
             const std::uint64_t data_off = base + r.offset + 9 + c.pos();
             found.push_back({k, ch, {static_cast<double>(log_time / 1000000000) + 1e-9 * static_cast<double>(log_time % 1000000000),
                                      chunk, data_off, r.content.size() - c.pos()}});
@@ -206,7 +206,8 @@ class Mcap : public Recording {
     }
     msgs_ = std::move(sorted);
     file_of_ = std::move(files_sorted);
-    if (!msgs_.empty()) info.fields = pointcloud2_fields(decode_cdr_pointcloud2(message(0), files.front().string()));
+    decoder_.emplace(info, true);
+    if (!msgs_.empty()) info.fields = decoder_->fields(message(0), files.front().string());
   }
 
   std::size_t size() const override { return msgs_.size(); }
@@ -214,7 +215,7 @@ class Mcap : public Recording {
   PointCloud frame(std::size_t i) const override {
     const std::string bytes = message(i);
     const std::string what = files_[file_of_.at(i)]->path() + " (message " + std::to_string(i) + ")";
-    return pointcloud2_points(decode_cdr_pointcloud2(bytes, what), what);
+    return decoder_->points(bytes, what);
   }
 
  private:
@@ -248,6 +249,7 @@ class Mcap : public Recording {
   std::vector<MessageRef> msgs_;
   std::vector<std::size_t> file_of_;
   std::map<std::string, std::string> encodings_;
+  std::optional<LidarDecoder> decoder_;
   ChunkCache cache_;
 };
 

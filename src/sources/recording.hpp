@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "dsc/sources.hpp"
@@ -59,9 +61,24 @@ OpenedSource finish_recording(std::shared_ptr<Recording> rec, OpenedSource o, co
                               const std::string& identity);
 // sensor_msgs/PointCloud2 (ROS 1) or sensor_msgs/msg/PointCloud2 (ROS 2).
 bool is_pointcloud2_type(const std::string& type);
-// The PointCloud2 topic to read: `wanted`, else the only PointCloud2 topic; an error listing
-// the topics otherwise.
+// A LiDAR topic's type: PointCloud2, or a Livox CustomMsg (dsc/sources/livox.hpp).
+bool is_lidar_type(const std::string& type);
+// The LiDAR topic to read: `wanted`, else the only LiDAR topic; an error listing the topics
+// otherwise.
 std::string choose_topic(const std::vector<TopicInfo>& topics, const std::string& wanted, const std::string& file);
+
+// The scans of the chosen topic's messages: PointCloud2 or Livox CustomMsg (by the topic's type in
+// `info`), serialised for ROS 1 or in CDR. Errors name `name`.
+class LidarDecoder {
+ public:
+  LidarDecoder(const InputInfo& info, bool cdr);
+  PointCloud points(std::string_view bytes, const std::string& name) const;
+  std::vector<std::string> fields(std::string_view bytes, const std::string& name) const;  // `dsc info`
+
+ private:
+  bool livox_ = false;
+  bool cdr_ = false;
+};
 
 // The storage files of a ROS 2 bag: PATH itself, or the `ext` files of the folder PATH in natural
 // order (rosbag2 names its splits NAME_0, NAME_1, ...).

@@ -162,6 +162,7 @@ class Ros2Bag : public Recording {
     }
     for (const auto& [n, t] : topics) info.topics.push_back(t);
     info.topic = choose_topic(info.topics, topic, files.front().string());
+    decoder_.emplace(info, true);
     if (formats_.count(info.topic))
       throw file_error(files.front().string(), "topic " + info.topic + " is serialised as '" + formats_[info.topic] + "', not cdr");
     // Every file's messages of the topic, in time order across the files (as the other readers:
@@ -188,7 +189,7 @@ class Ros2Bag : public Recording {
     }
     if (!rows_.empty()) {
       const std::string bytes = message(0);
-      info.fields = pointcloud2_fields(decode_cdr_pointcloud2(bytes, dbs_[rows_[0].file]->path() + " (message 0)"));
+      info.fields = decoder_->fields(bytes, dbs_[rows_[0].file]->path() + " (message 0)");
     }
   }
 
@@ -197,7 +198,7 @@ class Ros2Bag : public Recording {
   PointCloud frame(std::size_t i) const override {
     const std::string bytes = message(i);
     const std::string what = dbs_[rows_.at(i).file]->path() + " (message " + std::to_string(i) + ")";
-    return pointcloud2_points(decode_cdr_pointcloud2(bytes, what), what);
+    return decoder_->points(bytes, what);
   }
 
  private:
@@ -231,6 +232,7 @@ class Ros2Bag : public Recording {
   std::vector<std::unique_ptr<Db3>> dbs_;
   std::vector<Row> rows_;
   std::map<std::string, std::string> formats_;
+  std::optional<LidarDecoder> decoder_;
 };
 
 std::vector<fs::path> bag_files(const fs::path& dir, const std::string& ext) {

@@ -8,6 +8,7 @@
 
 #include "bag_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/sources/livox.hpp"
 #include "dsc/sources/parse.hpp"
 #include "recording.hpp"
 
@@ -194,6 +195,7 @@ class RosBag : public Recording {
         if (conns.count(c)) topics[conns[c].first].messages += m;
     for (const auto& [n, t] : topics) info.topics.push_back(t);
     info.topic = choose_topic(info.topics, topic, p);
+    decoder_.emplace(info, false);
     std::set<std::uint32_t> wanted;
     for (const auto& [id, tt] : conns)
       if (tt.first == info.topic) wanted.insert(id);
@@ -236,7 +238,7 @@ class RosBag : public Recording {
     for (const auto& m : msgs_) trajectory_.times.push_back(m.time);
     if (!msgs_.empty()) {
       std::shared_ptr<const std::string> keep;
-      info.fields = pointcloud2_fields(decode_ros1_pointcloud2(message(0, keep), p));
+      info.fields = decoder_->fields(message(0, keep), p);
     }
   }
 
@@ -245,7 +247,7 @@ class RosBag : public Recording {
   PointCloud frame(std::size_t i) const override {
     std::shared_ptr<const std::string> keep;
     const std::string what = file_.path() + " (message " + std::to_string(i) + ")";
-    return pointcloud2_points(decode_ros1_pointcloud2(message(i, keep), what), what);
+    return decoder_->points(message(i, keep), what);
   }
 
  private:
@@ -285,6 +287,7 @@ class RosBag : public Recording {
   std::uint64_t max_chunk_;
   std::vector<Chunk> chunks_;
   std::vector<MessageRef> msgs_;
+  std::optional<LidarDecoder> decoder_;
   ChunkCache cache_;
 };
 
@@ -293,6 +296,8 @@ class RosBag : public Recording {
 bool is_pointcloud2_type(const std::string& type) {
   return type == "sensor_msgs/PointCloud2" || type == "sensor_msgs/msg/PointCloud2";
 }
+
+bool is_lidar_type(const std::string& type) { return is_pointcloud2_type(type) || is_livox_custom_type(type); }
 
 std::string choose_topic(const std::vector<TopicInfo>& topics, const std::string& wanted, const std::string& file) {
   auto list = [&] {
@@ -303,16 +308,18 @@ std::string choose_topic(const std::vector<TopicInfo>& topics, const std::string
   if (!wanted.empty()) {
     for (const auto& t : topics)
       if (t.name == wanted) {
-        if (!is_pointcloud2_type(t.type)) throw file_error(file, "topic " + wanted + " is " + t.type + ", not sensor_msgs/PointCloud2");
+        if (!is_lidar_type(t.type))
+          throw file_error(file, "topic " + wanted + " is " + t.type + ", not sensor_msgs/PointCloud2 or a Livox CustomMsg");
         return wanted;
       }
     throw file_error(file, "no topic " + wanted + " (topics: " + list() + ")");
   }
   std::vector<std::string> clouds;
   for (const auto& t : topics)
-    if (is_pointcloud2_type(t.type)) clouds.push_back(t.name);
+    if (is_lidar_type(t.type)) clouds.push_back(t.name);
   if (clouds.size() == 1) return clouds[0];
-  throw file_error(file, std::string(clouds.empty() ? "no sensor_msgs/PointCloud2 topic" : "several PointCloud2 topics; pick one with --topic") +
+  throw file_error(file, std::string(clouds.empty() ? "no LiDAR topic (sensor_msgs/PointCloud2 or Livox CustomMsg)"
+                                                    : "several LiDAR topics; pick one with --topic") +
                              " (topics: " + list() + ")");
 }
 

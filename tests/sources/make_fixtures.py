@@ -22,6 +22,10 @@ OUT/ros2_zstd_file/  the ROS 2 folder bag compressed by file as `ros2 bag record
 OUT/ros2_zstd_message/  compressed by message (compression_mode: MESSAGE): every row's data a zstd
                     frame of its CDR bytes (with the size, or streamed without it, alternately)
 OUT/{none,lz4,zstd}.mcap  MCAP with the same messages (chunked where compressed)
+OUT/livox_kitti/    the same frames with the intensity a Livox LiDAR gives (reflectivity 0..255)
+OUT/livox.bag, OUT/livox2.bag  ROS 1 bags of livox_ros_driver/CustomMsg and livox_ros_driver2/
+                    CustomMsg on /livox/lidar (+ /livox/imu), serialised by genpy from the .msg
+                    definition; OUT/livox.db3, OUT/livox.mcap  livox_ros_driver2/msg/CustomMsg in CDR
 OUT/tum.txt         the KITTI ground truth as TUM LiDAR poses (z up), times of times.txt
 """
 import math
@@ -298,11 +302,11 @@ def mstr(s):
     return struct.pack("<I", len(b)) + b
 
 
-def write_mcap(path, msgs, compression):
-    """msgs: list of (topic, ns, bytes); one schema, channel 1 = PointCloud2, 2 = an Imu topic."""
+def write_mcap(path, msgs, compression, cloud_type="sensor_msgs/msg/PointCloud2"):
+    """msgs: list of (topic, ns, bytes); one schema, channel 1 = the LiDAR topic /points, 2 = an Imu topic."""
     import lz4.frame
     import zstandard
-    schema = mcap_record(0x03, struct.pack("<H", 1) + mstr("sensor_msgs/msg/PointCloud2") + mstr("ros2msg") +
+    schema = mcap_record(0x03, struct.pack("<H", 1) + mstr(cloud_type) + mstr("ros2msg") +
                          mstr("# definition omitted"))
     schema2 = mcap_record(0x03, struct.pack("<H", 2) + mstr("sensor_msgs/msg/Imu") + mstr("ros2msg") + mstr(""))
     chans = {"/points": 1, "/imu": 2}
@@ -327,6 +331,108 @@ def write_mcap(path, msgs, compression):
     out += mcap_record(0x0F, struct.pack("<I", 0))
     out += mcap_record(0x02, struct.pack("<QQI", 0, 0, 0)) + b"\x89MCAP0\r\n"
     open(path, "wb").write(out)
+
+
+# ---------------------------------------------------------------- Livox CustomMsg
+LIVOX_MSG = """Header header
+uint64 timebase
+uint32 point_num
+uint8 lidar_id
+uint8[3] rsvd
+CustomPoint[] points
+================================================================================
+MSG: std_msgs/Header
+uint32 seq
+time stamp
+string frame_id
+================================================================================
+MSG: %s/CustomPoint
+uint32 offset_time
+float32 x
+float32 y
+float32 z
+uint8 reflectivity
+uint8 tag
+uint8 line
+"""
+
+
+def reflectivity(c):
+    """The uint8 reflectivity a Livox point carries, from the cloud's intensity."""
+    return np.clip(np.round(c[:, 3] * 255), 0, 255).astype(np.uint8)
+
+
+def livox_extras(n):
+    """Hand-made per-point fields: offset_time (ns after timebase), tag, line."""
+    k = np.arange(n, dtype=np.uint64)
+    return (k * 1000 % 100000000).astype(np.uint32), (k % 4).astype(np.uint8), (k % 6).astype(np.uint8)
+
+
+def write_livox_bag(path, pkg, clouds, times):
+    """ROS 1 bag of pkg/CustomMsg on /livox/lidar (+ /livox/imu), serialised by genpy's classes
+    generated from the message definition."""
+    import genpy
+    import genpy.dynamic
+    import rosbag
+    from sensor_msgs.msg import Imu
+    types = genpy.dynamic.generate_dynamic(pkg + "/CustomMsg", LIVOX_MSG % pkg)
+    Msg, Pt = types[pkg + "/CustomMsg"], types[pkg + "/CustomPoint"]
+    with rosbag.Bag(path, "w") as bag:
+        for c, t in zip(clouds, times):
+            off, tag, line = livox_extras(len(c))
+            refl = reflectivity(c)
+            m = Msg()
+            m.header.stamp = genpy.Time(*stamp(t))
+            m.header.frame_id = "livox_frame"
+            m.timebase = ns_of(t)
+            m.point_num = len(c)
+            m.lidar_id = 1
+            m.rsvd = [0, 0, 0]
+            m.points = [Pt(offset_time=int(off[k]), x=float(c[k, 0]), y=float(c[k, 1]), z=float(c[k, 2]),
+                           reflectivity=int(refl[k]), tag=int(tag[k]), line=int(line[k])) for k in range(len(c))]
+            bag.write("/livox/lidar", m, t=genpy.Time(*stamp(t)))
+            imu = Imu()
+            imu.header.stamp = genpy.Time(*stamp(t))
+            bag.write("/livox/imu", imu, t=genpy.Time(*stamp(t)))
+
+
+def cdr_livox(c, t):
+    """livox_ros_driver2/msg/CustomMsg in CDR (little endian), field by field per its definition."""
+    w = Cdr()
+    sec, nsec = stamp(t)
+    w.put("i", sec)
+    w.put("I", nsec)
+    w.string("livox_frame")
+    w.put("Q", ns_of(t))
+    w.put("I", len(c))
+    w.put("B", 1)
+    for _ in range(3):
+        w.put("B", 0)
+    w.put("I", len(c))
+    off, tag, line = livox_extras(len(c))
+    refl = reflectivity(c)
+    for k in range(len(c)):
+        w.put("I", int(off[k]))
+        for v in c[k, :3]:
+            w.put("f", float(v))
+        w.put("B", int(refl[k]))
+        w.put("B", int(tag[k]))
+        w.put("B", int(line[k]))
+    return bytes(w.b)
+
+
+def write_livox(out, clouds, poses, times, calib):
+    ref = [np.concatenate([c[:, :3], reflectivity(c)[:, None].astype(np.float32)], axis=1) for c in clouds]
+    write_kitti(os.path.join(out, "livox_kitti"), ref, poses, times, calib)
+    write_livox_bag(os.path.join(out, "livox.bag"), "livox_ros_driver", clouds, times)
+    write_livox_bag(os.path.join(out, "livox2.bag"), "livox_ros_driver2", clouds, times)
+    msgs = []
+    for c, t in zip(clouds, times):
+        msgs.append(("/points", "livox_ros_driver2/msg/CustomMsg", ns_of(t), cdr_livox(c, t)))
+        msgs.append(("/imu", "sensor_msgs/msg/Imu", ns_of(t) + 1, b"\x00\x01\x00\x00"))
+    write_db3(os.path.join(out, "livox.db3"), msgs)
+    write_mcap(os.path.join(out, "livox.mcap"), [(topic, ns, data) for topic, _, ns, data in msgs], "zstd",
+               cloud_type="livox_ros_driver2/msg/CustomMsg")
 
 
 # ---------------------------------------------------------------- TUM
@@ -400,6 +506,7 @@ def main():
     mm = [(topic, ns, data) for topic, _, ns, data in msgs]
     for comp in ("none", "lz4", "zstd"):
         write_mcap(os.path.join(out, "%s.mcap" % comp), mm, comp)
+    write_livox(out, clouds, poses, times, calib)
     write_tum(os.path.join(out, "tum.txt"), poses, times, calib)
 
 

@@ -19,6 +19,17 @@ for IN in bag_lz4.bag bag_odd.bag ros2_dir ros2_zstd_file ros2_zstd_message zstd
   cmp -s "$T/ref.csv" "$T/$IN.csv" || fail "loop closures of $IN differ from the KITTI folder's"
 done
 
+# Livox CustomMsg in each container: the descriptors of the same points in a KITTI folder.
+"$DSC" describe --random-init 1 --input "$FX/livox_kitti" --out "$T/livox_ref.dscd" >/dev/null 2>&1 || fail "describe livox_kitti"
+for IN in livox.bag livox2.bag livox.db3 livox.mcap; do
+  "$DSC" describe --random-init 1 --input "$FX/$IN" --out "$T/$IN.dscd" >/dev/null 2>&1 || fail "describe $IN"
+  cmp -s "$T/livox_ref.dscd" "$T/$IN.dscd" || fail "descriptors of $IN differ from the KITTI folder's"
+done
+"$DSC" info "$FX/livox2.bag" > "$T/livox_info.txt" || fail "info livox2.bag"
+grep -q "/livox/lidar .*livox_ros_driver2/CustomMsg .* 4 messages" "$T/livox_info.txt" || fail "info livox topics: $(cat "$T/livox_info.txt")"
+grep -q "^fields:  x:float32 y:float32 z:float32 reflectivity:uint8 tag:uint8 line:uint8 offset_time:uint32" "$T/livox_info.txt" ||
+  fail "info livox fields: $(cat "$T/livox_info.txt")"
+
 "$DSC" info "$FX/bag_lz4.bag" > "$T/info.txt" || fail "info"
 grep -q "^kind:    rosbag" "$T/info.txt" || fail "info kind"
 grep -q "/velodyne_points .*sensor_msgs/PointCloud2 .* 4 messages" "$T/info.txt" || fail "info topics"
@@ -50,7 +61,7 @@ cut -d, -f1-3,5-15 "$T/ev_kitti/results.csv" > "$T/ev_kitti.csv"
 [ $? -eq 2 ] && [ ! -e "$T/bad1" ] || fail "cloud without z"
 "$DSC" loop --method sc --input "$FX/bag_two.bag" --out "$T/bad2" 2>"$T/err2"
 [ $? -eq 2 ] && [ ! -e "$T/bad2" ] || fail "two PointCloud2 topics"
-grep -q "bag_two.bag: several PointCloud2 topics" "$T/err2" || fail "message of two topics"
+grep -q "bag_two.bag: several LiDAR topics" "$T/err2" || fail "message of two topics"
 head -c 100000 "$FX/bag_lz4.bag" > "$T/cut.bag"
 "$DSC" describe --random-init 1 --input "$T/cut.bag" --out "$T/bad3" 2>/dev/null
 [ $? -eq 2 ] && [ ! -e "$T/bad3" ] || fail "truncated bag"

@@ -113,9 +113,9 @@ TEST(Bounds, ZstdBombIsRefusedByItsDeclaredSizeBeforeDecompressing) {
   const std::string frame = zstd_zeros(kBomb);
   EXPECT_LT(frame.size(), 50000u);
   // The frame is real zstd: a small one decompresses to its zeros (9-byte records of no known
-  // op), so the file opens as far as finding no PointCloud2 topic.
+  // op), so the file opens as far as finding no LiDAR topic.
   const fs::path ok = write_mcap("zeros.mcap", kSmall, zstd_zeros(kSmall));
-  dsc::test::expect_file_error([&] { open_input(ok); }, ok, "no sensor_msgs/PointCloud2 topic");
+  dsc::test::expect_file_error([&] { open_input(ok); }, ok, "no LiDAR topic (sensor_msgs/PointCloud2 or Livox CustomMsg)");
   const fs::path bomb = write_mcap("bomb.mcap", kBomb, frame);
   dsc::test::expect_file_error([&] { open_input(bomb); }, bomb,
                                "chunk 0 (at offset 37) declares 1610612736 bytes uncompressed, more than the limit of "

@@ -10,6 +10,7 @@
 #include "dsc/error.hpp"
 #include "dsc/cloud_formats.hpp"
 #include "dsc/io.hpp"
+#include "dsc/sources/livox.hpp"
 #include "dsc/sources/parse.hpp"
 
 namespace {
@@ -285,3 +286,117 @@ TEST(Parsers, BagAndMcapRecordsRefuseOverruns) {
 }
 
 }  // namespace
+
+// ---- Livox CustomMsg ------------------------------------------------------------------------
+
+namespace {
+
+struct LivoxIn {
+  std::uint32_t offset_time;
+  float x, y, z;
+  std::uint8_t reflectivity, tag, line;
+};
+
+// A CustomMsg as its .msg definition serialises it (ROS 1 packed; CDR aligned, either endianness).
+std::string livox_message(bool cdr, bool big, const std::vector<LivoxIn>& points, std::uint32_t point_num) {
+  Writer m;
+  m.cdr = cdr;
+  m.big = cdr && big;
+  if (cdr) m.b = big ? std::string("\0\0\0\0", 4) : std::string("\0\1\0\0", 4);
+  if (!cdr) m.put<std::uint32_t>(3);  // seq
+  m.put<std::int32_t>(1700000000);
+  m.put<std::uint32_t>(250000000);
+  m.str("livox_frame");
+  m.put<std::uint64_t>(1700000000100000000ull);  // timebase
+  m.put<std::uint32_t>(point_num);
+  m.put<std::uint8_t>(2);  // lidar_id
+  m.b += std::string("\x07\x08\x09", 3);  // rsvd
+  m.put<std::uint32_t>(static_cast<std::uint32_t>(points.size()));
+  for (const LivoxIn& p : points) {
+    m.put(p.offset_time);
+    m.put(p.x);
+    m.put(p.y);
+    m.put(p.z);
+    m.put(p.reflectivity);
+    m.put(p.tag);
+    m.put(p.line);
+  }
+  return m.b;
+}
+
+const std::vector<LivoxIn> kLivox = {{0, 1.5f, -2.25f, 0.125f, 200, 0x10, 0},
+                                     {100000, std::nanf(""), 1.f, 1.f, 7, 0, 1},
+                                     {4294967295u, -40.f, 3.f, -1.75f, 0, 0x3f, 5}};
+
+}  // namespace
+
+TEST(Parsers, LivoxCustomMsgInEverySerialisation) {
+  for (int form = 0; form < 3; ++form) {  // ROS 1, CDR little endian, CDR big endian
+    SCOPED_TRACE(form);
+    const std::string bytes = livox_message(form > 0, form == 2, kLivox, 3);
+    const LivoxCustomMsg m = form == 0 ? decode_ros1_livox_custom(bytes, "m") : decode_cdr_livox_custom(bytes, "m");
+    EXPECT_DOUBLE_EQ(m.stamp, 1700000000.25);
+    EXPECT_EQ(m.frame_id, "livox_frame");
+    EXPECT_EQ(m.timebase, 1700000000100000000ull);
+    EXPECT_EQ(m.point_num, 3u);
+    EXPECT_EQ(m.lidar_id, 2);
+    ASSERT_EQ(m.points.size(), 3u);
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_EQ(m.points[k].offset_time, kLivox[k].offset_time) << k;
+      EXPECT_EQ(m.points[k].reflectivity, kLivox[k].reflectivity) << k;
+      EXPECT_EQ(m.points[k].tag, kLivox[k].tag) << k;
+      EXPECT_EQ(m.points[k].line, kLivox[k].line) << k;
+      EXPECT_EQ(m.points[k].y, kLivox[k].y) << k;
+    }
+    // The scan: the NaN point dropped, intensity = reflectivity.
+    const dsc::PointCloud c = livox_points(m);
+    ASSERT_EQ(c.size(), 2u);
+    EXPECT_EQ(c.points[0].x, 1.5f);
+    EXPECT_EQ(c.points[0].y, -2.25f);
+    EXPECT_EQ(c.points[0].z, 0.125f);
+    EXPECT_EQ(c.points[0].intensity, 200.f);
+    EXPECT_EQ(c.points[1].x, -40.f);
+    EXPECT_EQ(c.points[1].z, -1.75f);
+    EXPECT_EQ(c.points[1].intensity, 0.f);
+  }
+  // CDR pads each point to 4 bytes (its offset_time), ROS 1 packs them: 19 bytes apart.
+  EXPECT_EQ(livox_message(false, false, kLivox, 3).size() - livox_message(false, false, {}, 0).size(), 3u * 19);
+  EXPECT_EQ(livox_message(true, false, kLivox, 3).size() - livox_message(true, false, {}, 0).size(), 2u * 20 + 19);
+  EXPECT_TRUE(is_livox_custom_type("livox_ros_driver/CustomMsg"));
+  EXPECT_TRUE(is_livox_custom_type("livox_ros_driver2/CustomMsg"));
+  EXPECT_TRUE(is_livox_custom_type("livox_ros_driver2/msg/CustomMsg"));
+  EXPECT_FALSE(is_livox_custom_type("livox_ros_driver/CustomPoint"));
+}
+
+TEST(Parsers, BadLivoxCustomMsgIsAnError) {
+  const std::string ok = livox_message(false, false, kLivox, 3);
+  // Every truncation is refused, naming the message.
+  for (std::size_t len = 0; len < ok.size(); ++len) {
+    try {
+      decode_ros1_livox_custom(ok.substr(0, len), "cut");
+      ADD_FAILURE() << "accepted a message cut at " << len;
+    } catch (const dsc::Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("cut: truncated Livox CustomMsg message", 0), 0u) << e.what();
+    }
+  }
+  const std::string cdr = livox_message(true, false, kLivox, 3);
+  for (std::size_t len = 0; len < cdr.size(); ++len) EXPECT_THROW(decode_cdr_livox_custom(cdr.substr(0, len), "cut"), dsc::Error);
+  // point_num that disagrees with the points; a point count the bytes cannot hold (refused
+  // before anything is allocated for it).
+  try {
+    decode_ros1_livox_custom(livox_message(false, false, kLivox, 4), "num");
+    ADD_FAILURE();
+  } catch (const dsc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("num: Livox CustomMsg: point_num is 4 but the message holds 3 points"), std::string::npos)
+        << e.what();
+  }
+  std::string huge = livox_message(false, false, {}, 0xFFFFFFFFu);
+  huge.replace(huge.size() - 4, 4, std::string("\xff\xff\xff\xff", 4));
+  try {
+    decode_ros1_livox_custom(huge, "huge");
+    ADD_FAILURE();
+  } catch (const dsc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("huge: truncated Livox CustomMsg message: 4294967295 points need"), std::string::npos)
+        << e.what();
+  }
+}

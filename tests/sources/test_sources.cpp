@@ -1,6 +1,7 @@
 // Every reader of dsc_sources on recordings that hold the same frames as one KITTI-layout folder
 // (tests/sources/make_fixtures.py: real KITTI 00 scans, or simulated ones without the shared
 // data): same points, same times, same descriptors; ground truth from TUM / KITTI files; bad input.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "dsc/io.hpp"
 #include "dsc/method_registry.hpp"
 #include "dsc/sources.hpp"
+#include "dsc/sources/livox.hpp"
 
 namespace {
 
@@ -33,8 +35,8 @@ const OpenedSource& reference() {
   return ref;
 }
 
-void expect_same_frames(const OpenedSource& got, const std::string& what) {
-  const auto& ref = *reference().source;
+void expect_same_frames(const OpenedSource& got, const std::string& what, const OpenedSource& reference_source = reference()) {
+  const auto& ref = *reference_source.source;
   ASSERT_EQ(got.source->size(), ref.size()) << what;
   for (std::size_t i = 0; i < ref.size(); ++i) {
     const dsc::PointCloud a = ref.frame(i), b = got.source->frame(i);
@@ -113,20 +115,57 @@ TEST(Sources, BagTopicsAreListedAndChosen) {
   EXPECT_EQ(bag.info.topics[0].messages, reference().source->size());
   EXPECT_EQ(bag.info.topics[1].type, "sensor_msgs/PointCloud2");
   const fs::path two = kFx / "bag_two.bag";
-  dsc::test::expect_file_error([&] { open_input(two); }, two, "several PointCloud2 topics; pick one with --topic (topics: /a");
+  dsc::test::expect_file_error([&] { open_input(two); }, two, "several LiDAR topics; pick one with --topic (topics: /a");
   InputOptions o;
   o.topic = "/b";
   EXPECT_EQ(open_input(two, o).source->size(), 2u);
   o.topic = "/nope";
   dsc::test::expect_file_error([&] { open_input(two, o); }, two, "no topic /nope (topics: /a");
   o.topic = "/imu";
-  dsc::test::expect_file_error([&] { open_input(two, o); }, two, "topic /imu is sensor_msgs/Imu, not sensor_msgs/PointCloud2");
+  dsc::test::expect_file_error([&] { open_input(two, o); }, two, "topic /imu is sensor_msgs/Imu, not sensor_msgs/PointCloud2 or a Livox CustomMsg");
   const OpenedSource db = open_input(kFx / "ros2.db3");
   EXPECT_EQ(db.info.topic, "/points");
   EXPECT_EQ(db.info.topics.size(), 2u);
   const OpenedSource mc = open_input(kFx / "lz4.mcap");
   EXPECT_EQ(mc.info.topic, "/points");
   EXPECT_EQ(mc.info.topics.size(), 2u);
+}
+
+// Livox CustomMsg in every container (ROS 1 livox_ros_driver and livox_ros_driver2 bags by genpy,
+// a ROS 2 .db3 and a zstd MCAP in CDR): a LiDAR topic like PointCloud2, the points of the KITTI
+// folder with the Livox intensity (the reflectivity), the same times and descriptors.
+TEST(Sources, LivoxCustomMsgInEveryContainer) {
+  NEED_FIXTURES();
+  const OpenedSource ref = open_input(kFx / "livox_kitti");
+  const dsc::MethodPtr sc = dsc::make_method("sc");
+  for (const Case& c : {Case{"livox.bag", "rosbag"}, Case{"livox2.bag", "rosbag"}, Case{"livox.db3", "ros2"},
+                        Case{"livox.mcap", "mcap"}}) {
+    SCOPED_TRACE(c.path);
+    const OpenedSource s = open_input(kFx / c.path);
+    EXPECT_EQ(s.info.kind, c.kind);
+    EXPECT_EQ(s.info.topic, c.kind == std::string("rosbag") ? "/livox/lidar" : "/points");
+    ASSERT_EQ(s.info.topics.size(), 2u);  // the IMU topic is listed, not read
+    EXPECT_EQ(s.info.fields, dsc::sources::livox_fields());
+    expect_same_frames(s, c.path, ref);
+    expect_same_times(s, c.path);
+    for (std::size_t i = 0; i < ref.source->size(); ++i) {
+      const dsc::Descriptor want = sc->describe(ref.source->frame(i)), got = sc->describe(s.source->frame(i));
+      EXPECT_EQ(got.values, want.values) << c.path << " frame " << i;
+    }
+  }
+  // The reflectivity is the intensity: not all zero, at most 255.
+  const dsc::PointCloud f = open_input(kFx / "livox.bag").source->frame(0);
+  float top = 0.f;
+  for (const auto& p : f.points) top = std::max(top, p.intensity);
+  EXPECT_GT(top, 0.f);
+  EXPECT_LE(top, 255.f);
+  // A Livox topic asked for by name; the IMU topic is no LiDAR topic.
+  InputOptions o;
+  o.topic = "/livox/lidar";
+  EXPECT_EQ(open_input(kFx / "livox2.bag", o).source->size(), ref.source->size());
+  o.topic = "/livox/imu";
+  dsc::test::expect_file_error([&] { open_input(kFx / "livox2.bag", o); }, kFx / "livox2.bag",
+                               "topic /livox/imu is sensor_msgs/Imu, not sensor_msgs/PointCloud2 or a Livox CustomMsg");
 }
 
 TEST(Sources, PosesFromTumAndKittiFilesMatchTheKittiGroundTruth) {
