@@ -147,8 +147,8 @@ std::string MapOrigin::text() const {
 
 std::string check_map_origin(const MapOrigin& map, const MapOrigin& run, const std::string& map_path) {
   if (!map.known()) {
-    return map_path + ": the map records no method (a file of database format version 1): it cannot be checked to be " +
-           "of " + run.text() + "; continuing it as such";
+    return map_path + ": the map records no method (a file of database format version 1, or saved without an " +
+           "origin): it cannot be checked to be of " + run.text() + "; continuing it as such";
   }
   if (map != run) {
     throw file_error(map_path, "the map was made by " + map.text() + ", this run describes with " + run.text() +
