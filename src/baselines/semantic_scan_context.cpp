@@ -267,26 +267,60 @@ std::pair<double, int> SemanticScanContext::shift_match(const Descriptor& a, con
   check_ssc(a, config_);
   check_ssc(b, config_);
   const int R = config_.num_rings, S = config_.num_sectors;
-  // b's image with each row written twice, so that a shift is a contiguous window.
-  std::vector<std::uint8_t> ia(a.values.size()), ib2(2 * b.values.size());
-  for (std::size_t k = 0; k < ia.size(); ++k) ia[k] = static_cast<std::uint8_t>(a.values[k]);
-  for (int r = 0; r < R; ++r)
-    for (int s = 0; s < 2 * S; ++s)
-      ib2[static_cast<std::size_t>(r) * 2 * S + s] = static_cast<std::uint8_t>(b.values[static_cast<std::size_t>(r) * S + s % S]);
+  // Per ring and class, a's sectors as a bit mask and b's twice over (2 S bits), so that b turned
+  // by i sectors is the window [i, i + S) of b's bits. Per shift i: the bins non-empty in both
+  // (overlap) and those of equal class; the bins non-empty in either are |a| + |b| - overlap.
+  const int W = (S + 63) / 64, W2 = 2 * W + 2;
+  constexpr int C = semantic::kTrainClasses + 1;  // classes 0..19, slot 20: any class
+  std::vector<std::uint64_t> ma(static_cast<std::size_t>(C) * W), mb(static_cast<std::size_t>(C) * W2);
+  std::vector<long long> overlap(static_cast<std::size_t>(S), 0), equal(static_cast<std::size_t>(S), 0);
+  auto set_bit = [](std::uint64_t* m, int bit) { m[bit / 64] |= std::uint64_t{1} << (bit % 64); };
+  long long na = 0, nb = 0;
+  for (int r = 0; r < R; ++r) {
+    std::fill(ma.begin(), ma.end(), 0);
+    std::fill(mb.begin(), mb.end(), 0);
+    unsigned in_a = 0, in_b = 0;  // classes present (bit c)
+    for (int j = 0; j < S; ++j) {
+      const std::size_t k = static_cast<std::size_t>(r) * S + j;
+      if (const auto ca = static_cast<int>(a.values[k]); ca > 0 && ca < C - 1) {
+        set_bit(&ma[static_cast<std::size_t>(ca) * W], j);
+        set_bit(&ma[static_cast<std::size_t>(C - 1) * W], j);
+        in_a |= 1u << ca;
+        ++na;
+      }
+      if (const auto cb = static_cast<int>(b.values[k]); cb > 0 && cb < C - 1) {
+        for (const int c : {cb, C - 1}) {
+          set_bit(&mb[static_cast<std::size_t>(c) * W2], j);
+          set_bit(&mb[static_cast<std::size_t>(c) * W2], j + S);
+        }
+        in_b |= 1u << cb;
+        ++nb;
+      }
+    }
+    const unsigned both = in_a & in_b;
+    if (!in_a || !in_b) continue;
+    for (int i = 0; i < S; ++i) {
+      auto common = [&](int c) {
+        const std::uint64_t* pa = &ma[static_cast<std::size_t>(c) * W];
+        const std::uint64_t* pb = &mb[static_cast<std::size_t>(c) * W2];
+        long long n = 0;
+        for (int w = 0; w < W; ++w) {
+          const int p = i + 64 * w, q = p / 64, o = p % 64;
+          const std::uint64_t window = o ? (pb[q] >> o) | (pb[q + 1] << (64 - o)) : pb[q];
+          n += __builtin_popcountll(pa[w] & window);
+        }
+        return n;
+      };
+      overlap[i] += common(C - 1);
+      for (int c = 1; c < C - 1; ++c)
+        if (both & (1u << c)) equal[i] += common(c);
+    }
+  }
   double best = -1.0;
   int best_shift = 0;
   for (int i = 0; i < S; ++i) {
-    int valid = 0, equal = 0;
-    for (int r = 0; r < R; ++r) {
-      const std::uint8_t* pa = ia.data() + static_cast<std::size_t>(r) * S;
-      const std::uint8_t* pb = ib2.data() + static_cast<std::size_t>(r) * 2 * S + i;
-      for (int j = 0; j < S; ++j) {
-        const int any = (pa[j] | pb[j]) != 0;
-        valid += any;
-        equal += any & (pa[j] == pb[j]);
-      }
-    }
-    const double score = valid ? static_cast<double>(equal) / valid : 0.0;
+    const long long valid = na + nb - overlap[i];
+    const double score = valid ? static_cast<double>(equal[i]) / static_cast<double>(valid) : 0.0;
     if (score > best) {
       best = score;
       best_shift = i;

@@ -15,6 +15,7 @@
 #endif
 #ifdef DSC_HAVE_MODEL
 #include "dsc/dsc_method.hpp"
+#include "dsc/locus.hpp"
 #include "dsc/pointnetvlad.hpp"
 #endif
 
@@ -72,8 +73,18 @@ std::vector<std::string> available_methods() {
 #endif
 #ifdef DSC_HAVE_MODEL
   names.push_back("pointnetvlad");
+  names.push_back("locus-sp");
 #endif
   return names;
+}
+
+std::filesystem::path locus_model_path(const MethodOptions& options) {
+  if (!options.locus_model.empty()) return options.locus_model;
+#ifdef DSC_HAVE_MODEL
+  return locus::LocusMethod::default_model_path();
+#else
+  return model_path("locus.dscm");
+#endif
 }
 
 std::filesystem::path pointnetvlad_model_path(const MethodOptions& options) {
@@ -166,6 +177,19 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
     throw Error("method 'pointnetvlad' is not available in this build (src/model was not built)");
 #endif
   }
+  if (name == "locus-sp") {
+#ifdef DSC_HAVE_MODEL
+    if (options.random_init_seed)
+      return std::make_shared<locus::LocusMethod>(locus::LocusMethod::random_init(*options.random_init_seed));
+    const auto path = locus_model_path(options);
+    if (!std::filesystem::exists(path))
+      throw file_error(path.string(), "Locus model not found ($DSC_LOCUS_MODEL or models/locus.dscm; or train one "
+                                      "with `dsc train-locus`)");
+    return std::make_shared<locus::LocusMethod>(locus::LocusMethod::load(path));
+#else
+    throw Error("method 'locus-sp' is not available in this build (src/model was not built)");
+#endif
+  }
   const auto avail = available_methods();
   if (std::find(avail.begin(), avail.end(), name) == avail.end()) {
     std::string list;
@@ -193,15 +217,19 @@ std::string method_origin(const std::string& name, const MethodOptions& options)
   if (name == "pointnetvlad")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
                                     : "model " + pointnetvlad_model_path(options).string();
+  if (name == "locus-sp")
+    return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
+                                    : "model " + locus_model_path(options).string();
   if (dsc_yaw_hypotheses(name) == 0) return "default config";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)";
   return "model " + (options.model.empty() ? default_model_path() : options.model).string();
 }
 
 std::string method_made_from(const std::string& name, const MethodOptions& options) {
-  if (name == "pointnetvlad")
+  if (name == "pointnetvlad" || name == "locus-sp")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed)
-                                    : "model " + hex16(fnv1a(read_file(pointnetvlad_model_path(options))));
+                                    : "model " + hex16(fnv1a(read_file(name == "locus-sp" ? locus_model_path(options)
+                                                                                          : pointnetvlad_model_path(options))));
   if (dsc_yaw_hypotheses(name) == 0) return "default";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed);
   return "model " + hex16(fnv1a(read_file(options.model.empty() ? default_model_path() : options.model)));
@@ -212,8 +240,9 @@ std::vector<std::string> parse_method_list(const std::string& list) {
     auto names = available_methods();
     for (const char* semantic : {"ssc", "ssc-nicp"})
       names.erase(std::remove(names.begin(), names.end(), std::string(semantic)), names.end());
-    // PointNetVLAD needs its own model file and is named explicitly.
-    names.erase(std::remove(names.begin(), names.end(), std::string("pointnetvlad")), names.end());
+    // PointNetVLAD and Locus-SP need their own model files and are named explicitly.
+    for (const char* learned : {"pointnetvlad", "locus-sp"})
+      names.erase(std::remove(names.begin(), names.end(), std::string(learned)), names.end());
     return names;
   }
   std::vector<std::string> names;

@@ -51,6 +51,13 @@ TEST(EvalMethods, DscYawHypothesesNames) {
   // An untrained network's file has no signature weight: -nosig is plain dsc.
   EXPECT_EQ(make_method("dsc-nosig", o)->name(), "dsc");
   EXPECT_NE(make_method_entry("dsc-yaw6", o).fingerprint, make_method_entry("dsc", o).fingerprint);
+  // Locus-SP: untrained weights from a seed, a missing model file refused.
+  EXPECT_EQ(make_method("locus-sp", o)->name(), "locus-sp");
+  MethodOptions missing;
+  missing.locus_model = "/nonexistent/locus.dscm";
+  EXPECT_THROW(make_method("locus-sp", missing), dsc::Error);
+  const auto all = parse_method_list("all");
+  EXPECT_EQ(std::find(all.begin(), all.end(), "locus-sp"), all.end());
 #endif
 }
 

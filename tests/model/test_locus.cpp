@@ -5,8 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 
+#include <unistd.h>
+
+#include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/io.hpp"
 #include "dsc/locus.hpp"
@@ -220,4 +224,125 @@ TEST(Locus, SegmentsOfARealScan) {
     EXPECT_LE(s.points.size(), 10000u);
   }
   RecordProperty("voxels", static_cast<int>(voxels));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The segment network's input and the method.
+
+namespace {
+
+Segment make_segment(std::vector<Vector3f> pts) {
+  Segment s;
+  s.points = std::move(pts);
+  for (const auto& p : s.points) s.centroid += p;
+  s.centroid /= static_cast<float>(s.points.size());
+  return s;
+}
+
+// An L-shaped wall corner with a post: no symmetry, so the principal axis and its sign are fixed.
+std::vector<Vector3f> corner_points() {
+  std::vector<Vector3f> p;
+  for (int i = 0; i < 30; ++i)
+    for (int k = 0; k < 10; ++k) p.push_back({0.13f * i, 0.f, 0.21f * k});
+  for (int j = 1; j < 12; ++j)
+    for (int k = 0; k < 10; ++k) p.push_back({0.f, 0.11f * j, 0.21f * k});
+  for (int k = 0; k < 16; ++k) p.push_back({3.1f, 0.6f, 0.17f * k});
+  return p;
+}
+
+}  // namespace
+
+TEST(LocusMethod, SegmentInputOfAHandMadeLine) {
+  // x = 0, 0.2, 0.4, 1.0 (mean 0.4, third moment > 0: the axis keeps +x): local x -0.4 .. 0.6,
+  // cells of 0.2 m (the minimum), the grid centred on the middle 0.1: cells 5, 6, 7 and 10.
+  const SegmentInput in = segment_input(make_segment({{0, 0, 0}, {0.2f, 0, 0}, {0.4f, 0, 0}, {1.0f, 0, 0}}));
+  ASSERT_EQ(in.grid.size(), 16u * 16u * 8u);
+  std::vector<int> xs;
+  int row = -1;
+  for (std::size_t k = 0; k < in.grid.size(); ++k) {
+    if (in.grid[k] == 0.f) continue;
+    EXPECT_EQ(in.grid[k], 1.f);
+    EXPECT_LT(k, 256u);  // z layer 0
+    const int y = static_cast<int>(k / 16) % 16;
+    if (row < 0) row = y;
+    EXPECT_EQ(y, row);
+    xs.push_back(static_cast<int>(k % 16));
+  }
+  EXPECT_EQ(xs, (std::vector<int>{5, 6, 7, 10}));
+  EXPECT_NEAR(in.extent[0], 1.0f, 1e-6f);
+  EXPECT_EQ(in.extent[1], 0.f);
+  EXPECT_EQ(in.extent[2], 0.f);
+}
+
+TEST(LocusMethod, SegmentInputIsInvariantToTurnsAndShifts) {
+  // By construction: the grid lives in the segment's principal-axis frame.
+  const SegmentInput a = segment_input(make_segment(corner_points()));
+  for (const double deg : {37.0, -120.0, 179.0}) {
+    const Eigen::Matrix3f r = Eigen::AngleAxisf(static_cast<float>(deg * M_PI / 180), Vector3f::UnitZ()).toRotationMatrix();
+    std::vector<Vector3f> moved;
+    for (const auto& p : corner_points()) moved.push_back(r * p + Vector3f(12.5f, -7.25f, 0.5f));
+    const SegmentInput b = segment_input(make_segment(moved));
+    int differ = 0;
+    for (std::size_t k = 0; k < a.grid.size(); ++k) differ += a.grid[k] != b.grid[k];
+    EXPECT_EQ(differ, 0) << deg;
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(a.extent[i], b.extent[i], 1e-4f) << deg;
+  }
+}
+
+TEST(LocusMethod, DescribesARealScanAndRefusesWhatItCannot) {
+  DSC_REQUIRE_SHARED_DATA();
+  const auto seq = dsc::test::shared_data() / "kitti" / "sequences" / "00" / "velodyne";
+  const PointCloud c = io::read_kitti_bin(seq / "000000.bin");
+  const LocusMethod m = LocusMethod::random_init(5);
+  EXPECT_EQ(m.name(), "locus-sp");
+  const Descriptor d = m.describe(c);
+  ASSERT_EQ(d.values.size(), 4096u);
+  ASSERT_EQ(d.aux, std::vector<float>{1.f});
+  double n = 0;
+  for (float v : d.values) n += static_cast<double>(v) * v;
+  EXPECT_NEAR(n, 1.0, 1e-5);
+  EXPECT_DOUBLE_EQ(m.similarity(d, d), 0.0);
+  // The points shuffled: the same descriptor (segments do not depend on the point order).
+  PointCloud shuffled = c;
+  std::mt19937 rng(11);
+  std::shuffle(shuffled.points.begin(), shuffled.points.end(), rng);
+  EXPECT_GT(m.similarity(d, m.describe(shuffled)), -1e-4);
+  // Too few segments: no descriptor, which matches nothing, not even itself.
+  const Descriptor e = m.describe(PointCloud{});
+  EXPECT_EQ(e.aux, std::vector<float>{0.f});
+  EXPECT_EQ(e.values.size(), 4096u);
+  EXPECT_DOUBLE_EQ(m.similarity(e, e), -2.0);
+  EXPECT_DOUBLE_EQ(m.similarity(d, e), -2.0);
+  Descriptor foreign = d;
+  foreign.values.resize(256);
+  EXPECT_THROW(m.similarity(d, foreign), Error);
+  // Weights that do not fit the configuration, and a bad configuration, are refused.
+  auto t = m.tensors();
+  t[4].data.pop_back();
+  EXPECT_THROW(LocusMethod(m.config(), t), Error);
+  LocusConfig bad;
+  bad.grid_x = 10;
+  EXPECT_THROW(LocusMethod::random_init(1, bad), Error);
+}
+
+TEST(LocusMethod, ModelFileRoundTripAndDamage) {
+  const LocusMethod m = LocusMethod::random_init(9);
+  const auto dir = std::filesystem::temp_directory_path() / ("dsc_locus_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "locus.dscm";
+  m.save(path);
+  const LocusMethod back = LocusMethod::load(path);
+  ASSERT_EQ(back.tensors().size(), m.tensors().size());
+  for (std::size_t i = 0; i < m.tensors().size(); ++i) EXPECT_EQ(back.tensors()[i].data, m.tensors()[i].data);
+  const Segment s = make_segment(corner_points());
+  EXPECT_TRUE(back.segment_features({segment_input(s)}).isApprox(m.segment_features({segment_input(s)})));
+  // Truncated, flipped byte, missing: each a dsc::Error.
+  std::string bytes = dsc::read_file(path);
+  dsc::write_file_atomic(dir / "short.dscm", bytes.substr(0, bytes.size() / 2));
+  EXPECT_THROW(LocusMethod::load(dir / "short.dscm"), Error);
+  bytes[bytes.size() / 2] ^= 0x20;
+  dsc::write_file_atomic(dir / "flipped.dscm", bytes);
+  EXPECT_THROW(LocusMethod::load(dir / "flipped.dscm"), Error);
+  EXPECT_THROW(LocusMethod::load(dir / "missing.dscm"), Error);
+  std::filesystem::remove_all(dir);
 }
