@@ -100,7 +100,11 @@ int run_ros2(const Ros2Args& a) {
                                                        : dsc::RegistrationConfig::Algorithm::PointToPlane;
   const bool own_yaw = a.method == "sc" || a.method == "isc" || a.method == "iris" || a.method.rfind("dsc", 0) == 0;
   std::optional<dsc::Database> map;
+  // A loaded map is continued only by the method and model that made it; a saved one records them.
+  const dsc::MapOrigin origin{method->name(), dsc::method_made_from(a.method, mo)};
   if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
+  if (const std::string w = map ? dsc::check_map_origin(map->origin(), origin, a.load_db) : ""; !w.empty())
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::optional<dsc::LoopPipeline> holder;
   try {
     holder.emplace(method, dsc::LoopPipelineConfig{lc, 1}, std::move(map),
@@ -240,7 +244,7 @@ int run_ros2(const Ros2Args& a) {
   if (!a.latency_out.empty()) dsc::write_file_atomic(a.latency_out, latency_csv);
   const dsc::LoopClosure& closure = pipeline.closure();
   if (!a.save_db.empty() && closure.has_map()) {
-    closure.database().save(a.save_db);
+    closure.database().save(a.save_db, origin);
     std::fprintf(stderr, "dsc ros2: saved %zu entries to %s\n", closure.database().size(), a.save_db.c_str());
   }
   const double secs = seconds_since(start);

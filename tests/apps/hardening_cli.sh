@@ -120,6 +120,12 @@ for other in "--method dsc --model $MODELS/dsc-heading.dscm" "--method dsc --mod
     fail "DSC map continued by $other: $(cat "$T/stderr")"
   [ ! -e "$T/other.csv" ] || fail "DSC map continued by $other: CSV written"
 done
+# dsc ros2 (where this build has it) checks the map the same way, before it joins the network.
+if "$DSC" ros2 --help >/dev/null 2>&1; then
+  expect_code 2 "dsc ros2 with another model's map" -- timeout 20 "$DSC" ros2 --method dsc --random-init 3 --load-db "$T/dsc.dscdb"
+  grep -q "$T/dsc.dscdb: the map was made by method dsc, model [0-9a-f]\{16\}, this run describes with method dsc (random-init 3)" \
+    "$T/stderr" || fail "dsc ros2 with another model's map: $(cat "$T/stderr")"
+fi
 "${PYTHON:-python3}" - "$T" <<'PY' || fail "crafted maps"
 import struct, sys, zlib
 t = sys.argv[1]
