@@ -4,7 +4,9 @@
 // order (frame ids 0, 1, ... in that order; times the clouds' header stamps), and publishes each
 // verified loop on <prefix>/loop_pose (geometry_msgs/msg/PoseWithCovarianceStamped) and
 // <prefix>/loop_closure (dsc_msgs/msg/LoopClosure). The loops also go out as `dsc loop`'s CSV
-// (stdout or --out). SIGINT / SIGTERM stop it after the frame in hand: the map is saved
+// (stdout or --out). With --odometry-topic (nav_msgs/msg/Odometry) the pose graph of odometry and
+// loops is optimised after every loop and at the end and published on <prefix>/path
+// (nav_msgs/msg/Path). SIGINT / SIGTERM stop it after the frame in hand: the map is saved
 // (--save-db), the CSV written, exit 0. docs/ros2.md.
 #include <algorithm>
 #include <atomic>
@@ -27,6 +29,7 @@
 #include "dsc/error.hpp"
 #include "dsc/loop_pipeline.hpp"
 #include "dsc/method_registry.hpp"
+#include "dsc/pose_graph.hpp"
 #include "dsc/registration.hpp"
 #include "dsc/ros2.hpp"
 
@@ -52,6 +55,9 @@ struct Ros2Args {
   double wait_publisher = 0.0;
   bool until_publisher_leaves = false;
   std::size_t wait_subscribers = 0;
+  // The pose graph: odometry in, optimised path out.
+  std::string odometry_topic, out_trajectory;
+  double odometry_sigma_t = 0.02, odometry_sigma_r = 0.001, odometry_tolerance = 0.01;
 };
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -81,11 +87,19 @@ int run_ros2(const Ros2Args& a) {
   if (!dsc::registration_available())
     throw dsc::Error("ros2: this dsc was built without Open3D (DSC_WITH_OPEN3D=OFF): loops cannot be verified, "
                      "and only verified loops (with a relative pose) are published");
+  if (!a.odometry_topic.empty() && !dsc::pose_graph_optimizer_available())
+    throw dsc::Error("ros2: --odometry-topic optimises the pose graph, and this dsc was built without Ceres "
+                     "(DSC_WITH_CERES=OFF)");
+  if (!a.out_trajectory.empty() && a.odometry_topic.empty())
+    throw dsc::Error("ros2: --out-trajectory writes the optimised path: give --odometry-topic");
+  if (!(a.odometry_sigma_t > 0) || !(a.odometry_sigma_r > 0) || !(a.odometry_tolerance >= 0))
+    throw dsc::Error("ros2: --odometry-sigma and --odometry-sigma-rotation must be > 0, --odometry-tolerance >= 0");
   const std::uint32_t domain = r2::domain_id(std::getenv("ROS_DOMAIN_ID"));
   r2::Qos qos = a.reliable ? r2::reliable_qos() : r2::sensor_data_qos();
   if (a.depth) qos.depth = a.depth;
   r2::dds_topic(a.topic);  // names checked before anything joins the network
   r2::dds_topic(a.prefix + "/loop_pose");
+  if (!a.odometry_topic.empty()) r2::dds_topic(a.odometry_topic);
 
   // The pipeline, as `dsc loop` configures it.
   const dsc::MethodOptions mo = dsc::cli::method_options(a.network);
@@ -140,7 +154,53 @@ int run_ros2(const Ros2Args& a) {
     std::fprintf(stderr, "dsc ros2: waiting for %zu subscriber(s) of %s\n", a.wait_subscribers, loops.closure_topic().c_str());
     while (!g_stop && loops.subscribers() < a.wait_subscribers) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  // The pose graph: every frame's odometry pose (the sample nearest its stamp), the session's
+  // loops; optimised after every loop and at the end, published as nav_msgs/msg/Path. Odometry
+  // is subscribed to before the clouds (its samples must not come before its subscription).
+  std::optional<r2::OdometrySubscriber> odometry_in;
+  std::optional<r2::PathPublisher> path_out;
+  if (!a.odometry_topic.empty()) {
+    odometry_in.emplace(dds, a.odometry_topic, r2::Qos{qos.reliable, 1000});
+    path_out.emplace(dds, a.prefix + "/path");
+  }
   r2::CloudSubscriber points(dds, a.topic, qos);
+  std::vector<r2::TimedPose> odometry;  // by stamp
+  std::vector<r2::Stamp> frame_stamps;  // this stream's frames
+  std::vector<r2::TimedPose> path;
+  const auto stamp_ns = [](r2::Stamp s) { return std::int64_t{s.sec} * 1000000000 + s.nanosec; };
+  // Whether every frame has an odometry pose (the first that has none is named in `missing`).
+  // Taken every turn of the loop below: the reader keeps the last 1000 samples only.
+  auto take_odometry = [&] {
+    if (odometry_in)
+      for (const auto& o : odometry_in->take()) odometry.push_back(o);
+  };
+  auto optimise = [&](std::string* missing) {
+    take_odometry();
+    const auto earlier = [&](const r2::TimedPose& x, const r2::TimedPose& y) { return stamp_ns(x.stamp) < stamp_ns(y.stamp); };
+    if (!std::is_sorted(odometry.begin(), odometry.end(), earlier)) std::stable_sort(odometry.begin(), odometry.end(), earlier);
+    std::vector<Eigen::Matrix4d> poses;
+    const auto tolerance = static_cast<std::int64_t>(a.odometry_tolerance * 1e9);
+    for (const r2::Stamp& s : frame_stamps) {
+      const auto t = stamp_ns(s);
+      const auto it = std::lower_bound(odometry.begin(), odometry.end(), r2::TimedPose{s, {}}, earlier);
+      const r2::TimedPose* best = it != odometry.end() ? &*it : nullptr;
+      if (it != odometry.begin() && (!best || t - stamp_ns(std::prev(it)->stamp) <= stamp_ns(it->stamp) - t))
+        best = &*std::prev(it);
+      if (!best || std::llabs(stamp_ns(best->stamp) - t) > tolerance) {
+        if (missing) *missing = "the frame stamped " + r2::loop_pose_frame("", s).substr(1);
+        return false;
+      }
+      poses.push_back(best->pose);
+    }
+    if (poses.empty()) return false;
+    dsc::PoseGraph g = pipeline.with_session_loops(
+        dsc::odometry_graph(poses, dsc::odometry_information(a.odometry_sigma_t, a.odometry_sigma_r)));
+    dsc::optimize_pose_graph(g, {});
+    path.clear();
+    for (std::size_t i = 0; i < g.poses.size(); ++i) path.push_back({frame_stamps[i], g.poses[i]});
+    path_out->publish(frame_stamps.back(), odometry_in->frame_id(), path);
+    return true;
+  };
   std::fprintf(stderr,
                "dsc ros2: domain %u; subscribed to %s (%s, sensor_msgs/msg/PointCloud2, %s, keep last %u); loops on "
                "%s and %s; method %s (%s), exclusion %.1f s\n",
@@ -161,6 +221,7 @@ int run_ros2(const Ros2Args& a) {
       break;
     }
     std::optional<r2::ReceivedCloud> c = points.next(0.1);
+    take_odometry();
     const r2::CloudSubscriber::Status st = points.status();
     if (!st.mismatches.empty() && !mismatch_said) {
       if (st.publishers == 0 && frames == 0) throw dsc::Error("ros2: " + st.mismatches.front().message);
@@ -192,6 +253,7 @@ int run_ros2(const Ros2Args& a) {
     const double stamp = c->stamp.seconds();
     if (!time_offset) time_offset = *pipeline.closure().last_time() + a.exclude_seconds + 1e-3 - stamp;
     stamps[id] = c->stamp;
+    frame_stamps.push_back(c->stamp);
     const auto t0 = Clock::now();
     const dsc::LoopFrame f = pipeline.process(c->cloud, id, stamp + *time_offset);
     ++frames;
@@ -217,6 +279,7 @@ int run_ros2(const Ros2Args& a) {
       emit(dsc::loop_csv_line(f, true, true));
       ++n_loops;
       loop = true;
+      if (odometry_in) optimise(nullptr);
     }
     const auto t1 = Clock::now();
     const double queue_ms = 1e3 * std::chrono::duration<double>(t0 - c->received).count();
@@ -237,6 +300,25 @@ int run_ros2(const Ros2Args& a) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
 
+  if (odometry_in && !frame_stamps.empty()) {
+    std::string missing;
+    if (optimise(&missing)) {
+      std::fprintf(stderr, "dsc ros2: published the optimised path of %zu frames (%zu loops) on %s/path\n", path.size(),
+                   pipeline.session_loops().size(), a.prefix.c_str());
+      if (!a.out_trajectory.empty()) {
+        dsc::TimedPoses t;
+        for (const auto& p : path) {
+          t.times.push_back(p.stamp.seconds());
+          t.poses.push_back(p.pose);
+        }
+        dsc::write_tum(a.out_trajectory, t);
+      }
+    } else {
+      std::fprintf(stderr, "dsc ros2: warning: no path: %s has no odometry on %s within %.3f s\n", missing.c_str(),
+                   a.odometry_topic.c_str(), a.odometry_tolerance);
+    }
+    path_out->wait_for_acks(2.0);
+  }
   // Late readers of the loops get what was published before we leave.
   loops.wait_for_acks(2.0);
   const r2::CloudSubscriber::Status st = points.status();
@@ -272,7 +354,8 @@ DSC_COMMAND("ros2", "Live ROS 2 loop closure over DDS: PointCloud2 in, verified 
                   "(network interfaces, peers). Loops go out on <prefix>/loop_pose "
                   "(geometry_msgs/msg/PoseWithCovarianceStamped: the query scan's pose in the match scan's frame, "
                   "header.stamp the query's stamp, header.frame_id '<frame>@<match sec>.<nanosec>') and "
-                  "<prefix>/loop_closure (dsc_msgs/msg/LoopClosure, every field), reliable. docs/ros2.md.");
+                  "<prefix>/loop_closure (dsc_msgs/msg/LoopClosure, every field), reliable; with --odometry-topic the "
+                  "optimised path on <prefix>/path (nav_msgs/msg/Path). docs/ros2.md.");
               sub.add_option("--topic", a->topic, "sensor_msgs/msg/PointCloud2 topic to subscribe to")->capture_default_str();
               sub.add_flag("--reliable", a->reliable,
                            "subscribe reliable (keep last 10, rclcpp's default profile) instead of best effort (keep "
@@ -305,5 +388,16 @@ DSC_COMMAND("ros2", "Live ROS 2 loop closure over DDS: PointCloud2 in, verified 
               sub.add_option("--wait-subscribers", a->wait_subscribers,
                              "subscribe to the clouds only once this many readers of the loop topics matched (so "
                              "that a back end started with a replay gets every loop)");
+              sub.add_option("--odometry-topic", a->odometry_topic,
+                             "nav_msgs/msg/Odometry of the LiDAR (pose.pose: the LiDAR frame's pose): every frame "
+                             "takes the sample nearest its stamp; the pose graph of odometry and loops is optimised "
+                             "after every loop and at the end and published on <prefix>/path (nav_msgs/msg/Path)");
+              sub.add_option("--odometry-tolerance", a->odometry_tolerance,
+                             "seconds: the largest stamp difference of a frame and its odometry sample")
+                  ->capture_default_str();
+              sub.add_option("--odometry-sigma", a->odometry_sigma_t, "metres, sigma of an odometry step")->capture_default_str();
+              sub.add_option("--odometry-sigma-rotation", a->odometry_sigma_r, "radians, sigma of an odometry step")
+                  ->capture_default_str();
+              sub.add_option("--out-trajectory", a->out_trajectory, "the optimised path at the end, TUM (LiDAR poses)");
               return [a] { return run_ros2(*a); };
             });

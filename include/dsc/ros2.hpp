@@ -206,4 +206,73 @@ class CloudPublisher {
   std::unique_ptr<Impl> impl_;
 };
 
+// A stamped pose of nav_msgs: an odometry sample (nav_msgs/msg/Odometry's pose.pose, the pose of
+// child_frame_id in header.frame_id), a pose of a path (nav_msgs/msg/Path).
+struct TimedPose {
+  Stamp stamp;
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+};
+
+// Subscribes to nav_msgs/msg/Odometry; take() returns what arrived since the last call, in order.
+class OdometrySubscriber {
+ public:
+  OdometrySubscriber(Participant& participant, const std::string& ros_topic, Qos qos);
+  ~OdometrySubscriber();
+  OdometrySubscriber(const OdometrySubscriber&) = delete;
+  OdometrySubscriber& operator=(const OdometrySubscriber&) = delete;
+  std::vector<TimedPose> take();
+  const std::string& frame_id() const noexcept;  // header.frame_id of the last sample ("" before one)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Publishes nav_msgs/msg/Odometry (pose only: zero twist, zero covariances). Replays and tests.
+class OdometryPublisher {
+ public:
+  OdometryPublisher(Participant& participant, const std::string& ros_topic, Qos qos);
+  ~OdometryPublisher();
+  OdometryPublisher(const OdometryPublisher&) = delete;
+  OdometryPublisher& operator=(const OdometryPublisher&) = delete;
+  void publish(const TimedPose& pose, const std::string& frame_id, const std::string& child_frame_id);
+  std::size_t subscribers() const;
+  bool wait_for_acks(double timeout_s) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Publishes nav_msgs/msg/Path (reliable, keep last 1).
+class PathPublisher {
+ public:
+  PathPublisher(Participant& participant, const std::string& ros_topic);
+  ~PathPublisher();
+  PathPublisher(const PathPublisher&) = delete;
+  PathPublisher& operator=(const PathPublisher&) = delete;
+  // header.stamp `stamp`, every pose's header.frame_id and the path's `frame_id`.
+  void publish(Stamp stamp, const std::string& frame_id, const std::vector<TimedPose>& poses);
+  bool wait_for_acks(double timeout_s) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Subscribes to nav_msgs/msg/Path (reliable, keep last 1); take() returns the newest path received
+// since the last call.
+class PathSubscriber {
+ public:
+  PathSubscriber(Participant& participant, const std::string& ros_topic);
+  ~PathSubscriber();
+  PathSubscriber(const PathSubscriber&) = delete;
+  PathSubscriber& operator=(const PathSubscriber&) = delete;
+  std::optional<std::vector<TimedPose>> take();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace dsc::ros2

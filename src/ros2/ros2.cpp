@@ -600,4 +600,92 @@ bool CloudPublisher::wait_for_subscribers(std::size_t n, double timeout_s) const
 }
 bool CloudPublisher::wait_for_acks(double timeout_s) const { return impl_->w.acked(timeout_s); }
 
+// ---- odometry in, optimised path out (nav_msgs) -------------------------------------------------
+
+namespace {
+// One reader on one topic.
+struct Reader {
+  Entity topic, reader;
+  Reader(Participant& p, const dds_topic_descriptor_t* desc, const std::string& ros_topic, Qos qos)
+      : topic(make_topic(p, desc, ros_topic)) {
+    const QosHandle q(qos);
+    reader = Entity(check(dds_create_reader(p.handle(), topic.h, q.q, nullptr), "cannot subscribe to " + ros_topic));
+  }
+};
+}  // namespace
+
+struct OdometrySubscriber::Impl : Reader {
+  using Reader::Reader;
+  std::string frame_id;
+};
+OdometrySubscriber::OdometrySubscriber(Participant& p, const std::string& ros_topic, Qos qos)
+    : impl_(new Impl(p, &nav_msgs_msg_dds__Odometry__desc, ros_topic, qos)) {}
+OdometrySubscriber::~OdometrySubscriber() = default;
+std::vector<TimedPose> OdometrySubscriber::take() {
+  std::vector<TimedPose> out;
+  take_each<nav_msgs_msg_dds__Odometry_>(impl_->reader.h, [&](const nav_msgs_msg_dds__Odometry_& o) {
+    out.push_back({get_time(o.header_.stamp_), get_pose(o.pose_.pose_)});
+    impl_->frame_id = o.header_.frame_id_ ? o.header_.frame_id_ : "";
+  });
+  return out;
+}
+const std::string& OdometrySubscriber::frame_id() const noexcept { return impl_->frame_id; }
+
+struct OdometryPublisher::Impl : Writer {
+  using Writer::Writer;
+};
+OdometryPublisher::OdometryPublisher(Participant& p, const std::string& ros_topic, Qos qos)
+    : impl_(new Impl(p, &nav_msgs_msg_dds__Odometry__desc, ros_topic, qos)) {}
+OdometryPublisher::~OdometryPublisher() = default;
+void OdometryPublisher::publish(const TimedPose& pose, const std::string& frame_id, const std::string& child_frame_id) {
+  std::string frame = frame_id, child = child_frame_id;
+  nav_msgs_msg_dds__Odometry_ o{};
+  set_time(o.header_.stamp_, pose.stamp);
+  o.header_.frame_id_ = frame.data();
+  o.child_frame_id_ = child.data();
+  set_pose(o.pose_.pose_, pose.pose);
+  impl_->write(&o, "odometry");
+}
+std::size_t OdometryPublisher::subscribers() const { return impl_->matched(); }
+bool OdometryPublisher::wait_for_acks(double timeout_s) const { return impl_->acked(timeout_s); }
+
+struct PathPublisher::Impl : Writer {
+  using Writer::Writer;
+};
+PathPublisher::PathPublisher(Participant& p, const std::string& ros_topic)
+    : impl_(new Impl(p, &nav_msgs_msg_dds__Path__desc, ros_topic, {true, 1})) {}
+PathPublisher::~PathPublisher() = default;
+void PathPublisher::publish(Stamp stamp, const std::string& frame_id, const std::vector<TimedPose>& poses) {
+  std::string frame = frame_id;
+  std::vector<geometry_msgs_msg_dds__PoseStamped_> ps(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    set_time(ps[i].header_.stamp_, poses[i].stamp);
+    ps[i].header_.frame_id_ = frame.data();
+    set_pose(ps[i].pose_, poses[i].pose);
+  }
+  nav_msgs_msg_dds__Path_ m{};
+  set_time(m.header_.stamp_, stamp);
+  m.header_.frame_id_ = frame.data();
+  const auto n = static_cast<std::uint32_t>(ps.size());
+  m.poses_ = {n, n, ps.data(), false};
+  impl_->write(&m, "a path");
+}
+bool PathPublisher::wait_for_acks(double timeout_s) const { return impl_->acked(timeout_s); }
+
+struct PathSubscriber::Impl : Reader {
+  using Reader::Reader;
+};
+PathSubscriber::PathSubscriber(Participant& p, const std::string& ros_topic)
+    : impl_(new Impl(p, &nav_msgs_msg_dds__Path__desc, ros_topic, {true, 1})) {}
+PathSubscriber::~PathSubscriber() = default;
+std::optional<std::vector<TimedPose>> PathSubscriber::take() {
+  std::optional<std::vector<TimedPose>> out;
+  take_each<nav_msgs_msg_dds__Path_>(impl_->reader.h, [&](const nav_msgs_msg_dds__Path_& m) {
+    out.emplace();
+    for (std::uint32_t i = 0; i < m.poses_._length; ++i)
+      out->push_back({get_time(m.poses_._buffer[i].header_.stamp_), get_pose(m.poses_._buffer[i].pose_)});
+  });
+  return out;
+}
+
 }  // namespace dsc::ros2

@@ -10,7 +10,7 @@ target_link_libraries(test_ros2 PRIVATE dsc_test_common dsc_ros2)
 dsc_warnings(test_ros2)
 gtest_discover_tests(test_ros2 DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${DSC_ROS2_TEST_ENV}")
 add_executable(ros2_peer ros2_peer.cpp)
-target_link_libraries(ros2_peer PRIVATE dsc_ros2 dsc_sources)
+target_link_libraries(ros2_peer PRIVATE dsc_ros2 dsc_sources dsc_pose_graph)
 dsc_warnings(ros2_peer)
 find_program(DSC_ROS2_PYTHON3 python3)
 if(TARGET dsc AND TARGET dsc_sim AND DSC_ROS2_PYTHON3 AND DSC_WITH_OPEN3D)  # simulated drive, verified loops

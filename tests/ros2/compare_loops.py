@@ -5,7 +5,13 @@ replayed over DDS (the same CSV: must be byte for byte the same); DDS.csv: what 
 received on <prefix>/loop_closure and <prefix>/loop_pose (ros2_peer listen, %.17g). Every loop of
 LOOP.csv must have come on both topics: the same frames and stamps, the pose and the information
 equal to the digits LOOP.csv prints (9 and 6 significant), the covariance the inverse of the
-information. OPTIONS are the runs' options: with --load-db the query times of the CSVs are the
+information.
+
+compare_loops.py --paths ODOMETRY.tum LOOP.tum ROS2.tum DDS.tum: dsc ros2's optimised path (its
+--out-trajectory and the nav_msgs/msg/Path received) equals dsc loop's --out-trajectory, and
+differs from the odometry it was optimised from.
+
+OPTIONS are the runs' options: with --load-db the query times of the CSVs are the
 stamps shifted by one offset (after the loaded map's last time). Exit 1 with the first difference.
 """
 import csv
@@ -96,4 +102,31 @@ def main():
           "both messages)" % len(rows))
 
 
-main()
+def read_tum(path):
+    return [[float(v) for v in line.split()] for line in open(path) if line.strip() and not line.startswith("#")]
+
+
+def paths():
+    odometry, loop, ros2, dds = (read_tum(p) for p in sys.argv[2:6])
+    if not (len(loop) == len(ros2) == len(dds) == len(odometry)) or not loop:
+        fail("paths of %d (odometry), %d (dsc loop), %d (dsc ros2), %d (received) poses"
+             % (len(odometry), len(loop), len(ros2), len(dds)))
+    moved = 0.0
+    for k, (o, a, b, c) in enumerate(zip(odometry, loop, ros2, dds)):
+        for name, other in (("dsc ros2's --out-trajectory", b), ("the received path", c)):
+            if abs(other[0] - a[0]) > 1e-6:
+                fail("pose %d: %s at %.9f s, dsc loop's at %.9f s" % (k, name, other[0], a[0]))
+            sign = 1.0 if sum(x * y for x, y in zip(other[4:8], a[4:8])) >= 0 else -1.0
+            err = max([abs(other[j] - a[j]) for j in (1, 2, 3)] + [abs(sign * other[j] - a[j]) for j in (4, 5, 6, 7)])
+            if err > 1e-6:
+                fail("pose %d: %s differs from dsc loop's by %.3g" % (k, name, err))
+        moved = max(moved, max(abs(o[j] - a[j]) for j in (1, 2, 3)))
+    if moved < 1e-3:
+        fail("the optimised path is the odometry (largest change %.3g m): nothing was tested" % moved)
+    print("%d poses: dsc ros2's optimised path equals dsc loop's (the odometry moved by up to %.3f m)" % (len(loop), moved))
+
+
+if sys.argv[1] == "--paths":
+    paths()
+else:
+    main()

@@ -6,6 +6,8 @@
 #     simulated drive that passes a street twice, each replayed as PointCloud2 at 10 Hz with reliable
 #     QoS: the loops a subscriber receives (both topics) and dsc ros2's CSV equal dsc loop's on the
 #     same scans (compare_loops.py); every cloud processed; the publisher leaving ends the node.
+#     With drifting odometry on a nav_msgs/msg/Odometry topic, the optimised path (nav_msgs/msg/Path)
+#     equals dsc loop --optimize's trajectory.
 #  2. another type on the topic, a best-effort publisher for a reliable subscription, no publisher
 #     at all: a message naming the problem, exit 2.
 #  3. SIGINT: the node stops, saves the map and exits 0; a publisher killed (no goodbye) is noticed
@@ -43,15 +45,20 @@ wait_for() {
 replay() {
   name=$1 input=$2 min=$3
   shift 3
-  "$DSC" loop --input "$input" --out "$T/$name.loop.csv" "$@" 2>"$T/$name.dscloop.log" || fail "dsc loop on $name"
-  timeout 900 "$PEER" listen /dsc "$T/$name.dds.csv" 900 2>"$T/$name.listen.log" &
+  # shellcheck disable=SC2086
+  "$DSC" loop --input "$input" --out "$T/$name.loop.csv" ${LOOP_ARGS:-} "$@" 2>"$T/$name.dscloop.log" ||
+    fail "dsc loop on $name"
+  timeout 900 "$PEER" listen /dsc "$T/$name.dds.csv" 900 "$T/$name.path.tum" 2>"$T/$name.listen.log" &
   listen=$!
+  # shellcheck disable=SC2086
   timeout 900 "$DSC" ros2 --topic /lidar/points --reliable --until-publisher-leaves --wait-publisher 120 \
     --wait-subscribers 1 --out "$T/$name.ros2.csv" --latency-out "$T/$name.latency.csv" --save-db "$T/$name.dscdb" \
-    "$@" 2>"$T/$name.ros2.log" &
+    ${ROS2_ARGS:-} "$@" 2>"$T/$name.ros2.log" &
   node=$!
   pids="$listen $node"
-  timeout 300 "$PEER" play "$input" /lidar/points --hz 10 2>"$T/$name.play.log" || fail "$name: the replay failed"
+  # shellcheck disable=SC2086
+  timeout 300 "$PEER" play "$input" /lidar/points --hz 10 ${PLAY_ARGS:-} 2>"$T/$name.play.log" ||
+    fail "$name: the replay failed"
   wait "$node" || fail "$name: dsc ros2 exited $?"
   wait "$listen" || fail "$name: the loop subscriber exited $?"
   pids=""
@@ -104,6 +111,18 @@ EOF
   >"$T/simulate.log" 2>&1 || fail "dsc simulate"
 replay sim "$T/drive" 4
 [ "$(($(wc -l <"$T/sim.latency.csv") - 1))" -eq 32 ] || fail "sim: 32 clouds expected"
+
+# The pose graph: drifting odometry (dsc loop --simulate-drift, TUM) published beside the clouds as
+# nav_msgs/msg/Odometry; the path dsc ros2 publishes at the end (nav_msgs/msg/Path) and writes
+# (--out-trajectory) is dsc loop's optimised trajectory from the same odometry and loops.
+"$DSC" loop --input "$T/drive" --simulate-drift 1 --odometry-format tum --out-odometry "$T/odometry.tum" \
+  >/dev/null 2>"$T/drift.log" || fail "the drifting odometry"
+LOOP_ARGS="--odometry $T/odometry.tum --odometry-format tum --optimize --out-trajectory $T/graph.loop.tum" \
+  ROS2_ARGS="--odometry-topic /odom --out-trajectory $T/graph.ros2.tum" \
+  PLAY_ARGS="--odometry $T/odometry.tum /odom" replay graph "$T/drive" 4
+grep -q "published the optimised path of 32 frames" "$T/graph.ros2.log" || fail "graph: $(cat "$T/graph.ros2.log")"
+"$PYTHON" "$HERE/compare_loops.py" --paths "$T/odometry.tum" "$T/graph.loop.tum" "$T/graph.ros2.tum" "$T/graph.path.tum" ||
+  fail "graph: the optimised paths differ"
 
 # refused NAME TEXT PUBLISHER... : dsc ros2 beside PUBLISHER (a ros2_peer command line) must exit 2
 # with TEXT in its message. DSC_ARGS: dsc ros2's options.

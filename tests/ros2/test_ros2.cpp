@@ -206,3 +206,48 @@ TEST_F(Ros2Loopback, EmptyCloudArrivesEmpty) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(Ros2Loopback, OdometryAndPathRoundTrip) {
+  r2::OdometrySubscriber odom_in(dds, "/test/odom", r2::reliable_qos());
+  r2::OdometryPublisher odom_out(dds, "/test/odom", r2::reliable_qos());
+  r2::PathSubscriber path_in(dds, "/test/path");
+  r2::PathPublisher path_out(dds, "/test/path");
+  for (int k = 0; k < 300 && odom_out.subscribers() == 0; ++k) usleep(10000);
+  ASSERT_EQ(odom_out.subscribers(), 1u);
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(-1.2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(10.5, -3.25, 0.5);
+  odom_out.publish({{7, 5}, T}, "odom", "velodyne");
+  odom_out.publish({{8, 6}, Eigen::Matrix4d::Identity()}, "odom", "velodyne");
+  std::vector<r2::TimedPose> got;
+  for (int k = 0; k < 300 && got.size() < 2; ++k) {
+    for (const auto& p : odom_in.take()) got.push_back(p);
+    usleep(10000);
+  }
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].stamp.sec, 7);
+  EXPECT_EQ(got[0].stamp.nanosec, 5u);
+  EXPECT_LT((got[0].pose - T).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(got[1].stamp.sec, 8);
+  EXPECT_EQ(odom_in.frame_id(), "odom");
+
+  for (int k = 0; k < 300; ++k) {
+    path_out.publish({9, 0}, "odom", got);
+    std::optional<std::vector<r2::TimedPose>> path;
+    for (int j = 0; j < 10 && !path; ++j) {
+      usleep(10000);
+      path = path_in.take();
+    }
+    if (!path) continue;
+    ASSERT_EQ(path->size(), 2u);
+    EXPECT_EQ((*path)[0].stamp.nanosec, 5u);
+    EXPECT_LT(((*path)[0].pose - T).cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_EQ((*path)[1].stamp.sec, 8);
+    return;
+  }
+  FAIL() << "no path received";
+}
+
+}  // namespace
