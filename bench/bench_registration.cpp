@@ -182,6 +182,75 @@ BENCHMARK(BM_RegisterFalse)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2);
 
+// The whole verification of a candidate (dsc::verify_scans: the initial pose search, then ICP
+// from its hypotheses) on prepared scans, as dsc loop runs it. Arg 0: true candidates (each pair's
+// query onto its own match); 1: false ones (onto another pair's match, as BM_RegisterFalse);
+// then 0: the defaults, 1: the coarse stage on 2 m voxels (coarse_voxel_size).
+// BM_Search is the initial pose search alone.
+void BM_Verify(benchmark::State& state) {
+  dsc::RegistrationConfig cfg;
+  if (state.range(1) == 1) cfg.coarse_voxel_size = 2.0;
+  const auto& p = pairs();
+  std::vector<dsc::PreparedScan> q, m;
+  for (const auto& x : p)
+    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
+        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  const std::size_t shift = state.range(0) == 1 ? p.size() / 2 : 0;
+  std::size_t regs = 0, accepted = 0, icp = 0;
+  std::vector<double> et, er;
+  for (auto _ : state) {
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const auto r = dsc::verify_scans(q[k], m[(k + shift) % p.size()], cfg);
+      accepted += r.accepted;
+      icp += std::size_t(r.hypotheses);
+      if (shift == 0) {
+        const auto [t, a] = error(p[k].truth, r.pose);
+        et.push_back(t);
+        er.push_back(a);
+      }
+    }
+    regs += p.size();
+  }
+  report(state, regs, accepted, et, er);
+  state.counters["icp_runs"] = double(icp) / double(std::max<std::size_t>(1, regs));
+}
+BENCHMARK(BM_Verify)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond)->Iterations(2);
+
+void BM_Search(benchmark::State& state) {
+  const dsc::RegistrationConfig cfg;
+  const auto& p = pairs();
+  std::vector<dsc::PreparedScan> q, m;
+  for (const auto& x : p)
+    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
+        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  std::size_t n = 0;
+  double score = 0.0;
+  for (auto _ : state) {
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const auto h = dsc::search_initial_poses(q[k], m[k], cfg);
+      if (!h.empty()) score += h[0].score;
+    }
+    n += p.size();
+  }
+  state.counters["ms/search"] = benchmark::Counter(double(n), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["score"] = score / double(std::max<std::size_t>(1, n));
+}
+BENCHMARK(BM_Search)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// Making one scan ready (normals, search grid, elevation span) from its prepared points.
+void BM_PrepareRegistration(benchmark::State& state) {
+  const dsc::RegistrationConfig cfg;
+  std::vector<dsc::Scan> s;
+  for (const auto& x : pairs()) s.push_back(dsc::prepare_scan(x.query, cfg));
+  std::size_t n = 0;
+  for (auto _ : state) {
+    for (const auto& x : s) benchmark::DoNotOptimize(dsc::prepare_registration(x, cfg));
+    n += s.size();
+  }
+  state.counters["ms/scan"] = benchmark::Counter(double(n), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_PrepareRegistration)->Unit(benchmark::kMillisecond)->Iterations(2);
+
 #ifdef DSC_HAVE_PCL
 // PCL's GICP on the same prepared points, the same two stages (coarse 3 m, fine 1 m).
 void BM_PclGicp(benchmark::State& state) {

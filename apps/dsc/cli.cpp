@@ -61,7 +61,7 @@ void add_sim_options(CLI::App& sub, SimArgs& a) {
                  "random: knobs drawn from the seed and sequence (training's domain randomisation)")
       ->check(CLI::IsMember({"kitti", "none", "random"}))
       ->capture_default_str();
-  sub.add_option("--sim-frames", a.frames, "simulate only frames FIRST:LAST (inclusive) of the trajectory");
+  sub.add_option("--sim-frames", a.frames, "simulate only frames A:B of the trajectory (B exclusive, as dsc simulate --frames)");
   sub.add_option("--revisit-lateral", a.revisit_lateral,
                  "a revisit drive: the drive, then a second pass along it up to this many metres to the side, in "
                  "the same world with every parked car redrawn (docs/loop_closure.md)");
@@ -78,6 +78,29 @@ void add_sensor_option(CLI::App& sub, std::string& sensor) {
   sub.add_option("--sim-sensor", sensor, "same as --sensor")->group("");  // the older spelling, hidden
 }
 
+std::pair<std::size_t, std::size_t> parse_frame_range(const std::string& text, std::size_t n, const std::string& flag) {
+  const auto bad = [&] { return dsc::Error(flag + " is A:B (frame numbers, B exclusive), not '" + text + "'"); };
+  const auto number = [&](const std::string& t, std::size_t open) {
+    if (t.empty()) return open;
+    if (!std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; })) throw bad();
+    try {
+      return std::size_t(std::stoull(t));
+    } catch (const std::exception&) {
+      throw bad();
+    }
+  };
+  if (text.empty()) throw bad();
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) {
+    const std::size_t a = number(text, 0);
+    if (a == std::numeric_limits<std::size_t>::max()) throw bad();
+    return {a, a + 1};
+  }
+  const std::size_t a = number(text.substr(0, colon), 0), b = number(text.substr(colon + 1), n);
+  if (a >= b) throw bad();
+  return {a, b};
+}
+
 sources::SimSourceOptions sim_source_options(const SimArgs& a) {
   sources::SimSourceOptions so;
   so.root = a.root.empty() ? sources::default_shared_data() / "kitti" / "sequences" : std::filesystem::path(a.root);
@@ -85,19 +108,8 @@ sources::SimSourceOptions sim_source_options(const SimArgs& a) {
   so.sensor = a.sensor;
   so.world_profile = a.world_profile;
   if (!a.frames.empty()) {
-    const auto colon = a.frames.find(':');
-    std::size_t first = 0, last = 0, used = 0, used2 = 0;
-    try {
-      if (colon == std::string::npos) throw std::invalid_argument("no colon");
-      first = std::stoul(a.frames.substr(0, colon), &used);
-      last = std::stoul(a.frames.substr(colon + 1), &used2);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != colon || colon + 1 + used2 != a.frames.size() || a.frames[0] == '-' ||
-        a.frames[colon + 1] == '-')
-      throw dsc::Error("--sim-frames is FIRST:LAST (frame numbers), not '" + a.frames + "'");
-    so.frames = std::make_pair(first, last);
+    const auto [first, end] = parse_frame_range(a.frames, std::numeric_limits<std::size_t>::max(), "--sim-frames");
+    so.frames = std::make_pair(first, end);
   }
   const bool revisit = a.revisit_lateral || a.revisit_yaw || a.revisit_reverse || !a.revisit_sensor.empty();
   if (revisit) {

@@ -50,6 +50,9 @@ void add_sim_options(CLI::App& sub, SimArgs& a);
 // --sensor (and its older spelling --sim-sensor, hidden): one name in every sub-command.
 void add_sensor_option(CLI::App& sub, std::string& sensor);
 sources::SimSourceOptions sim_source_options(const SimArgs& a);
+// Frames A:B of a sequence, B exclusive ("A:" to the end, ":B" from the start, "A" one frame);
+// `flag` names the option in the error. An open end is `n`.
+std::pair<std::size_t, std::size_t> parse_frame_range(const std::string& text, std::size_t n, const std::string& flag);
 
 // The recording of the commands that read one (describe, eval, loop, info, pairs): --input PATH
 // (alias --sequence; eval takes it repeatedly), --format, --topic, --poses, --poses-format,

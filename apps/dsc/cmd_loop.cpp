@@ -79,7 +79,8 @@ struct LoopArgs {
   std::string g2o, out_trajectory, out_odometry, plot;
   bool optimize = false;
   std::optional<double> odometry_sigma_t, odometry_sigma_r;
-  std::optional<double> min_fitness, max_rmse, min_constraint, min_coarse_fitness, max_offset, min_search_score;
+  std::optional<double> min_fitness, max_rmse, min_constraint, min_coarse_fitness, max_offset, min_search_score,
+      min_initial_fitness, min_check_fitness, coarse_voxel_size;
   std::string registrations_out, relocalised, frames_out;
 };
 
@@ -176,6 +177,9 @@ int run_loop(const LoopArgs& a) {
   if (a.min_coarse_fitness) lc_config.registration.min_coarse_fitness = *a.min_coarse_fitness;
   if (a.max_offset) lc_config.registration.max_offset = *a.max_offset;
   if (a.min_search_score) lc_config.registration.min_search_score = *a.min_search_score;
+  if (a.min_initial_fitness) lc_config.registration.min_initial_fitness = *a.min_initial_fitness;
+  if (a.min_check_fitness) lc_config.registration.min_check_fitness = *a.min_check_fitness;
+  if (a.coarse_voxel_size) lc_config.registration.coarse_voxel_size = *a.coarse_voxel_size;
   lc_config.registration.global_registration = a.global_registration;
   if (a.plot.size() && !a.optimize) throw dsc::Error("loop: --plot needs --optimize");
   if ((a.optimize || !a.g2o.empty() || !a.out_trajectory.empty()) && !verify)
@@ -542,6 +546,15 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
                              "accept a registration up to this estimated sensor offset, metres (default 15)");
               sub.add_option("--min-search-score", a->min_search_score,
                              "reject a candidate whose initial pose search scores below this without ICP");
+              sub.add_option("--min-initial-fitness", a->min_initial_fitness,
+                             "reject a registration whose fitness at its initial pose is below this before any ICP "
+                             "iteration (0: off)");
+              sub.add_option("--min-check-fitness", a->min_check_fitness,
+                             "reject a registration whose fitness after the first 5 coarse ICP iterations is below this "
+                             "(0: off)");
+              sub.add_option("--coarse-voxel-size", a->coarse_voxel_size,
+                             "the coarse ICP stage registers the query's points averaged per cube of this size, metres "
+                             "(a multi-scale ICP; default 2; 0: the scan's own 1 m voxels)");
               sub.add_option("--frames-out", a->frames_out,
                              "CSV of every frame with ground truth: distance to the nearest older frame, the loop, "
                              "its pose error and whether it is correct (for benchmarks)");

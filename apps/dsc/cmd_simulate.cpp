@@ -14,26 +14,6 @@
 
 namespace {
 
-// "A:B" (B exclusive; either side may be empty) -> [first, last).
-std::pair<std::size_t, std::size_t> parse_range(const std::string& s, std::size_t n) {
-  if (s.empty()) return {0, n};
-  const auto colon = s.find(':');
-  try {
-    if (colon == std::string::npos) {
-      const std::size_t a = std::stoul(s);
-      return {a, a + 1};
-    }
-    const std::string a = s.substr(0, colon), b = s.substr(colon + 1);
-    return {a.empty() ? 0 : std::stoul(a), b.empty() ? n : std::stoul(b)};
-  } catch (const std::exception&) {
-    throw dsc::Error("--frames: expected A:B, got '" + s + "'");
-  }
-}
-
-}  // namespace
-
-namespace {
-
 std::function<int()> setup_simulate(CLI::App& sub) {
   struct Opts {
     std::string sim, sequence, poses, times, calib, frames, out;
@@ -127,7 +107,11 @@ std::function<int()> setup_simulate(CLI::App& sub) {
     if (!seq) throw dsc::Error("simulate: " + what + " is not a simulated sequence");
     std::fprintf(stderr, "simulating %s, seed %llu, sensor %s\n", what.c_str(),
                  static_cast<unsigned long long>(so.seed), so.sensor.c_str());
-    const auto [first, last] = parse_range(o->frames, seq->size());
+    const auto [first, last] =
+        o->frames.empty() ? std::pair<std::size_t, std::size_t>{0, seq->size()}
+                          : dsc::cli::parse_frame_range(o->frames, seq->size(), "--frames");
+    if (last > seq->size())
+      throw dsc::Error("--frames " + o->frames + ": the trajectory has " + std::to_string(seq->size()) + " frames");
     dsc::cli::ProgressBar bar("simulate");
     const auto t0 = std::chrono::steady_clock::now();
     const std::size_t points = dsc::sim::write_kitti_sequence(*seq, first, last, o->out, o->threads, bar.fn());

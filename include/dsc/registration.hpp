@@ -47,6 +47,11 @@ struct RegistrationConfig {
   // a few metres of offset) and a fine one, where fitness and RMSE are measured.
   double coarse_distance = 3.0;      // metres, maximum correspondence distance
   int coarse_iterations = 20;
+  // The coarse stage's query points: those of voxel_size averaged again per cube of this size
+  // (metres; 0: the scan's own points). Fewer points, the same correspondence distance: a
+  // multi-scale ICP. The fitness checks and the fine stage use every point. On the validation
+  // drives it accepts the same loops at half the verification CPU (docs/loop_closure.md).
+  double coarse_voxel_size = 2.0;
   double fine_distance = 1.0;
   int fine_iterations = 30;
   // Early rejection: the coarse fitness (the fitness below, measured at the coarse stage's pose)
@@ -54,6 +59,13 @@ struct RegistrationConfig {
   // the fine stage (most candidates of other places). 0 runs every fine stage. Chosen on the
   // validation drives so that no loop accepted without it is lost there (docs/loop_closure.md).
   double min_coarse_fitness = 0.75;
+  // Earlier rejection (0: off): the same fitness at the initial pose, before any iteration
+  // (min_initial_fitness), and after the first check_iterations coarse iterations
+  // (min_check_fitness; the coarse stage then goes on from there). A candidate of another place
+  // does not converge, so it would otherwise run every coarse iteration before it is rejected.
+  double min_initial_fitness = 0.0;
+  int check_iterations = 5;
+  double min_check_fitness = 0.0;
 
   // Acceptance (chosen on the validation drives, docs/loop_closure.md).
   // Fitness: the share of the query's structure points (surface normal with |z| < max_normal_z:
@@ -118,6 +130,11 @@ struct RegistrationResult {
   // stage's, constraint and information 0.
   double coarse_fitness = 0.0;
   bool coarse_rejected = false;
+  // The same fitness at the initial pose and after check_iterations, where those checks ran
+  // (RegistrationConfig::min_initial_fitness, min_check_fitness > 0), else -1. A registration
+  // they rejected is coarse_rejected, its pose the one checked, coarse_fitness that fitness.
+  double initial_fitness = -1.0;
+  double check_fitness = -1.0;
   // verify_scans: the score of the initial pose search's hypothesis ICP started from (0 for
   // register_scans), and whether the search alone rejected the candidate (no ICP ran).
   double search_score = 0.0;

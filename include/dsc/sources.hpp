@@ -122,7 +122,8 @@ struct SimSourceOptions {
   // Knobs set on top of the profile (sim::set_world_knob names: variety, parked_occupancy, ...);
   // they enter the id, so a changed knob never reuses another world's cached descriptors.
   std::vector<std::pair<std::string, double>> world_changes;
-  // Only frames first..last (inclusive) of the trajectory; the world is built along them.
+  // Only frames [first, last) of the trajectory (last exclusive; SIZE_MAX: to its end); the world
+  // is built along them.
   std::optional<std::pair<std::size_t, std::size_t>> frames;
   // A revisit drive, the benchmark of what real revisits look like (docs/loop_closure.md): the
   // drive, then a second pass along it (sim::revisit_pass, seeded by `seed`) rendered in the

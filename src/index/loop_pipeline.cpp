@@ -144,7 +144,7 @@ std::string loop_csv_line(const LoopFrame& f, bool verify, bool with_yaw) {
 
 std::string registrations_csv_header() {
   return "query_frame,match_frame,distance,search_score,fitness,rmse,constraint,accepted,offset_m,true_distance_m,"
-         "error_m,error_deg,coarse_fitness,hypotheses\n";
+         "error_m,error_deg,coarse_fitness,hypotheses,initial_fitness,check_fitness\n";
 }
 
 std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipeline) {
@@ -166,7 +166,8 @@ std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipe
     } else {
       line << ",,,";
     }
-    line << ',' << rg.coarse_fitness << ',' << rg.hypotheses << '\n';
+    line << ',' << rg.coarse_fitness << ',' << rg.hypotheses << ',' << rg.initial_fitness << ',' << rg.check_fitness
+         << '\n';
     out += line.str();
   }
   return out;

@@ -94,12 +94,19 @@ struct SearchGrid {
   double cell = 0.0;
   int half = 0;
   std::vector<std::uint8_t> value;  // row-major, y rows
+  // The same values at every second cell, one grid per parity (py * 2 + px): cell (u, v) of
+  // phase[p] is cell (2u + px, 2v + py) of value, so the search's 2-cell steps read contiguously.
+  std::vector<std::uint8_t> phase[4];
+  int phase_side = 0;
   std::vector<Eigen::Vector2d> points;
   int side() const { return 2 * half + 1; }
 };
 
 struct PreparedScan::Impl {
   O3Cloud cloud;
+  // The cloud averaged per coarse_voxel cube (RegistrationConfig::coarse_voxel_size), where > 0.
+  double coarse_voxel = 0.0;
+  std::shared_ptr<O3Cloud> coarse;
   SearchGrid grid;
   // The elevations (radians, from the sensor) the scan's points span: 1st to 99th percentile.
   double min_elevation = -M_PI / 2, max_elevation = M_PI / 2;
@@ -146,6 +153,15 @@ SearchGrid search_grid(const O3Cloud& pc, const RegistrationConfig& c) {
       }
     if (p.norm() <= c.search_radius) near.push_back(p);
   }
+  g.phase_side = (side + 1) / 2;
+  for (int p = 0; p < 4; ++p) {
+    const int px = p % 2, py = p / 2;
+    g.phase[p].assign(std::size_t(g.phase_side) * std::size_t(g.phase_side), 0);
+    for (int v = 0; 2 * v + py < side; ++v)
+      for (int u = 0; 2 * u + px < side; ++u)
+        g.phase[p][std::size_t(v) * std::size_t(g.phase_side) + std::size_t(u)] =
+            g.value[std::size_t(2 * v + py) * std::size_t(side) + std::size_t(2 * u + px)];
+  }
   const std::size_t n = std::min(near.size(), std::size_t(c.search_points));
   for (std::size_t k = 0; k < n; ++k) g.points.push_back(near[k * near.size() / n]);
   return g;
@@ -162,6 +178,10 @@ PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   if (pc.points_.size() > std::size_t(c.neighbours))
     pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(c.neighbours), /*fast_normal_computation=*/true);
   impl->grid = search_grid(pc, c);
+  if (c.coarse_voxel_size > 0.0) {
+    impl->coarse_voxel = c.coarse_voxel_size;
+    impl->coarse = pc.VoxelDownSample(c.coarse_voxel_size);
+  }
   if (!pc.points_.empty()) {
     std::vector<double> elevation;
     elevation.reserve(pc.points_.size());
@@ -214,12 +234,20 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
   const O3Cloud* const src = &source.impl()->cloud;
   const O3Cloud* const tgt = &target.impl()->cloud;
 
-  auto run = [&](double distance, int iterations, const Eigen::Matrix4d& init) {
+  // The coarse stage's query points (multi-scale: averaged per coarse_voxel_size cube).
+  std::shared_ptr<O3Cloud> src_coarse;
+  if (c.coarse_voxel_size > 0.0)
+    src_coarse = source.impl()->coarse_voxel == c.coarse_voxel_size ? source.impl()->coarse
+                                                                    : src->VoxelDownSample(c.coarse_voxel_size);
+  auto run_on = [&](const O3Cloud& from, double distance, int iterations, const Eigen::Matrix4d& init) {
     const o3r::ICPConvergenceCriteria crit(1e-6, 1e-6, iterations);
     if (c.algorithm == RegistrationConfig::Algorithm::GeneralizedIcp)
-      return o3r::RegistrationGeneralizedICP(*src, *tgt, distance, init, o3r::TransformationEstimationForGeneralizedICP(),
+      return o3r::RegistrationGeneralizedICP(from, *tgt, distance, init, o3r::TransformationEstimationForGeneralizedICP(),
                                              crit);
-    return o3r::RegistrationICP(*src, *tgt, distance, init, o3r::TransformationEstimationPointToPlane(), crit);
+    return o3r::RegistrationICP(from, *tgt, distance, init, o3r::TransformationEstimationPointToPlane(), crit);
+  };
+  auto run_coarse = [&](int iterations, const Eigen::Matrix4d& init) {
+    return run_on(src_coarse ? *src_coarse : *src, c.coarse_distance, iterations, init);
   };
   // Fitness over the structure (points whose surface is not horizontal: walls, poles, cars):
   // the ground matches ground anywhere, so it says nothing about the place. Counted over the
@@ -242,17 +270,30 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     for (const auto& ij : corr) matched += std::size_t(seen[std::size_t(ij(0))]);
     return total ? double(matched) / double(total) : 0.0;
   };
-  const auto coarse = run(c.coarse_distance, c.coarse_iterations, initial);
-  const auto at_coarse = o3r::EvaluateRegistration(*src, *tgt, c.fine_distance, coarse.transformation_);
-  out.coarse_fitness = fitness(at_coarse.correspondence_set_, coarse.transformation_);
-  if (out.coarse_fitness < c.min_coarse_fitness) {
-    out.pose = coarse.transformation_;
-    out.fitness = out.coarse_fitness;
-    out.rmse = at_coarse.inlier_rmse_;
+  // The fitness at `pose` (at fine_distance); below `bound` the registration ends there, rejected.
+  auto rejected_at = [&](const Eigen::Matrix4d& pose, double bound, double& measured) {
+    const auto at = o3r::EvaluateRegistration(*src, *tgt, c.fine_distance, pose);
+    measured = fitness(at.correspondence_set_, pose);
+    if (measured >= bound) return false;
+    out.pose = pose;
+    out.coarse_fitness = out.fitness = measured;
+    out.rmse = at.inlier_rmse_;
     out.coarse_rejected = true;
-    return out;
+    return true;
+  };
+  if (c.min_initial_fitness > 0.0 && rejected_at(initial, c.min_initial_fitness, out.initial_fitness)) return out;
+  Eigen::Matrix4d start = initial;
+  int coarse_left = c.coarse_iterations;
+  if (c.min_check_fitness > 0.0 && c.check_iterations > 0 && c.check_iterations < c.coarse_iterations) {
+    start = run_coarse(c.check_iterations, initial).transformation_;
+    coarse_left -= c.check_iterations;
+    if (rejected_at(start, c.min_check_fitness, out.check_fitness)) return out;
   }
-  const auto fine = run(c.fine_distance, c.fine_iterations, coarse.transformation_);
+  const auto coarse = run_coarse(coarse_left, start);
+  double coarse_fitness = 0.0;
+  if (rejected_at(coarse.transformation_, c.min_coarse_fitness, coarse_fitness)) return out;
+  out.coarse_fitness = coarse_fitness;
+  const auto fine = run_on(*src, c.fine_distance, c.fine_iterations, coarse.transformation_);
   out.pose = fine.transformation_;
   out.rmse = fine.inlier_rmse_;
   out.fitness = fitness(fine.correspondence_set_, out.pose);
@@ -306,6 +347,17 @@ Peak best_translation(const std::vector<Eigen::Vector2d>& pts, const SearchGrid&
     const int x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
     const int y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
     if (std::min(x, y) + lo < 0 || std::max(x, y) + hi >= side) continue;
+    if (step == 2) {  // the phase grid of (x + x0, y + y0)'s parity: contiguous rows
+      const int gx = x + x0, gy = y + y0;
+      const std::uint8_t* g = t.phase[(gy % 2) * 2 + gx % 2].data();
+      const std::size_t ps = std::size_t(t.phase_side);
+      for (int r = 0; r < n; ++r) {
+        const std::uint8_t* row = g + std::size_t(gy / 2 + r) * ps + std::size_t(gx / 2);
+        std::uint32_t* a = acc.data() + std::size_t(r) * std::size_t(n);
+        for (int j = 0; j < n; ++j) a[j] += row[j];
+      }
+      continue;
+    }
     for (int r = 0; r < n; ++r) {
       const std::uint8_t* row = t.value.data() + std::size_t(y + y0 + step * r) * std::size_t(side) + std::size_t(x + x0);
       std::uint32_t* a = acc.data() + std::size_t(r) * std::size_t(n);

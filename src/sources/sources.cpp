@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <limits>
 #include <type_traits>
 
 #include "dsc/error.hpp"
@@ -149,14 +150,16 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
   for (const auto& change : options.world_changes) profile.changes.push_back(change);
   Trajectory traj = io::read_trajectory(dir);
   if (options.frames) {
-    const auto [first, last] = *options.frames;
-    if (first > last || last >= traj.size())
+    const std::size_t first = options.frames->first;
+    const std::size_t last = options.frames->second == std::numeric_limits<std::size_t>::max() ? traj.size()
+                                                                                               : options.frames->second;
+    if (first >= last || last > traj.size())
       throw Error("simulated sequence " + sequence + ": frames " + std::to_string(first) + ":" + std::to_string(last) +
-                  " outside its " + std::to_string(traj.size()) + " frames");
+                  " (last exclusive) outside its " + std::to_string(traj.size()) + " frames");
     const auto cut = [&](auto& v) {
       if (v.size() == traj.camera_poses.size())
         v = std::vector<typename std::decay_t<decltype(v)>::value_type>(v.begin() + std::ptrdiff_t(first),
-                                                                         v.begin() + std::ptrdiff_t(last + 1));
+                                                                         v.begin() + std::ptrdiff_t(last));
     };
     cut(traj.times);
     cut(traj.camera_poses);
@@ -179,7 +182,7 @@ OpenedSource open_simulated(const std::string& sequence, const SimSourceOptions&
          (default_tr ? "kittiTr-" : "") + hash_cloud(sim->frame(0)).substr(0, 12) +
          (summary.empty() ? "" : "-w" + id_hash(summary).substr(0, 8));
   if (options.frames)
-    o.id += "-f" + std::to_string(options.frames->first) + "-" + std::to_string(options.frames->second);
+    o.id += "-f" + std::to_string(options.frames->first) + "-" + std::to_string(sim->size() + options.frames->first);
   o.info.kind = "simulator";
   o.info.path = dir;
   o.info.poses = (dir / "poses.txt").string();

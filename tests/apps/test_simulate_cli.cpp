@@ -151,4 +151,30 @@ TEST_F(SimulateCli, BadInputExitsTwoWithoutOutput) {
   EXPECT_EQ(WEXITSTATUS(simulate("--sim 07 --sim-root '" + root_.string() + "' --sensor nope", "bad-sensor")), 2);
 }
 
+// `dsc simulate --frames A:B` and every command's `--sim-frames A:B` read a range the same way
+// (B exclusive): dsc loop streams the 3 frames simulate renders; an empty, reversed or
+// non-numeric range is refused by both with exit 2.
+TEST_F(SimulateCli, FrameRangesAreReadAlikeByEveryCommand) {
+  const fs::path frames = root_ / "frames.csv";
+  const std::string loop = std::string("'") + DSC_BINARY + "' loop --sim 07 --sim-root '" + root_.string() +
+                           "' --no-verify --out '" + (root_ / "loops.csv").string() + "' --frames-out '" +
+                           frames.string() + "' --sim-frames ";
+  ASSERT_EQ(std::system((loop + kFrames + " >/dev/null 2>&1").c_str()), 0);
+  std::ifstream in(frames);
+  std::string line;
+  int lines = 0;
+  while (std::getline(in, line)) ++lines;
+  EXPECT_EQ(lines, 1 + 3);  // header + frames 200, 201, 202
+  ASSERT_EQ(simulate("--sim 07 --sim-root '" + root_.string() + "'", "three"), 0);
+  EXPECT_TRUE(fs::exists(root_ / "three" / "velodyne" / "000002.bin"));
+  EXPECT_FALSE(fs::exists(root_ / "three" / "velodyne" / "000003.bin"));
+  for (const char* bad : {"203:203", "203:200", "x:203", "-1:203", "200:2x3"}) {
+    EXPECT_EQ(WEXITSTATUS(std::system((loop + bad + " >/dev/null 2>&1").c_str())), 2) << bad;
+    const std::string sim = std::string("'") + DSC_BINARY + "' simulate --sim 07 --sim-root '" + root_.string() +
+                            "' --frames " + bad + " --out '" + (root_ / "bad").string() + "' >/dev/null 2>&1";
+    EXPECT_EQ(WEXITSTATUS(std::system(sim.c_str())), 2) << bad;
+    EXPECT_FALSE(fs::exists(root_ / "bad" / "velodyne" / "000000.bin")) << bad;
+  }
+}
+
 }  // namespace

@@ -21,6 +21,23 @@ std::pair<double, double> error(const Eigen::Matrix4d& A, const Eigen::Matrix4d&
   return {E.topRightCorner<3, 1>().norm(), std::acos(c) * 180.0 / M_PI};
 }
 
+// A scan of scene 4 and the same points seen from a sensor turned by 15 degrees and shifted by
+// (1.2, 0.7, 0) m (p_query = T^-1 p_match): a true loop whose pose is known exactly.
+struct TurnedCopy {
+  Eigen::Matrix3Xf match, query;
+  Eigen::Matrix4d pose;  // query in match's frame
+};
+TurnedCopy turned_copy(const dsc::RegistrationConfig& cfg) {
+  TurnedCopy t;
+  t.pose = pose_xyz_yaw(1.2, 0.7, 0.0, 15.0 * M_PI / 180.0);
+  t.match = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(4), Eigen::Matrix4d::Identity()), cfg);
+  t.query = t.match;
+  const Eigen::Matrix4f inv = t.pose.inverse().cast<float>();
+  for (Eigen::Index i = 0; i < t.query.cols(); ++i)
+    t.query.col(i) = inv.topLeftCorner<3, 3>() * t.match.col(i) + inv.topRightCorner<3, 1>();
+  return t;
+}
+
 }  // namespace
 
 // A scan and the same place seen from a sensor turned by 20 degrees and shifted by (1.6, -0.9,
@@ -183,6 +200,90 @@ TEST(Registration, CoarseStageKeepsATrueLoop) {
     EXPECT_EQ(full.fitness, r.fitness);
     EXPECT_EQ(full.rmse, r.rmse);
     EXPECT_EQ(full.information, r.information);
+  }
+}
+
+// The earlier checks (fitness at the initial pose, after the first coarse iterations): two
+// different streets end at one of them, rejected, with the fitness measured there (the initial
+// one equal to a registration's of no iteration); a true loop passes both and is accepted at the
+// pose a registration without the checks finds. Off (the bounds 0), neither is measured.
+TEST(Registration, EarlyChecksRejectAFalseCandidateAndKeepATrueLoop) {
+  dsc::RegistrationConfig cfg;
+  cfg.min_initial_fitness = 0.2;
+  cfg.min_check_fitness = 0.6;
+  ASSERT_LT(cfg.check_iterations, cfg.coarse_iterations);
+  dsc::RegistrationConfig off = cfg;
+  off.min_initial_fitness = off.min_check_fitness = 0.0;
+  dsc::RegistrationConfig judge = off;  // no iteration: the fitness at the initial pose
+  judge.coarse_iterations = judge.fine_iterations = 0;
+  judge.min_coarse_fitness = 0.0;
+
+  const auto a = dsc::prepare_registration(
+      dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(1), Eigen::Matrix4d::Identity()), cfg), cfg);
+  const auto b = dsc::prepare_registration(
+      dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(2), Eigen::Matrix4d::Identity()), cfg), cfg);
+  const Eigen::Matrix4d start = dsc::yaw_pose(0.1);
+  const auto r = dsc::register_scans(a, b, start, cfg);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_TRUE(r.coarse_rejected);
+  EXPECT_TRUE(r.information.isZero());
+  EXPECT_EQ(r.initial_fitness, dsc::register_scans(a, b, start, judge).coarse_fitness);
+  if (r.check_fitness < 0.0) {  // ended at the initial pose
+    EXPECT_LT(r.initial_fitness, cfg.min_initial_fitness);
+    EXPECT_EQ(r.fitness, r.initial_fitness);
+    EXPECT_EQ(r.pose, start);
+  } else {
+    EXPECT_GE(r.initial_fitness, cfg.min_initial_fitness);
+    EXPECT_LT(r.check_fitness, cfg.min_check_fitness);
+    EXPECT_EQ(r.fitness, r.check_fitness);
+  }
+  const auto r_off = dsc::register_scans(a, b, start, off);
+  EXPECT_FALSE(r_off.accepted);
+  EXPECT_EQ(r_off.initial_fitness, -1.0);
+  EXPECT_EQ(r_off.check_fitness, -1.0);
+
+  const auto [m, q, query_pose] = turned_copy(cfg);
+  const auto t = dsc::register_scans(q, m, dsc::yaw_pose(12.0 * M_PI / 180.0), cfg);
+  EXPECT_TRUE(t.accepted) << "fitness " << t.fitness << " initial " << t.initial_fitness << " check " << t.check_fitness;
+  EXPECT_GE(t.initial_fitness, cfg.min_initial_fitness);
+  EXPECT_GE(t.check_fitness, cfg.min_check_fitness);
+  const auto t_off = dsc::register_scans(q, m, dsc::yaw_pose(12.0 * M_PI / 180.0), off);
+  const auto [et, er] = error(t_off.pose, t.pose);
+  EXPECT_LT(et, 1e-4);
+  EXPECT_LT(er, 1e-3);
+  EXPECT_NEAR(t.fitness, t_off.fitness, 1e-3);
+}
+
+// The multi-scale coarse stage (the query's points averaged per 2 m cube): a true loop is
+// accepted at the pose the single-scale registration finds, two different streets are rejected,
+// and scans prepared without the coarse points register as those prepared with them, bit for bit.
+TEST(Registration, MultiScaleCoarseStage) {
+  dsc::RegistrationConfig cfg;
+  cfg.coarse_voxel_size = 2.0;
+  dsc::RegistrationConfig single;
+  single.coarse_voxel_size = 0.0;
+  const auto [m, q, query_pose] = turned_copy(cfg);
+  const auto qp = dsc::prepare_registration(q, cfg), mp = dsc::prepare_registration(m, cfg);
+  const auto r = dsc::register_scans(qp, mp, dsc::yaw_pose(12.0 * M_PI / 180.0), cfg);
+  EXPECT_TRUE(r.accepted) << "fitness " << r.fitness << " rmse " << r.rmse << " constraint " << r.constraint;
+  const auto [et, er] = error(query_pose, r.pose);
+  EXPECT_LT(et, 0.01);
+  EXPECT_LT(er, 0.05);
+  const auto s1 = dsc::register_scans(q, m, dsc::yaw_pose(12.0 * M_PI / 180.0), single);
+  const auto [dt, dr] = error(s1.pose, r.pose);
+  EXPECT_LT(dt, 0.005);
+  EXPECT_LT(dr, 0.05);
+  // Prepared without the coarse points (another configuration): the same result.
+  const auto plain = dsc::register_scans(dsc::prepare_registration(q, single), dsc::prepare_registration(m, single),
+                                         dsc::yaw_pose(12.0 * M_PI / 180.0), cfg);
+  EXPECT_EQ(plain.pose, r.pose);
+  EXPECT_EQ(plain.fitness, r.fitness);
+  EXPECT_EQ(plain.information, r.information);
+
+  const auto a = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(1), Eigen::Matrix4d::Identity()), cfg);
+  for (std::uint64_t seed : {2, 5, 9}) {
+    const auto b = dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(seed), Eigen::Matrix4d::Identity()), cfg);
+    EXPECT_FALSE(dsc::register_scans(a, b, Eigen::Matrix4d::Identity(), cfg).accepted) << "seed " << seed;
   }
 }
 

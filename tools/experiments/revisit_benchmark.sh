@@ -15,7 +15,7 @@ LATERAL=${5:-10}
 DSC=${DSC:-$BUILD/apps/dsc/dsc}
 SIM_ARGS=${SIM_ARGS:-}
 mkdir -p "$OUT"
-drive="--sim-frames 0:1099 --revisit-yaw 30 --revisit-reverse 0.25 --road-half-width 12"
+drive="--sim-frames 0:1100 --revisit-yaw 30 --revisit-reverse 0.25 --road-half-width 12"
 tables=""
 for s in $SEQS; do
   echo "== $s (stride $STRIDE, lateral $LATERAL m)"
