@@ -71,6 +71,7 @@ def pointcloud2_seeds(d, c):
         write(os.path.join(d, "ros1_%s.msg" % name), ros1_bytes(lay(c), "1317357645.5"))
         write(os.path.join(d, "cdr_le_%s.msg" % name), fx.cdr_msg(lay(c), "1317357645.5"))
         write(os.path.join(d, "cdr_be_%s.msg" % name), fx.cdr_msg(lay(c), "1317357645.5", big=True))
+    write(os.path.join(d, "cdr_livox_custom.msg"), fx.cdr_livox(c, "1317357645.5"))  # the same harness decodes CustomMsg
 
 
 def bag_seeds(d, cs, times):
@@ -85,6 +86,7 @@ def bag_seeds(d, cs, times):
     at = bomb.index(b"\x09\x00\x00\x00size=") + 9
     bomb[at:at + 4] = struct.pack("<I", 600 << 20)
     write(os.path.join(d, "chunk_claims_600mib_lz4.bag"), bytes(bomb))
+    fx.write_livox_bag(os.path.join(d, "livox_custom.bag"), "livox_ros_driver2", cs, times)
 
 
 def cdr_messages(cs, times):
@@ -100,6 +102,8 @@ def mcap_seeds(d, cs, times):
     for comp in ("none", "lz4", "zstd"):
         fx.write_mcap(os.path.join(d, "%s.mcap" % comp), mm, comp)
     mcap_bomb.write_zstd_bomb_mcap(os.path.join(d, "bomb_zstd.mcap"))  # 1.5 GiB of zeros in 49 KB
+    livox = [("/points", fx.ns_of(t), fx.cdr_livox(c, t)) for c, t in zip(cs, times)]
+    fx.write_mcap(os.path.join(d, "livox_custom.mcap"), livox, "none", cloud_type="livox_ros_driver2/msg/CustomMsg")
 
 
 def db3_seeds(d, cs, times):
@@ -113,6 +117,12 @@ def db3_seeds(d, cs, times):
     small_db3(os.path.join(d, "bag.db3"), cdr_messages(cs, times))
     small_db3(os.path.join(d, "no_z.db3"), [("/points", "sensor_msgs/msg/PointCloud2", 5,
                                              fx.cdr_msg(fx.layout_no_z(cs[0]), times[0]))])
+    # Compressed by message (each row a zstd frame, with and without its size), and Livox CustomMsg.
+    small_db3(os.path.join(d, "zstd_messages.db3"),
+              [(topic, typ, ns, fx.zstd_compress(data, streamed=(i % 2 == 1)))
+               for i, (topic, typ, ns, data) in enumerate(cdr_messages(cs, times))])
+    small_db3(os.path.join(d, "livox_custom.db3"), [("/points", "livox_ros_driver2/msg/CustomMsg", fx.ns_of(t), fx.cdr_livox(c, t))
+                                                    for c, t in zip(cs, times)])
 
 
 def pose_seeds(d):
