@@ -185,11 +185,12 @@ BENCHMARK(BM_RegisterFalse)
 // The whole verification of a candidate (dsc::verify_scans: the initial pose search, then ICP
 // from its hypotheses) on prepared scans, as dsc loop runs it. Arg 0: true candidates (each pair's
 // query onto its own match); 1: false ones (onto another pair's match, as BM_RegisterFalse);
-// then 0: the defaults, 1: the coarse stage on 2 m voxels (coarse_voxel_size).
+// then 0: the defaults (the coarse stage on 2 m voxels), 1: a single-scale coarse stage
+// (coarse_voxel_size 0).
 // BM_Search is the initial pose search alone.
 void BM_Verify(benchmark::State& state) {
   dsc::RegistrationConfig cfg;
-  if (state.range(1) == 1) cfg.coarse_voxel_size = 2.0;
+  if (state.range(1) == 1) cfg.coarse_voxel_size = 0.0;
   const auto& p = pairs();
   std::vector<dsc::PreparedScan> q, m;
   for (const auto& x : p)
