@@ -60,10 +60,14 @@ struct Ros2Args {
   double odometry_sigma_t = 0.02, odometry_sigma_r = 0.001, odometry_tolerance = 0.01;
 };
 
+// SIGINT / SIGTERM while clouds are processed: stop after the frame in hand. A second signal (and
+// any after the loop) goes to the handlers main() installed (unfinished outputs removed, 130 / 143).
 volatile std::sig_atomic_t g_stop = 0;
+void (*g_previous_int)(int) = SIG_DFL;
+void (*g_previous_term)(int) = SIG_DFL;
 extern "C" void on_stop(int sig) {
   g_stop = sig;
-  std::signal(sig, SIG_DFL);  // a second signal ends the process at once
+  std::signal(sig, sig == SIGINT ? g_previous_int : g_previous_term);
 }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -148,8 +152,8 @@ int run_ros2(const Ros2Args& a) {
 
   r2::Participant dds(domain);
   r2::LoopPublisher loops(dds, a.prefix);
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
+  g_previous_int = std::signal(SIGINT, on_stop);
+  g_previous_term = std::signal(SIGTERM, on_stop);
   if (a.wait_subscribers) {
     std::fprintf(stderr, "dsc ros2: waiting for %zu subscriber(s) of %s\n", a.wait_subscribers, loops.closure_topic().c_str());
     while (!g_stop && loops.subscribers() < a.wait_subscribers) std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -297,8 +301,8 @@ int run_ros2(const Ros2Args& a) {
                    c->cloud.points.size(), c->height, c->width, c->frame_id.c_str(), c->bytes);
   }
   if (g_stop) stop_reason = g_stop == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)";
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  std::signal(SIGINT, g_previous_int);
+  std::signal(SIGTERM, g_previous_term);
 
   if (odometry_in && !frame_stamps.empty()) {
     std::string missing;
