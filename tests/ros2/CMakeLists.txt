@@ -13,7 +13,7 @@ add_executable(ros2_peer ros2_peer.cpp)
 target_link_libraries(ros2_peer PRIVATE dsc_ros2 dsc_sources dsc_pose_graph)
 dsc_warnings(ros2_peer)
 find_program(DSC_ROS2_PYTHON3 python3)
-if(TARGET dsc AND TARGET dsc_sim AND DSC_ROS2_PYTHON3 AND DSC_WITH_OPEN3D)  # simulated drive, verified loops
+if(TARGET dsc AND TARGET dsc_sim AND DSC_ROS2_PYTHON3 AND DSC_WITH_OPEN3D AND DSC_WITH_CERES)  # simulated drive, verified loops, pose graph
   add_test(NAME ros2_loopback COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ros2_loopback.sh)
   set_tests_properties(ros2_loopback PROPERTIES TIMEOUT 1200 ENVIRONMENT
     "${DSC_ROS2_TEST_ENV};DSC=$<TARGET_FILE:dsc>;PEER=$<TARGET_FILE:ros2_peer>;PYTHON=${DSC_ROS2_PYTHON3};SHARED=${DSC_SHARED_DATA};HERE=${CMAKE_CURRENT_SOURCE_DIR}")

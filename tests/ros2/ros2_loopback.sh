@@ -19,6 +19,8 @@ case "$CYCLONEDDS_URI" in *cyclonedds-lo.xml) ;; *) echo "CYCLONEDDS_URI must be
 # A domain of its own (20..119; test_ros2 uses 120..219), so parallel runs do not meet.
 ROS_DOMAIN_ID=$((20 + $$ % 100))
 export ROS_DOMAIN_ID
+# ... and topics of its own (a namespace per run), should two runs share a domain.
+NS=/run$$
 T=$(mktemp -d)
 pids=""
 cleanup() {
@@ -48,22 +50,22 @@ replay() {
   # shellcheck disable=SC2086
   "$DSC" loop --input "$input" --out "$T/$name.loop.csv" ${LOOP_ARGS:-} "$@" 2>"$T/$name.dscloop.log" ||
     fail "dsc loop on $name"
-  timeout 900 "$PEER" listen /dsc "$T/$name.dds.csv" 900 "$T/$name.path.tum" 2>"$T/$name.listen.log" &
+  timeout 900 "$PEER" listen "$NS/dsc" "$T/$name.dds.csv" 900 "$T/$name.path.tum" 2>"$T/$name.listen.log" &
   listen=$!
   # shellcheck disable=SC2086
-  timeout 900 "$DSC" ros2 --topic /lidar/points --reliable --until-publisher-leaves --wait-publisher 120 \
+  timeout 900 "$DSC" ros2 --topic "$NS/lidar/points" --prefix "$NS/dsc" --reliable --until-publisher-leaves --wait-publisher 120 \
     --wait-subscribers 1 --out "$T/$name.ros2.csv" --latency-out "$T/$name.latency.csv" --save-db "$T/$name.dscdb" \
     ${ROS2_ARGS:-} "$@" 2>"$T/$name.ros2.log" &
   node=$!
   pids="$listen $node"
   # shellcheck disable=SC2086
-  timeout 300 "$PEER" play "$input" /lidar/points --hz 10 ${PLAY_ARGS:-} 2>"$T/$name.play.log" ||
+  timeout 300 "$PEER" play "$input" "$NS/lidar/points" --hz 10 ${PLAY_ARGS:-} 2>"$T/$name.play.log" ||
     fail "$name: the replay failed"
   wait "$node" || fail "$name: dsc ros2 exited $?"
   wait "$listen" || fail "$name: the loop subscriber exited $?"
   pids=""
   frames=$(($(wc -l <"$T/$name.latency.csv") - 1))
-  grep -q "stopped: the publisher of /lidar/points left. $frames clouds received, $frames processed, 0 left unprocessed, 0 lost" \
+  grep -q "stopped: the publisher of $NS/lidar/points left. $frames clouds received, $frames processed, 0 left unprocessed, 0 lost" \
     "$T/$name.ros2.log" || fail "$name: not every cloud was processed: $(grep stopped "$T/$name.ros2.log")"
   "$PYTHON" "$HERE/compare_loops.py" "$T/$name.loop.csv" "$T/$name.ros2.csv" "$T/$name.dds.csv" "$min" "$@" || fail "$name: loops differ"
   grep "latency" "$T/$name.ros2.log"
@@ -118,8 +120,8 @@ replay sim "$T/drive" 4
 "$DSC" loop --input "$T/drive" --simulate-drift 1 --odometry-format tum --out-odometry "$T/odometry.tum" \
   >/dev/null 2>"$T/drift.log" || fail "the drifting odometry"
 LOOP_ARGS="--odometry $T/odometry.tum --odometry-format tum --optimize --out-trajectory $T/graph.loop.tum" \
-  ROS2_ARGS="--odometry-topic /odom --out-trajectory $T/graph.ros2.tum" \
-  PLAY_ARGS="--odometry $T/odometry.tum /odom" replay graph "$T/drive" 4
+  ROS2_ARGS="--odometry-topic $NS/odom --out-trajectory $T/graph.ros2.tum" \
+  PLAY_ARGS="--odometry $T/odometry.tum $NS/odom" replay graph "$T/drive" 4
 grep -q "published the optimised path of 32 frames" "$T/graph.ros2.log" || fail "graph: $(cat "$T/graph.ros2.log")"
 "$PYTHON" "$HERE/compare_loops.py" --paths "$T/odometry.tum" "$T/graph.loop.tum" "$T/graph.ros2.tum" "$T/graph.path.tum" ||
   fail "graph: the optimised paths differ"
@@ -140,18 +142,18 @@ refused() {
   grep -q "$text" "$T/$name.log" || fail "$name: $(cat "$T/$name.log")"
 }
 # Another type on the topic: exit 2, naming both types.
-DSC_ARGS="--topic /wrong/loop_pose" refused wrong \
+DSC_ARGS="--topic $NS/wrong/loop_pose" refused wrong \
   "sends geometry_msgs::msg::dds_::PoseWithCovarianceStamped_, not sensor_msgs::msg::dds_::PointCloud2_" \
-  publish-loops /wrong 100
+  publish-loops "$NS/wrong" 100
 # A best-effort publisher (the SensorDataQoS of most drivers) and a reliable subscription.
-DSC_ARGS="--topic /lidar/be --reliable" refused qos "sends best effort and this subscription asks for reliable" \
-  play "$T/drive" /lidar/be --best-effort --hz 1 --wait-subscribers 0
+DSC_ARGS="--topic $NS/lidar/be --reliable" refused qos "sends best effort and this subscription asks for reliable" \
+  play "$T/drive" "$NS/lidar/be" --best-effort --hz 1 --wait-subscribers 0
 
 # No publisher at all.
 rc=0
-timeout 120 "$DSC" ros2 --topic /nobody --wait-publisher 1 2>"$T/none.log" >/dev/null || rc=$?
+timeout 120 "$DSC" ros2 --topic "$NS/nobody" --wait-publisher 1 2>"$T/none.log" >/dev/null || rc=$?
 [ "$rc" -eq 2 ] || fail "no publisher: exit $rc, not 2"
-grep -q "no publisher of /nobody (rt/nobody, sensor_msgs::msg::dds_::PointCloud2_) in DDS domain $ROS_DOMAIN_ID" \
+grep -q "no publisher of $NS/nobody (rt$NS/nobody, sensor_msgs::msg::dds_::PointCloud2_) in DDS domain $ROS_DOMAIN_ID" \
   "$T/none.log" || fail "no publisher: $(cat "$T/none.log")"
 
 # ends_cleanly NAME PID TEXT: dsc ros2 (PID, log NAME.log) exits 0 saying TEXT.
@@ -164,10 +166,10 @@ ends_cleanly() {
 }
 
 # SIGINT after the replay: the map is saved with every frame processed, exit 0.
-timeout 300 "$DSC" ros2 --topic /lidar/int --save-db "$T/int.dscdb" --out "$T/int.csv" 2>"$T/int.log" &
+timeout 300 "$DSC" ros2 --topic "$NS/lidar/int" --save-db "$T/int.dscdb" --out "$T/int.csv" 2>"$T/int.log" &
 node=$!
 pids=$node
-timeout 300 "$PEER" play "$T/drive" /lidar/int --hz 20 2>/dev/null || fail "SIGINT: the replay failed"
+timeout 300 "$PEER" play "$T/drive" "$NS/lidar/int" --hz 20 2>/dev/null || fail "SIGINT: the replay failed"
 wait_for "$T/int.log" "first cloud" 120
 kill -INT "$node"
 ends_cleanly int "$node" "stopped: interrupted (SIGINT)"
@@ -177,12 +179,12 @@ grep -q "saved $processed entries to $T/int.dscdb" "$T/int.log" || fail "SIGINT:
 head -1 "$T/int.csv" | grep -q "^query_frame,match_frame," || fail "SIGINT: no CSV"
 
 # A publisher killed without a goodbye: its lease ends (10 s by default) and the node stops.
-timeout 300 "$DSC" ros2 --topic /lidar/kill --until-publisher-leaves 2>"$T/kill.log" >/dev/null &
+timeout 300 "$DSC" ros2 --topic "$NS/lidar/kill" --until-publisher-leaves 2>"$T/kill.log" >/dev/null &
 node=$!
-timeout 300 "$PEER" play "$T/drive" /lidar/kill --hz 1 2>/dev/null &
+timeout 300 "$PEER" play "$T/drive" "$NS/lidar/kill" --hz 1 2>/dev/null &
 player=$!
 pids="$node $player"
 wait_for "$T/kill.log" "first cloud" 120
 kill -KILL "$player"
-ends_cleanly kill "$node" "stopped: the publisher of /lidar/kill left"
+ends_cleanly kill "$node" "stopped: the publisher of $NS/lidar/kill left"
 echo "ros2_loopback: all passed"

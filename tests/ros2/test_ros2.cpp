@@ -18,8 +18,10 @@ namespace {
 
 namespace r2 = dsc::ros2;
 
-// A domain of its own per test process (tests run in parallel).
+// A domain of its own per test process (tests run in parallel), and topics of its own should two
+// processes share one.
 std::uint32_t test_domain() { return 120 + static_cast<std::uint32_t>(::getpid() % 100); }
+std::string ns(const std::string& name) { return "/test" + std::to_string(::getpid()) + "/" + name; }
 
 TEST(Ros2Names, TopicsAndDomains) {
   EXPECT_EQ(r2::dds_topic("/points"), "rt/points");
@@ -74,8 +76,8 @@ std::vector<r2::Mismatch> mismatches_of(r2::CloudSubscriber& sub) {
 }
 
 TEST_F(Ros2Loopback, PointCloudRoundTripIsExact) {
-  r2::CloudSubscriber sub(dds, "/test/points", r2::reliable_qos());
-  r2::CloudPublisher pub(dds, "/test/points", r2::reliable_qos());
+  r2::CloudSubscriber sub(dds, ns("points"), r2::reliable_qos());
+  r2::CloudPublisher pub(dds, ns("points"), r2::reliable_qos());
   ASSERT_TRUE(pub.wait_for_subscribers(1, 30.0));
   dsc::PointCloud cloud;
   for (int i = 0; i < 50000; ++i)
@@ -113,8 +115,8 @@ TEST_F(Ros2Loopback, PointCloudRoundTripIsExact) {
 }
 
 TEST_F(Ros2Loopback, LoopsArriveOnBothTopics) {
-  r2::LoopSubscriber sub(dds, "/test/dsc");
-  r2::LoopPublisher pub(dds, "/test/dsc");
+  r2::LoopSubscriber sub(dds, ns("dsc"));
+  r2::LoopPublisher pub(dds, ns("dsc"));
   for (int k = 0; k < 300 && pub.subscribers() == 0; ++k) usleep(10000);
   ASSERT_EQ(pub.subscribers(), 1u);
   r2::LoopMessage m;
@@ -172,8 +174,8 @@ TEST_F(Ros2Loopback, LoopsArriveOnBothTopics) {
 
 TEST_F(Ros2Loopback, AnotherTypeOnTheTopicIsNamed) {
   // A PoseWithCovarianceStamped publisher on /test/wrong/loop_pose, read as a point cloud topic.
-  r2::LoopPublisher wrong(dds, "/test/wrong");
-  r2::CloudSubscriber sub(dds, "/test/wrong/loop_pose", r2::sensor_data_qos());
+  r2::LoopPublisher wrong(dds, ns("wrong"));
+  r2::CloudSubscriber sub(dds, ns("wrong/loop_pose"), r2::sensor_data_qos());
   const std::vector<r2::Mismatch> mm = mismatches_of(sub);
   ASSERT_EQ(mm.size(), 1u);
   EXPECT_NE(mm[0].message.find("geometry_msgs::msg::dds_::PoseWithCovarianceStamped_"), std::string::npos) << mm[0].message;
@@ -182,21 +184,21 @@ TEST_F(Ros2Loopback, AnotherTypeOnTheTopicIsNamed) {
 }
 
 TEST_F(Ros2Loopback, BestEffortPublisherAndReliableSubscriptionDoNotMatch) {
-  r2::CloudPublisher pub(dds, "/test/be", r2::sensor_data_qos());
-  r2::CloudSubscriber sub(dds, "/test/be", r2::reliable_qos());
+  r2::CloudPublisher pub(dds, ns("be"), r2::sensor_data_qos());
+  r2::CloudSubscriber sub(dds, ns("be"), r2::reliable_qos());
   const std::vector<r2::Mismatch> mm = mismatches_of(sub);
   ASSERT_EQ(mm.size(), 1u);
   EXPECT_NE(mm[0].message.find("best effort"), std::string::npos) << mm[0].message;
   EXPECT_EQ(sub.status().publishers, 0u);
   // The other way round matches: a reliable publisher serves a best-effort subscription.
-  r2::CloudPublisher reliable(dds, "/test/be2", r2::reliable_qos());
-  r2::CloudSubscriber best_effort(dds, "/test/be2", r2::sensor_data_qos());
+  r2::CloudPublisher reliable(dds, ns("be2"), r2::reliable_qos());
+  r2::CloudSubscriber best_effort(dds, ns("be2"), r2::sensor_data_qos());
   EXPECT_TRUE(reliable.wait_for_subscribers(1, 30.0));
 }
 
 TEST_F(Ros2Loopback, EmptyCloudArrivesEmpty) {
-  r2::CloudSubscriber sub(dds, "/test/empty", r2::reliable_qos());
-  r2::CloudPublisher pub(dds, "/test/empty", r2::reliable_qos());
+  r2::CloudSubscriber sub(dds, ns("empty"), r2::reliable_qos());
+  r2::CloudPublisher pub(dds, ns("empty"), r2::reliable_qos());
   ASSERT_TRUE(pub.wait_for_subscribers(1, 30.0));
   pub.publish(dsc::PointCloud{}, {1, 0}, "velodyne");  // a valid, empty cloud
   std::optional<r2::ReceivedCloud> got;
@@ -210,10 +212,10 @@ TEST_F(Ros2Loopback, EmptyCloudArrivesEmpty) {
 namespace {
 
 TEST_F(Ros2Loopback, OdometryAndPathRoundTrip) {
-  r2::OdometrySubscriber odom_in(dds, "/test/odom", r2::reliable_qos());
-  r2::OdometryPublisher odom_out(dds, "/test/odom", r2::reliable_qos());
-  r2::PathSubscriber path_in(dds, "/test/path");
-  r2::PathPublisher path_out(dds, "/test/path");
+  r2::OdometrySubscriber odom_in(dds, ns("odom"), r2::reliable_qos());
+  r2::OdometryPublisher odom_out(dds, ns("odom"), r2::reliable_qos());
+  r2::PathSubscriber path_in(dds, ns("path"));
+  r2::PathPublisher path_out(dds, ns("path"));
   for (int k = 0; k < 300 && odom_out.subscribers() == 0; ++k) usleep(10000);
   ASSERT_EQ(odom_out.subscribers(), 1u);
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
