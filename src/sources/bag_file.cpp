@@ -5,6 +5,7 @@
 
 #include <bzlib.h>
 #include <fcntl.h>
+#include <stdlib.h>
 #include <lz4frame.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -18,7 +19,7 @@
 
 namespace dsc::sources::detail {
 
-PositionalFile::PositionalFile(const std::string& path) : path_(path) {
+PositionalFile::PositionalFile(const std::string& path, const std::string& shown) : path_(shown.empty() ? path : shown) {
   fd_ = open_regular_file(path, &size_);  // O_NONBLOCK: a FIFO named like a bag is refused, not waited on
 }
 
@@ -226,6 +227,63 @@ void zstd_decompress_file(const std::filesystem::path& from, int to_fd, const st
   }
   if (read_total == 0) throw file_error(name, "empty file (is this a compressed ROS 2 storage file?)");
   if (ret != 0) throw file_error(name, "zstd data ends early (a truncated compressed storage file?)");
+}
+
+void with_decompressed_copy(const std::filesystem::path& file, std::uint64_t limit,
+                            const std::function<void(const std::string& copy)>& use) {
+  namespace fs = std::filesystem;
+  fs::path dir;
+  try {
+    dir = fs::temp_directory_path();
+  } catch (const fs::filesystem_error& e) {
+    throw file_error(file.string(), std::string("no folder for its decompressed copy: ") + e.what());
+  }
+  std::string tmpl = (dir / ("dsc-ros2-XXXXXX" + file.stem().extension().string())).string();
+  const int fd = ::mkstemps(tmpl.data(), static_cast<int>(file.stem().extension().string().size()));
+  if (fd < 0)
+    throw file_error(file.string(), "cannot create its decompressed copy in " + dir.string() + ": " + std::strerror(errno));
+  struct Temporary {
+    int fd;
+    std::string path;
+    ~Temporary() {
+      ::close(fd);
+      ::unlink(path.c_str());
+    }
+  } tmp{fd, tmpl};
+  zstd_decompress_file(file, tmp.fd, dir, limit);
+  use(tmp.path);
+}
+
+bool ros2_compressed_by_file(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(path, ec)) return path.extension() == ".zstd";
+  const fs::path meta = path / "metadata.yaml";
+  if (!fs::exists(meta, ec)) return false;
+  // metadata.yaml's compression_format and compression_mode ("" where absent or empty).
+  std::string format, mode;
+  const std::string text = read_text(meta, std::size_t{1} << 20);
+  for (std::size_t at = 0; at < text.size();) {
+    std::size_t end = text.find('\n', at);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(at, end - at);
+    at = end + 1;
+    line.erase(0, line.find_first_not_of(" \t"));
+    for (auto [key, value] : {std::pair<const char*, std::string*>{"compression_format:", &format}, {"compression_mode:", &mode}}) {
+      if (line.rfind(key, 0) != 0) continue;
+      std::string v = line.substr(std::strlen(key));
+      v.erase(0, v.find_first_not_of(" \t"));
+      v.erase(v.find_last_not_of(" \t\r") + 1);
+      if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
+      *value = v;
+    }
+  }
+  if (!format.empty() && format != "zstd")
+    throw file_error(meta.string(), "compression_format '" + format + "' is not supported (zstd, or none)");
+  if (format.empty() || mode == "NONE") return false;
+  if (mode != "FILE" && mode != "MESSAGE")
+    throw file_error(meta.string(), "compression_mode '" + mode + "' is not one of FILE, MESSAGE");
+  return mode == "FILE";
 }
 
 std::string ChunkSpec::describe() const {

@@ -19,7 +19,8 @@ namespace dsc::sources::detail {
 // A file read with pread(2): any thread, any offset, no shared position.
 class PositionalFile {
  public:
-  explicit PositionalFile(const std::string& path);
+  // `shown`: the name errors give (default: path; the compressed file a copy was made from).
+  explicit PositionalFile(const std::string& path, const std::string& shown = {});
   ~PositionalFile();
   PositionalFile(const PositionalFile&) = delete;
   PositionalFile& operator=(const PositionalFile&) = delete;
@@ -69,6 +70,18 @@ bool is_zstd_frame(const std::string& bytes);
 // header declaring more is refused before anything is written. Errors name `from`.
 void zstd_decompress_file(const std::filesystem::path& from, int to_fd, const std::filesystem::path& to_dir,
                           std::uint64_t limit);
+
+// A storage file compressed by file (NAME.db3.zstd, NAME.mcap.zstd) decompressed into a
+// temporary file in TMPDIR (zstd_decompress_file's bounds, `limit` bytes at most), handed to `use`
+// by path, and unlinked when `use` returns: `use` opens it (sqlite, a PositionalFile), and nothing
+// is left on disk, whatever ends the process later.
+void with_decompressed_copy(const std::filesystem::path& file, std::uint64_t limit,
+                            const std::function<void(const std::string& copy)>& use);
+
+// Whether a ROS 2 bag (a folder with metadata.yaml, or one storage file) is compressed by file:
+// metadata.yaml's compression_mode FILE, or a file named *.zstd. A compression_format other than
+// zstd (or a mode other than FILE / MESSAGE) is an error naming metadata.yaml.
+bool ros2_compressed_by_file(const std::filesystem::path& path);
 
 // The last few chunks decompressed, shared by threads (the loop's workers read neighbouring
 // frames, which lie in the same chunk): at most `capacity` chunks and `max_bytes` bytes (the

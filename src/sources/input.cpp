@@ -23,6 +23,16 @@ bool has_file_with(const fs::path& dir, const std::string& ext) {
   return false;
 }
 
+bool has_file_ending(const fs::path& dir, const std::string& ending) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::string n = e.path().filename().string();
+    std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (n.size() > ending.size() && n.compare(n.size() - ending.size(), ending.size(), ending) == 0) return true;
+  }
+  return false;
+}
+
 bool has_csv_prefix(const fs::path& dir, const std::string& prefix) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
@@ -49,7 +59,8 @@ std::string detect_format(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw file_error(path.string(), "no such file or folder");
   if (fs::is_directory(path, ec)) {
-    if (fs::exists(path / "metadata.yaml", ec)) return has_file_with(path, ".mcap") ? "mcap" : "ros2";
+    if (fs::exists(path / "metadata.yaml", ec))  // a ROS 2 bag: MCAP or sqlite storage (compressed by file or not)
+      return has_file_with(path, ".mcap") || has_file_ending(path, ".mcap.zstd") ? "mcap" : "ros2";
     if (fs::is_directory(path / "Ouster", ec)) return "mulran";
     if (fs::is_directory(path / "velodyne_sync", ec)) return "nclt";
     if (fs::is_directory(path / "velodyne", ec) || fs::exists(path / "poses.txt", ec)) {
@@ -71,9 +82,10 @@ std::string detect_format(const fs::path& path) {
   if (e == ".bag") return "rosbag";
   if (e == ".db3") return "ros2";
   if (e == ".zstd" && lower_ext(path.stem()) == ".db3") return "ros2";  // a ROS 2 storage file compressed by file
+  if (e == ".zstd" && lower_ext(path.stem()) == ".mcap") return "mcap";
   if (e == ".mcap") return "mcap";
   if (e == ".bin" || e == ".pcd" || e == ".ply") return "file";
-  throw file_error(path.string(), "unknown kind of input (known: .bag, .db3, .db3.zstd, .mcap, .bin/.pcd/.ply scans, or a folder); "
+  throw file_error(path.string(), "unknown kind of input (known: .bag, .db3, .db3.zstd, .mcap, .mcap.zstd, .bin/.pcd/.ply scans, or a folder); "
                                   "--format forces a kind (" + format_list() + ")");
 }
 

@@ -100,7 +100,13 @@ class Mcap : public Recording {
     std::vector<std::map<std::uint16_t, bool>> channel_cloud(files.size());  // only clouds' messages are listed
     std::size_t chunk_number = 0;  // in each file
     for (std::size_t k = 0; k < files.size(); ++k, chunk_number = 0) {
-      files_.push_back(std::make_unique<PositionalFile>(files[k].string()));
+      if (files[k].extension() == ".zstd") {  // a ROS 2 bag compressed by file: read from its decompressed copy
+        with_decompressed_copy(files[k], options.max_file_bytes, [&](const std::string& copy) {
+          files_.push_back(std::make_unique<PositionalFile>(copy, files[k].string()));
+        });
+      } else {
+        files_.push_back(std::make_unique<PositionalFile>(files[k].string()));
+      }
       const PositionalFile& f = *files_.back();
       const std::string& p = f.path();
       if (f.size() < 8 || f.read(0, 8, "magic") != std::string(kMagic, 8)) throw file_error(p, "not an MCAP file (no MCAP magic)");
@@ -237,10 +243,17 @@ class Mcap : public Recording {
   std::string message(std::size_t i) const {
     const MessageRef& m = msgs_.at(i);
     const PositionalFile& f = *files_[file_of_[i]];
-    if (m.chunk == kNoChunk) return f.read(m.offset, m.size, "message");
-    const auto data = cache_.get(m.chunk);
-    if (m.offset > data->size() || data->size() - m.offset < m.size) throw file_error(f.path(), "MCAP message beyond its chunk");
-    return data->substr(static_cast<std::size_t>(m.offset), static_cast<std::size_t>(m.size));
+    std::string bytes;
+    if (m.chunk == kNoChunk) {
+      bytes = f.read(m.offset, m.size, "message");
+    } else {
+      const auto data = cache_.get(m.chunk);
+      if (m.offset > data->size() || data->size() - m.offset < m.size) throw file_error(f.path(), "MCAP message beyond its chunk");
+      bytes = data->substr(static_cast<std::size_t>(m.offset), static_cast<std::size_t>(m.size));
+    }
+    // A ROS 2 bag compressed by message: the record holds zstd frames of the CDR bytes.
+    if (is_zstd_frame(bytes)) return zstd_decompress_message(bytes, max_chunk_, f.path() + " (message " + std::to_string(i) + ")");
+    return bytes;
   }
 
   std::uint64_t max_chunk_;
@@ -256,7 +269,7 @@ class Mcap : public Recording {
 }  // namespace
 
 OpenedSource open_mcap(const fs::path& path, const InputOptions& options) {
-  return open_ros2_bag<Mcap>(path, options, "mcap", ".mcap", "MCAP log times");
+  return open_ros2_bag<Mcap>(path, options, "mcap", ros2_compressed_by_file(path) ? ".zstd" : ".mcap", "MCAP log times");
 }
 
 }  // namespace detail

@@ -8,12 +8,8 @@
 
 #include <unistd.h>
 
-#include <stdlib.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -108,33 +104,6 @@ class Db3 {
   mutable std::chrono::steady_clock::time_point deadline_{};
 };
 
-bool compressed_file(const fs::path& f) { return f.extension() == ".zstd"; }
-
-// A storage file compressed by file, decompressed into a temporary (TMPDIR) that is unlinked once
-// sqlite has opened it: nothing is left behind, whatever ends the process.
-std::unique_ptr<Db3> open_compressed_db3(const fs::path& file, const InputOptions& options) {
-  fs::path dir;
-  try {
-    dir = fs::temp_directory_path();
-  } catch (const fs::filesystem_error& e) {
-    throw file_error(file.string(), std::string("no folder for its decompressed copy: ") + e.what());
-  }
-  std::string tmpl = (dir / "dsc-ros2-XXXXXX.db3").string();
-  const int fd = ::mkstemps(tmpl.data(), 4);
-  if (fd < 0)
-    throw file_error(file.string(), "cannot create its decompressed copy in " + dir.string() + ": " + std::strerror(errno));
-  struct Temporary {
-    int fd;
-    std::string path;
-    ~Temporary() {
-      ::close(fd);
-      ::unlink(path.c_str());
-    }
-  } tmp{fd, tmpl};
-  zstd_decompress_file(file, tmp.fd, dir, options.max_file_bytes);
-  return std::make_unique<Db3>(tmp.path, file.string());  // open (and its tables checked) before the unlink
-}
-
 class Ros2Bag : public Recording {
  public:
   Ros2Bag(const std::vector<fs::path>& files, const std::string& name, const InputOptions& options, InputInfo& info)
@@ -142,7 +111,14 @@ class Ros2Bag : public Recording {
     name_ = name;
     const std::string& topic = options.topic;
     std::map<std::string, TopicInfo> topics;
-    for (const auto& f : files) dbs_.push_back(compressed_file(f) ? open_compressed_db3(f, options) : std::make_unique<Db3>(f));
+    for (const auto& f : files) {
+      if (f.extension() != ".zstd") {
+        dbs_.push_back(std::make_unique<Db3>(f));
+        continue;
+      }
+      // Compressed by file: sqlite opens (and checks) the decompressed copy before it is unlinked.
+      with_decompressed_copy(f, options.max_file_bytes, [&](const std::string& copy) { dbs_.push_back(std::make_unique<Db3>(copy, f.string())); });
+    }
     std::vector<std::map<std::string, sqlite3_int64>> ids(dbs_.size());  // per file: topic -> id
     for (std::size_t k = 0; k < dbs_.size(); ++k) {
       std::map<sqlite3_int64, std::string> names;
@@ -257,52 +233,11 @@ std::vector<fs::path> ros2_bag_files(const fs::path& path, const std::string& ex
   return {path};
 }
 
-namespace {
-
-// metadata.yaml's compression_format / compression_mode ("" where absent or empty).
-struct Ros2Compression {
-  std::string format, mode;
-};
-
-Ros2Compression ros2_compression(const fs::path& dir) {
-  Ros2Compression c;
-  const fs::path meta = dir / "metadata.yaml";
-  std::error_code ec;
-  if (!fs::exists(meta, ec)) return c;
-  const std::string text = read_text(meta, std::size_t{1} << 20);
-  std::size_t at = 0;
-  while (at < text.size()) {
-    std::size_t end = text.find('\n', at);
-    if (end == std::string::npos) end = text.size();
-    std::string line = text.substr(at, end - at);
-    at = end + 1;
-    line.erase(0, line.find_first_not_of(" \t"));
-    for (auto [key, value] : {std::pair<const char*, std::string*>{"compression_format:", &c.format},
-                              {"compression_mode:", &c.mode}}) {
-      if (line.rfind(key, 0) != 0) continue;
-      std::string v = line.substr(std::strlen(key));
-      v.erase(0, v.find_first_not_of(" \t"));
-      v.erase(v.find_last_not_of(" \t\r") + 1);
-      if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front()) v = v.substr(1, v.size() - 2);
-      *value = v;
-    }
-  }
-  if (!c.format.empty() && c.format != "zstd")
-    throw file_error(meta.string(), "compression_format '" + c.format + "' is not supported (zstd, or none)");
-  if (c.mode == "NONE" || c.format.empty()) c.mode.clear();
-  if (!c.mode.empty() && c.mode != "FILE" && c.mode != "MESSAGE")
-    throw file_error(meta.string(), "compression_mode '" + c.mode + "' is not one of FILE, MESSAGE");
-  return c;
-}
-
-}  // namespace
-
 OpenedSource open_ros2(const fs::path& path, const InputOptions& options) {
-  std::error_code ec;
   // Compressed by file: the folder's *.db3.zstd (or one such file); by message: plain .db3 files
   // whose rows are zstd frames (recognised by their magic number).
-  const bool by_file = fs::is_directory(path, ec) ? ros2_compression(path).mode == "FILE" : compressed_file(path);
-  return open_ros2_bag<Ros2Bag>(path, options, "ros2", by_file ? ".zstd" : ".db3", "bag receive timestamps");
+  return open_ros2_bag<Ros2Bag>(path, options, "ros2", ros2_compressed_by_file(path) ? ".zstd" : ".db3",
+                                "bag receive timestamps");
 }
 
 }  // namespace dsc::sources::detail

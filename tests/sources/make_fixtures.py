@@ -21,6 +21,8 @@ OUT/ros2_zstd_file/  the ROS 2 folder bag compressed by file as `ros2 bag record
                     NAME_1.db3.zstd (streamed: no size in the frame header)
 OUT/ros2_zstd_message/  compressed by message (compression_mode: MESSAGE): every row's data a zstd
                     frame of its CDR bytes (with the size, or streamed without it, alternately)
+OUT/mcap_zstd_file/, OUT/mcap_zstd_message/  the same two with MCAP storage (NAME_k.mcap.zstd;
+                    message records holding zstd frames)
 OUT/{none,lz4,zstd}.mcap  MCAP with the same messages (chunked where compressed)
 OUT/livox_kitti/    the same frames with the intensity a Livox LiDAR gives (reflectivity 0..255)
 OUT/livox.bag, OUT/livox2.bag  ROS 1 bags of livox_ros_driver/CustomMsg and livox_ros_driver2/
@@ -254,9 +256,9 @@ def zstd_compress(data, streamed):
     return o.compress(data) + o.flush()
 
 
-def ros2_metadata(path, files, mode, count):
+def ros2_metadata(path, files, mode, count, storage="sqlite3"):
     """rosbag2's metadata.yaml (version 5) with its compression fields."""
-    lines = ["rosbag2_bagfile_information:", "  version: 5", "  storage_identifier: sqlite3",
+    lines = ["rosbag2_bagfile_information:", "  version: 5", "  storage_identifier: %s" % storage,
              "  duration:", "    nanoseconds: 0", "  starting_time:", "    nanoseconds_since_epoch: 0",
              "  message_count: %d" % count, "  topics_with_message_count: []",
              "  compression_format: zstd", "  compression_mode: %s" % mode, "  relative_file_paths:"]
@@ -285,6 +287,24 @@ def write_ros2_zstd(out, msgs):
     comp = [(topic, typ, ns, zstd_compress(data, streamed=(i % 2 == 1))) for i, (topic, typ, ns, data) in enumerate(msgs)]
     write_db3(os.path.join(d, "%s_0.db3" % name), comp)
     ros2_metadata(os.path.join(d, "metadata.yaml"), ["%s_0.db3" % name], "MESSAGE", len(msgs))
+    # The same with MCAP storage: by file (NAME_k.mcap.zstd), by message (records of zstd frames).
+    name = "mcap_zstd_file"
+    d = os.path.join(out, name)
+    os.makedirs(d)
+    files = []
+    for k, part in enumerate(halves):
+        plain = os.path.join(d, "%s_%d.mcap" % (name, k))
+        write_mcap(plain, [(topic, ns, data) for topic, _, ns, data in part], "none")
+        data = open(plain, "rb").read()
+        os.remove(plain)
+        files.append("%s_%d.mcap.zstd" % (name, k))
+        open(os.path.join(d, files[-1]), "wb").write(zstd_compress(data, streamed=(k == 1)))
+    ros2_metadata(os.path.join(d, "metadata.yaml"), files, "FILE", len(msgs), storage="mcap")
+    name = "mcap_zstd_message"
+    d = os.path.join(out, name)
+    os.makedirs(d)
+    write_mcap(os.path.join(d, "%s_0.mcap" % name), [(topic, ns, data) for topic, _, ns, data in comp], "none")
+    ros2_metadata(os.path.join(d, "metadata.yaml"), ["%s_0.mcap" % name], "MESSAGE", len(msgs), storage="mcap")
 
 
 def ns_of(t):

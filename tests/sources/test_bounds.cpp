@@ -365,10 +365,10 @@ TEST(Bounds, Ros2StorageFileCompressedBeyondTheLimitIsRefusedAndLeavesNothing) {
   dsc::test::expect_file_error([&] { open_input(cut); }, cut, "zstd data ends early");
   EXPECT_TRUE(tmp.empty());
   // A bag that opens keeps no file in TMPDIR either (its copies are unlinked once open), and reads.
-  {
-    const auto s = open_input(kFx / "ros2_zstd_file");
-    EXPECT_TRUE(tmp.empty());
-    EXPECT_GT(s.source->frame(s.source->size() - 1).size(), 0u);
+  for (const char* bag : {"ros2_zstd_file", "mcap_zstd_file"}) {
+    const auto s = open_input(kFx / bag);
+    EXPECT_TRUE(tmp.empty()) << bag;
+    EXPECT_GT(s.source->frame(s.source->size() - 1).size(), 0u) << bag;
   }
   EXPECT_TRUE(tmp.empty());
 }

@@ -68,6 +68,7 @@ const Case kCases[] = {
     {"bag_none.bag", "rosbag"}, {"bag_bz2.bag", "rosbag"}, {"bag_lz4.bag", "rosbag"}, {"bag_odd.bag", "rosbag"},
     {"ros2.db3", "ros2"},       {"ros2_dir", "ros2"},     {"none.mcap", "mcap"},   {"lz4.mcap", "mcap"},
     {"zstd.mcap", "mcap"},      {"ros2_zstd_file", "ros2"}, {"ros2_zstd_message", "ros2"},
+    {"mcap_zstd_file", "mcap"}, {"mcap_zstd_message", "mcap"},
 };
 
 TEST(Sources, EveryReaderYieldsTheKittiFolderFramesAndTimes) {
@@ -95,7 +96,8 @@ TEST(Sources, EveryReaderGivesTheSameDescriptors) {
   const auto& ref = *reference().source;
   std::vector<dsc::Descriptor> want;
   for (std::size_t i = 0; i < ref.size(); ++i) want.push_back(sc->describe(ref.frame(i)));
-  for (const char* p : {"ply_ascii", "bag_odd.bag", "ros2_dir", "zstd.mcap", "ros2_zstd_file", "ros2_zstd_message"}) {
+  for (const char* p : {"ply_ascii", "bag_odd.bag", "ros2_dir", "zstd.mcap", "ros2_zstd_file", "ros2_zstd_message",
+                        "mcap_zstd_file", "mcap_zstd_message"}) {
     const OpenedSource s = open_input(kFx / p);
     for (std::size_t i = 0; i < ref.size(); ++i) {
       const dsc::Descriptor d = sc->describe(s.source->frame(i));
