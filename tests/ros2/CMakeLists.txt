@@ -6,7 +6,7 @@ if(NOT TARGET dsc_ros2)
 endif()
 set(DSC_ROS2_TEST_ENV "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclonedds-lo.xml")
 add_executable(test_ros2 test_ros2.cpp)
-target_link_libraries(test_ros2 PRIVATE dsc_test_common dsc_ros2)
+target_link_libraries(test_ros2 PRIVATE dsc_test_common dsc_ros2 dsc_ros2_types)  # the IDL types, for other layouts
 dsc_warnings(test_ros2)
 gtest_discover_tests(test_ros2 DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "${DSC_ROS2_TEST_ENV}")
 add_executable(ros2_peer ros2_peer.cpp)

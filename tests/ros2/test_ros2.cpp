@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -250,6 +252,100 @@ TEST_F(Ros2Loopback, OdometryAndPathRoundTrip) {
     return;
   }
   FAIL() << "no path received";
+}
+
+}  // namespace
+
+// Clouds as other drivers lay them out, written with Cyclone's own C types (not CloudPublisher):
+// float64 coordinates, a uint8 intensity, padding, two rows with a row gap, big-endian data; and
+// one without an x field, refused with a message naming the topic.
+extern "C" {
+#include "dds/dds.h"
+#include "ros2_messages.h"
+}
+
+namespace {
+
+void put_be(std::vector<std::uint8_t>& data, std::size_t at, double v) {
+  std::uint64_t u;
+  std::memcpy(&u, &v, 8);
+  for (int b = 0; b < 8; ++b) data[at + std::size_t(b)] = static_cast<std::uint8_t>(u >> (56 - 8 * b));
+}
+
+TEST_F(Ros2Loopback, OtherLayoutsDecodeAndAMissingFieldIsNamed) {
+  const std::string topic = ns("layouts");
+  r2::CloudSubscriber sub(dds, topic, r2::reliable_qos());
+  const dds_entity_t t = dds_create_topic(dds.handle(), &sensor_msgs_msg_dds__PointCloud2__desc,
+                                          r2::dds_topic(topic).c_str(), nullptr, nullptr);
+  ASSERT_GT(t, 0);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  const dds_entity_t w = dds_create_writer(dds.handle(), t, q, nullptr);
+  dds_delete_qos(q);
+  ASSERT_GT(w, 0);
+  for (int k = 0; k < 300; ++k) {
+    dds_publication_matched_status_t st{};
+    dds_get_publication_matched_status(w, &st);
+    if (st.current_count > 0) break;
+    usleep(10000);
+  }
+  // 2 rows x 3 points, point_step 32 (x y z float64 at 0 8 16, intensity uint8 at 24), rows 100
+  // bytes apart, big-endian.
+  char nx[] = "x", ny[] = "y", nz[] = "z", ni[] = "intensity";
+  sensor_msgs_msg_dds__PointField_ fields[4] = {{nx, 0, 8, 1}, {ny, 8, 8, 1}, {nz, 16, 8, 1}, {ni, 24, 2, 1}};
+  std::vector<std::uint8_t> data(100 + 3 * 32, 0);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const std::size_t at = std::size_t(100 * r + 32 * c);
+      put_be(data, at, 1.5 * (3 * r + c));
+      put_be(data, at + 8, -0.25 * c);
+      put_be(data, at + 16, 100.0 + r);
+      data[at + 24] = static_cast<std::uint8_t>(10 * (3 * r + c));
+    }
+  char frame[] = "os_sensor";
+  sensor_msgs_msg_dds__PointCloud2_ m{};
+  m.header_.stamp_ = {42, 7};
+  m.header_.frame_id_ = frame;
+  m.height_ = 2;
+  m.width_ = 3;
+  m.fields_ = {4, 4, fields, false};
+  m.is_bigendian_ = true;
+  m.point_step_ = 32;
+  m.row_step_ = 100;
+  m.data_ = {std::uint32_t(data.size()), std::uint32_t(data.size()), data.data(), false};
+  ASSERT_EQ(dds_write(w, &m), DDS_RETCODE_OK);
+  // The same without x: the decoder's message, naming the topic.
+  char nw[] = "w";
+  fields[0].name_ = nw;
+  ASSERT_EQ(dds_write(w, &m), DDS_RETCODE_OK);
+
+  std::optional<r2::ReceivedCloud> got;
+  for (int k = 0; k < 300 && !got; ++k) got = sub.next(0.1);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->frame_id, "os_sensor");
+  EXPECT_EQ(got->stamp.sec, 42);
+  EXPECT_EQ(got->stamp.nanosec, 7u);
+  ASSERT_EQ(got->cloud.points.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(got->cloud.points[std::size_t(i)].x, float(1.5 * i));
+    EXPECT_EQ(got->cloud.points[std::size_t(i)].y, float(-0.25 * (i % 3)));
+    EXPECT_EQ(got->cloud.points[std::size_t(i)].z, float(100 + i / 3));
+    EXPECT_EQ(got->cloud.points[std::size_t(i)].intensity, float(10 * i));
+  }
+  bool refused = false;
+  for (int k = 0; k < 300 && !refused; ++k) {
+    try {
+      sub.next(0.1);
+    } catch (const dsc::Error& e) {
+      refused = true;
+      EXPECT_NE(std::string(e.what()).find("ros2 topic " + topic + ": PointCloud2 has no x field (fields: w y z intensity)"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_TRUE(refused);
+  dds_delete(w);
+  dds_delete(t);
 }
 
 }  // namespace
