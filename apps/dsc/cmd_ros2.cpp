@@ -84,7 +84,7 @@ int run_ros2(const Ros2Args& a) {
   if (!(a.exclude_seconds >= 0.0) || !std::isfinite(a.exclude_seconds))
     throw dsc::Error("ros2: --exclude-seconds must be a finite number >= 0");
   if (a.verify_candidates < 1) throw dsc::Error("ros2: --verify-candidates must be >= 1");
-  if (a.depth > 100000) throw dsc::Error("ros2: --depth must be in 1..100000");
+  if (a.depth > 100000) throw dsc::Error("ros2: --depth must be at most 100000 (0: the profile's)");
   if (!(a.wait_publisher >= 0.0)) throw dsc::Error("ros2: --wait-publisher must be >= 0");
   if (a.registration != "point-to-plane" && a.registration != "gicp")
     throw dsc::Error("ros2: --registration is gicp or point-to-plane, not '" + a.registration + "'");
