@@ -168,33 +168,55 @@ int run_ros2(const Ros2Args& a) {
     path_out.emplace(dds, a.prefix + "/path");
   }
   r2::CloudSubscriber points(dds, a.topic, qos);
-  std::vector<r2::TimedPose> odometry;  // by stamp
+  std::vector<r2::TimedPose> odometry;  // the samples a frame may still need, by stamp
   std::vector<r2::Stamp> frame_stamps;  // this stream's frames
+  // Each frame's odometry pose, once final (nullopt: no sample within the tolerance); frames from
+  // `settled` on wait for a sample at or after their stamp (a nearer one may still come).
+  std::vector<std::optional<Eigen::Matrix4d>> frame_odometry;
+  std::size_t settled = 0;
   std::vector<r2::TimedPose> path;
   const auto stamp_ns = [](r2::Stamp s) { return std::int64_t{s.sec} * 1000000000 + s.nanosec; };
-  // Whether every frame has an odometry pose (the first that has none is named in `missing`).
-  // Taken every turn of the loop below: the reader keeps the last 1000 samples only.
-  auto take_odometry = [&] {
-    if (odometry_in)
-      for (const auto& o : odometry_in->take()) odometry.push_back(o);
+  const auto earlier = [&](const r2::TimedPose& x, const r2::TimedPose& y) { return stamp_ns(x.stamp) < stamp_ns(y.stamp); };
+  const auto tolerance = static_cast<std::int64_t>(a.odometry_tolerance * 1e9);
+  // The sample nearest frame i, within the tolerance.
+  auto nearest = [&](std::size_t i) -> std::optional<Eigen::Matrix4d> {
+    const auto t = stamp_ns(frame_stamps[i]);
+    const auto it = std::lower_bound(odometry.begin(), odometry.end(), r2::TimedPose{frame_stamps[i], {}}, earlier);
+    const r2::TimedPose* best = it != odometry.end() ? &*it : nullptr;
+    if (it != odometry.begin() && (!best || t - stamp_ns(std::prev(it)->stamp) <= stamp_ns(it->stamp) - t))
+      best = &*std::prev(it);
+    if (!best || std::llabs(stamp_ns(best->stamp) - t) > tolerance) return std::nullopt;
+    return best->pose;
   };
-  auto optimise = [&](std::string* missing) {
-    take_odometry();
-    const auto earlier = [&](const r2::TimedPose& x, const r2::TimedPose& y) { return stamp_ns(x.stamp) < stamp_ns(y.stamp); };
+  // Every turn of the loop below (the reader keeps the last 1000 samples only): new samples in,
+  // frames settled, samples no frame can need any more dropped.
+  auto take_odometry = [&] {
+    if (!odometry_in) return;
+    for (const auto& o : odometry_in->take()) odometry.push_back(o);
     if (!std::is_sorted(odometry.begin(), odometry.end(), earlier)) std::stable_sort(odometry.begin(), odometry.end(), earlier);
+    frame_odometry.resize(frame_stamps.size());
+    for (; settled < frame_stamps.size(); ++settled) {
+      if (odometry.empty() || stamp_ns(odometry.back().stamp) < stamp_ns(frame_stamps[settled])) break;
+      frame_odometry[settled] = nearest(settled);
+    }
+    if (frame_stamps.empty()) return;
+    const r2::Stamp keep_from = frame_stamps[std::min(settled, frame_stamps.size() - 1)];
+    auto it = std::lower_bound(odometry.begin(), odometry.end(), r2::TimedPose{keep_from, {}}, earlier);
+    if (it != odometry.begin()) odometry.erase(odometry.begin(), std::prev(it));
+  };
+  // Optimises the graph of every frame's odometry and the session's loops and publishes it; false
+  // (and the first frame without odometry in `missing`) where a frame has none. `final`: frames
+  // still waiting take the nearest sample there is.
+  auto optimise = [&](bool final, std::string* missing) {
+    take_odometry();
     std::vector<Eigen::Matrix4d> poses;
-    const auto tolerance = static_cast<std::int64_t>(a.odometry_tolerance * 1e9);
-    for (const r2::Stamp& s : frame_stamps) {
-      const auto t = stamp_ns(s);
-      const auto it = std::lower_bound(odometry.begin(), odometry.end(), r2::TimedPose{s, {}}, earlier);
-      const r2::TimedPose* best = it != odometry.end() ? &*it : nullptr;
-      if (it != odometry.begin() && (!best || t - stamp_ns(std::prev(it)->stamp) <= stamp_ns(it->stamp) - t))
-        best = &*std::prev(it);
-      if (!best || std::llabs(stamp_ns(best->stamp) - t) > tolerance) {
-        if (missing) *missing = "the frame stamped " + r2::loop_pose_frame("", s).substr(1);
+    for (std::size_t i = 0; i < frame_stamps.size(); ++i) {
+      const std::optional<Eigen::Matrix4d> p = i < settled ? frame_odometry[i] : final ? nearest(i) : std::nullopt;
+      if (!p) {
+        if (missing) *missing = "the frame stamped " + r2::loop_pose_frame("", frame_stamps[i]).substr(1);
         return false;
       }
-      poses.push_back(best->pose);
+      poses.push_back(*p);
     }
     if (poses.empty()) return false;
     dsc::PoseGraph g = pipeline.with_session_loops(
@@ -283,7 +305,7 @@ int run_ros2(const Ros2Args& a) {
       emit(dsc::loop_csv_line(f, true, true));
       ++n_loops;
       loop = true;
-      if (odometry_in) optimise(nullptr);
+      if (odometry_in) optimise(false, nullptr);
     }
     const auto t1 = Clock::now();
     const double queue_ms = 1e3 * std::chrono::duration<double>(t0 - c->received).count();
@@ -306,7 +328,7 @@ int run_ros2(const Ros2Args& a) {
 
   if (odometry_in && !frame_stamps.empty()) {
     std::string missing;
-    if (optimise(&missing)) {
+    if (optimise(true, &missing)) {
       std::fprintf(stderr, "dsc ros2: published the optimised path of %zu frames (%zu loops) on %s/path\n", path.size(),
                    pipeline.session_loops().size(), a.prefix.c_str());
       if (!a.out_trajectory.empty()) {
