@@ -72,6 +72,12 @@ extern "C" void on_stop(int sig) {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+std::string seconds_text(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", s);
+  return b;
+}
+
 // The nearest-rank q-quantile (NaN of none).
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return std::nan("");
@@ -258,7 +264,7 @@ int run_ros2(const Ros2Args& a) {
       if (!st.had_publisher && a.wait_publisher > 0 && seconds_since(start) > a.wait_publisher)
         throw dsc::Error("ros2: no publisher of " + a.topic + " (" + r2::dds_topic(a.topic) + ", " +
                          r2::kPointCloud2Type + ") in DDS domain " + std::to_string(domain) + " within " +
-                         std::to_string(a.wait_publisher) + " s (--wait-publisher)");
+                         seconds_text(a.wait_publisher) + " s (--wait-publisher)");
       if (!st.had_publisher && !waiting_said) {
         std::fprintf(stderr, "dsc ros2: waiting for a publisher of %s\n", a.topic.c_str());
         waiting_said = true;

@@ -207,15 +207,16 @@ struct CloudSubscriber::Impl {
   std::string failure;  // the receiving thread's error, rethrown by next()
   bool stop = false;
 
-  void take_all() {
+  // Every sample the reader holds, as bytes.
+  std::vector<Raw> take_all() {
     constexpr uint32_t kMax = 16;
+    std::vector<Raw> got;
     for (;;) {
       ddsi_serdata* sd[kMax];
       dds_sample_info_t info[kMax];
       const dds_return_t n = dds_takecdr(reader.h, sd, kMax, info, DDS_ANY_STATE);
-      if (n <= 0) return;
+      if (n <= 0) return got;
       const auto now = std::chrono::steady_clock::now();
-      std::vector<Raw> got;
       for (dds_return_t i = 0; i < n; ++i) {
         if (info[i].valid_data) {
           Raw r;
@@ -226,11 +227,6 @@ struct CloudSubscriber::Impl {
         }
         ddsi_serdata_unref(sd[i]);
       }
-      std::lock_guard<std::mutex> lock(mu);
-      for (auto& r : got) queue.push_back(std::move(r));
-      st.received += got.size();
-      st.max_queued = std::max(st.max_queued, queue.size());
-      if (!got.empty()) cv.notify_all();
     }
   }
 
@@ -263,9 +259,22 @@ struct CloudSubscriber::Impl {
     return out;
   }
 
-  void update_status() {
+  // The matched publishers are read before the samples are taken, and both published together:
+  // "no publisher and nothing queued" then means every sample sent before the last publisher left
+  // has been taken (DDS delivers a writer's samples before it unmatches).
+  void update() {
     dds_subscription_matched_status_t m{};
     dds_get_subscription_matched_status(reader.h, &m);
+    std::vector<Raw> got = take_all();
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      for (auto& r : got) queue.push_back(std::move(r));
+      st.received += got.size();
+      st.max_queued = std::max(st.max_queued, queue.size());
+      st.publishers = m.current_count;
+      st.had_publisher = st.had_publisher || m.total_count > 0 || !got.empty();
+      cv.notify_all();
+    }
     dds_sample_lost_status_t lost{};
     dds_get_sample_lost_status(reader.h, &lost);
     dds_requested_incompatible_qos_status_t inc{};
@@ -275,8 +284,6 @@ struct CloudSubscriber::Impl {
       mm.push_back({"a publisher on " + ros_topic + " offers QoS that does not match this subscription (" +
                     policy_name(static_cast<dds_qos_policy_id_t>(inc.last_policy_id)) + ")"});
     std::lock_guard<std::mutex> lock(mu);
-    st.publishers = m.current_count;
-    st.had_publisher = st.had_publisher || m.total_count > 0;
     st.lost = lost.total_count;
     st.mismatches = std::move(mm);
   }
@@ -290,10 +297,7 @@ struct CloudSubscriber::Impl {
         }
         dds_attach_t xs[4];
         dds_waitset_wait(waitset.h, xs, 4, DDS_MSECS(100));
-        take_all();
-        update_status();
-        std::lock_guard<std::mutex> lock(mu);
-        cv.notify_all();
+        update();
       }
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mu);
