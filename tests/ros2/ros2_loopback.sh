@@ -181,10 +181,12 @@ head -1 "$T/int.csv" | grep -q "^query_frame,match_frame," || fail "SIGINT: no C
 # A publisher killed without a goodbye: its lease ends (10 s by default) and the node stops.
 timeout 300 "$DSC" ros2 --topic "$NS/lidar/kill" --until-publisher-leaves 2>"$T/kill.log" >/dev/null &
 node=$!
-timeout 300 "$PEER" play "$T/drive" "$NS/lidar/kill" --hz 1 2>/dev/null &
+"$PEER" play "$T/drive" "$NS/lidar/kill" --hz 1 2>/dev/null &  # no timeout wrapper: the kill must hit it (32 s at most)
 player=$!
 pids="$node $player"
 wait_for "$T/kill.log" "first cloud" 120
 kill -KILL "$player"
 ends_cleanly kill "$node" "stopped: the publisher of $NS/lidar/kill left"
+received=$(sed -n 's/.* left\. \([0-9]*\) clouds received.*/\1/p' "$T/kill.log")
+[ "$received" -lt 32 ] || fail "killed publisher: all $received clouds came, the publisher was not killed mid-stream"
 echo "ros2_loopback: all passed"
