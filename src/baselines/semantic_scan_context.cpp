@@ -267,54 +267,57 @@ std::pair<double, int> SemanticScanContext::shift_match(const Descriptor& a, con
   check_ssc(a, config_);
   check_ssc(b, config_);
   const int R = config_.num_rings, S = config_.num_sectors;
-  // Per ring and class, a's sectors as a bit mask and b's twice over (2 S bits), so that b turned
-  // by i sectors is the window [i, i + S) of b's bits. Per shift i: the bins non-empty in both
-  // (overlap) and those of equal class; the bins non-empty in either are |a| + |b| - overlap.
-  const int W = (S + 63) / 64, W2 = 2 * W + 2;
-  constexpr int C = semantic::kTrainClasses + 1;  // classes 0..19, slot 20: any class
-  std::vector<std::uint64_t> ma(static_cast<std::size_t>(C) * W), mb(static_cast<std::size_t>(C) * W2);
+  // Per shift i: the bins non-empty in both (overlap) and those of equal class among them; the
+  // bins non-empty in either are then |a| + |b| - overlap.
   std::vector<long long> overlap(static_cast<std::size_t>(S), 0), equal(static_cast<std::size_t>(S), 0);
-  auto set_bit = [](std::uint64_t* m, int bit) { m[bit / 64] |= std::uint64_t{1} << (bit % 64); };
   long long na = 0, nb = 0;
-  for (int r = 0; r < R; ++r) {
-    std::fill(ma.begin(), ma.end(), 0);
-    std::fill(mb.begin(), mb.end(), 0);
-    unsigned in_a = 0, in_b = 0;  // classes present (bit c)
+  if (R <= 64) {
+    // Each sector's rings as bit masks, one per class and one for any class: a pair of sectors
+    // (j of a, j + i of b) costs one popcount per class present in a's sector.
+    constexpr int C = semantic::kTrainClasses;  // classes 1..19; slot 0: any class
+    std::vector<std::uint64_t> ma(static_cast<std::size_t>(C) * S, 0), mb(static_cast<std::size_t>(C) * S, 0);
+    std::vector<std::vector<int>> present(static_cast<std::size_t>(S));
+    for (int r = 0; r < R; ++r)
+      for (int j = 0; j < S; ++j) {
+        const std::size_t k = static_cast<std::size_t>(r) * S + j;
+        const std::uint64_t bit = std::uint64_t{1} << r;
+        if (const auto ca = static_cast<int>(a.values[k]); ca > 0 && ca < C) {
+          ma[j] |= bit;
+          std::uint64_t& m = ma[static_cast<std::size_t>(ca) * S + j];
+          if (!m) present[j].push_back(ca);
+          m |= bit;
+          ++na;
+        }
+        if (const auto cb = static_cast<int>(b.values[k]); cb > 0 && cb < C) {
+          mb[j] |= bit;
+          mb[static_cast<std::size_t>(cb) * S + j] |= bit;
+          ++nb;
+        }
+      }
     for (int j = 0; j < S; ++j) {
-      const std::size_t k = static_cast<std::size_t>(r) * S + j;
-      if (const auto ca = static_cast<int>(a.values[k]); ca > 0 && ca < C - 1) {
-        set_bit(&ma[static_cast<std::size_t>(ca) * W], j);
-        set_bit(&ma[static_cast<std::size_t>(C - 1) * W], j);
-        in_a |= 1u << ca;
-        ++na;
-      }
-      if (const auto cb = static_cast<int>(b.values[k]); cb > 0 && cb < C - 1) {
-        for (const int c : {cb, C - 1}) {
-          set_bit(&mb[static_cast<std::size_t>(c) * W2], j);
-          set_bit(&mb[static_cast<std::size_t>(c) * W2], j + S);
-        }
-        in_b |= 1u << cb;
-        ++nb;
+      if (!ma[j]) continue;
+      for (int i = 0; i < S; ++i) {
+        const int jb = j + i < S ? j + i : j + i - S;
+        if (!mb[jb]) continue;
+        overlap[i] += __builtin_popcountll(ma[j] & mb[jb]);
+        for (const int c : present[j])
+          equal[i] += __builtin_popcountll(ma[static_cast<std::size_t>(c) * S + j] & mb[static_cast<std::size_t>(c) * S + jb]);
       }
     }
-    const unsigned both = in_a & in_b;
-    if (!in_a || !in_b) continue;
-    for (int i = 0; i < S; ++i) {
-      auto common = [&](int c) {
-        const std::uint64_t* pa = &ma[static_cast<std::size_t>(c) * W];
-        const std::uint64_t* pb = &mb[static_cast<std::size_t>(c) * W2];
-        long long n = 0;
-        for (int w = 0; w < W; ++w) {
-          const int p = i + 64 * w, q = p / 64, o = p % 64;
-          const std::uint64_t window = o ? (pb[q] >> o) | (pb[q + 1] << (64 - o)) : pb[q];
-          n += __builtin_popcountll(pa[w] & window);
+  } else {
+    for (int r = 0; r < R; ++r)
+      for (int j = 0; j < S; ++j) {
+        na += a.values[static_cast<std::size_t>(r) * S + j] != 0.f;
+        nb += b.values[static_cast<std::size_t>(r) * S + j] != 0.f;
+      }
+    for (int i = 0; i < S; ++i)
+      for (int r = 0; r < R; ++r)
+        for (int j = 0; j < S; ++j) {
+          const float ca = a.values[static_cast<std::size_t>(r) * S + j];
+          const float cb = b.values[static_cast<std::size_t>(r) * S + (j + i) % S];
+          overlap[i] += ca != 0.f && cb != 0.f;
+          equal[i] += ca != 0.f && ca == cb;
         }
-        return n;
-      };
-      overlap[i] += common(C - 1);
-      for (int c = 1; c < C - 1; ++c)
-        if (both & (1u << c)) equal[i] += common(c);
-    }
   }
   double best = -1.0;
   int best_shift = 0;

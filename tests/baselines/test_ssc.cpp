@@ -260,6 +260,15 @@ TEST(SemanticScanContextNicp, HandMadeBinsMatchAtTheirTurn) {
   EXPECT_EQ(da.aux.size(), 3u * 360u);
   EXPECT_EQ(make_baseline("ssc-nicp")->name(), "ssc-nicp");
   EXPECT_THROW(nicp.similarity(da, ScanContext().describe(a)), Error);
+  // More rings than one 64-bit mask holds (the plain loop): the same match.
+  SemanticScanContextConfig wide;
+  wide.pre_align = false;
+  wide.num_rings = 70;
+  wide.max_radius = 70;
+  const SemanticScanContext nicp70(wide);
+  const auto [score70, shift70] = nicp70.shift_match(nicp70.describe(a), nicp70.describe(b));
+  EXPECT_EQ(shift70, 30);
+  EXPECT_DOUBLE_EQ(score70, 0.75);
 }
 
 TEST(SemanticScanContextNicp, DiffersFromSscExactlyByThePreAlignment) {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
@@ -12,6 +13,7 @@
 
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "dsc/io.hpp"
 #include "dsc/locus.hpp"
 #include "test_data.hpp"
@@ -345,4 +347,76 @@ TEST(LocusMethod, ModelFileRoundTripAndDamage) {
   EXPECT_THROW(LocusMethod::load(dir / "flipped.dscm"), Error);
   EXPECT_THROW(LocusMethod::load(dir / "missing.dscm"), Error);
   std::filesystem::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Golden descriptors of a hand-made scene (ten boxes of different sizes on the ground): (1) an
+// untrained network's (random_init(5)), (2) the shipped model's, whose constants belong to one
+// model file (kGoldenModel: dsc::hex16(dsc::fnv1a(the file's bytes))); with another file that
+// test is skipped, saying so. New constants:
+//   build/tests/model/test_model --gtest_also_run_disabled_tests \
+//       --gtest_filter='LocusGolden.DISABLED_PrintConstants'
+
+namespace {
+
+constexpr const char* kGoldenModel = "3ee8b4c6cfc8d078";
+constexpr float kGoldenShipped[8] = {0.0117048966f, 0.0389631875f, 0.0383505113f, 0.00519373408f, 0.0366918333f, 0.0195179116f, -0.000703905243f, 0.028471414f};
+constexpr double kGoldenShippedSums[2] = {17.5534324163, 17.7964621488};
+constexpr float kGoldenRandom[8] = {0.0489515997f, 0.0417718627f, 0.0513079576f, 0.0517150871f, 0.00322986254f, -0.031008631f, 0.0204113331f, 0.0510284007f};
+constexpr double kGoldenRandomSums[2] = {14.1852505152, 17.5361169484};
+
+PointCloud golden_scene() {
+  std::vector<std::array<float, 6>> boxes;
+  for (int i = 0; i < 10; ++i) {
+    const float a = 0.6f * static_cast<float>(i), r = 6.f + 1.7f * static_cast<float>(i);
+    const float x = r * std::cos(a), y = r * std::sin(a), w = 0.4f + 0.15f * static_cast<float>(i % 4);
+    boxes.push_back({x, y, -1.73f, x + w, y + 0.5f + 0.2f * static_cast<float>(i % 3), -0.8f + 0.3f * static_cast<float>(i % 5)});
+  }
+  return ground_and_boxes(boxes, 4);
+}
+
+std::vector<float> golden_of(const LocusMethod& m) { return m.describe(golden_scene()).values; }
+
+void print_golden(const char* name, const std::vector<float>& d) {
+  double s0 = 0, s1 = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) (i % 2 ? s1 : s0) += d[i];
+  std::printf("constexpr float %s[8] = {", name);
+  for (int i = 0; i < 8; ++i) std::printf("%s%.9gf", i ? ", " : "", d[i * 512]);
+  std::printf("};\nconstexpr double %sSums[2] = {%.10f, %.10f};\n", name, s0, s1);
+}
+
+void expect_golden(const std::vector<float>& d, const float (&values)[8], const double (&sums)[2]) {
+  ASSERT_EQ(d.size(), 4096u);
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(d[i * 512], values[i], 1e-6) << i;
+  double s0 = 0, s1 = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) (i % 2 ? s1 : s0) += d[i];
+  EXPECT_NEAR(s0, sums[0], 1e-5);
+  EXPECT_NEAR(s1, sums[1], 1e-5);
+}
+
+}  // namespace
+
+TEST(LocusGolden, SceneHasADescriptor) {
+  const auto segs = segment_cloud(golden_scene());
+  EXPECT_EQ(segs.size(), 10u);
+  const Descriptor d = LocusMethod::random_init(5).describe(golden_scene());
+  EXPECT_EQ(d.aux, std::vector<float>{1.f});
+}
+
+TEST(LocusGolden, UntrainedNetworkOnAHandMadeScene) { expect_golden(golden_of(LocusMethod::random_init(5)), kGoldenRandom, kGoldenRandomSums); }
+
+TEST(LocusGolden, ShippedModelOnAHandMadeScene) {
+  const auto path = dsc::test::source_dir() / "models/locus.dscm";
+  const std::string hash = dsc::hex16(dsc::fnv1a(dsc::read_file(path)));
+  if (hash != kGoldenModel)
+    GTEST_SKIP() << "models/locus.dscm (FNV-1a " << hash << ") is not the model the golden descriptor was recorded "
+                 << "from (" << kGoldenModel << "): regenerate the constants (command above kGoldenModel)";
+  expect_golden(golden_of(LocusMethod::load(path)), kGoldenShipped, kGoldenShippedSums);
+}
+
+TEST(LocusGolden, DISABLED_PrintConstants) {
+  std::printf("constexpr const char* kGoldenModel = \"%s\";\n",
+              dsc::hex16(dsc::fnv1a(dsc::read_file(dsc::test::source_dir() / "models/locus.dscm"))).c_str());
+  print_golden("kGoldenShipped", golden_of(LocusMethod::load(dsc::test::source_dir() / "models/locus.dscm")));
+  print_golden("kGoldenRandom", golden_of(LocusMethod::random_init(5)));
 }
