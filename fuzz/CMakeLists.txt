@@ -8,7 +8,7 @@
 # files by the independent writers of the dsc_sources fixtures). Each harness links only the
 # libraries it reads with; the fuzz build builds nothing else (dsc_sources without the simulator).
 set(DSC_FUZZ_HARNESSES scan_bin pcd ply ground_truth stamped_poses eval_text descriptor_file model_file database
-  cache_entry method_points pointcloud2 rosbag ros2_db3 mcap pnv_model_file)
+  cache_entry method_points pointcloud2 rosbag ros2_db3 mcap pnv_model_file mcap_large rosbag_large ros2_db3_large)
 set(DSC_FUZZ_LIBS_scan_bin dsc_io)
 set(DSC_FUZZ_LIBS_pcd dsc_io)
 set(DSC_FUZZ_LIBS_ply dsc_io)
@@ -17,6 +17,15 @@ set(DSC_FUZZ_LIBS_pointcloud2 dsc_sources)
 set(DSC_FUZZ_LIBS_rosbag dsc_sources)
 set(DSC_FUZZ_LIBS_ros2_db3 dsc_sources)
 set(DSC_FUZZ_LIBS_mcap dsc_sources)
+# The large-declared-size variants (fuzz_large.hpp) write their bombs with the codecs themselves.
+find_package(BZip2 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+set(DSC_FUZZ_LIBS_mcap_large dsc_sources PkgConfig::ZSTD PkgConfig::LZ4 BZip2::BZip2)
+set(DSC_FUZZ_LIBS_rosbag_large dsc_sources PkgConfig::ZSTD PkgConfig::LZ4 BZip2::BZip2)
+set(DSC_FUZZ_LIBS_ros2_db3_large dsc_sources PkgConfig::ZSTD PkgConfig::LZ4 BZip2::BZip2 SQLite::SQLite3)
 set(DSC_FUZZ_LIBS_ground_truth dsc_io)
 set(DSC_FUZZ_LIBS_eval_text dsc_eval_core)
 set(DSC_FUZZ_LIBS_descriptor_file dsc_io)

@@ -59,6 +59,57 @@ std::string pcd_header(const std::string& fields, const std::string& size, const
          "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(width * height) + "\nDATA " + data + "\n";
 }
 
+// A seed of a *_large harness (fuzz_large.hpp): parameters, not a file. `mode` is the first mode
+// byte that `fits`; then the limit byte (0: 256 MiB; k: 2^(16 + k % 11)), the size (an exponent,
+// a 16-bit mantissa), the repeated unit, the cloud layout or message size, the declared-size byte.
+template <typename Fits>
+std::string large_seed(Fits fits, std::uint8_t limit, std::uint8_t exp, std::uint16_t mantissa, const std::string& unit,
+                       const std::string& rest) {
+  int mode = 0;
+  while (mode < 255 && !fits(mode)) ++mode;
+  std::string b{static_cast<char>(mode), static_cast<char>(limit), static_cast<char>(exp), static_cast<char>(mantissa & 0xff),
+                static_cast<char>(mantissa >> 8), static_cast<char>(unit.size() - 1)};
+  return b + unit + rest;
+}
+
+void large_seeds(const fs::path& out) {
+  const std::string one("\0\0\x80\x3f", 4), zero(1, '\0');  // 1.0f, a zero byte
+  const std::string f32("\1\2\0", 3), f64("\0\0\3", 3);     // x y z intensity float32 (17-byte points); float64, 4 rows
+  const std::string honest(1, '\0'), plus_one(1, '\4');
+  const fs::path m = out / "mcap_large", b = out / "rosbag_large", d = out / "ros2_db3_large";
+  for (const auto& p : {m, b, d}) fs::create_directories(p);
+  // MCAP: where = mode % 3 (zstd chunk, lz4 chunk, zstd message), kind = (mode >> 2) % (4 or 3)
+  // (filler, cloud, small cloud then filler, tiny messages), sized = (mode >> 4) % 4 != 0.
+  auto mcap = [](int where, int kind, bool sized) {
+    return [=](int mode) { return mode % 3 == where && (mode >> 2) % (where == 2 ? 3 : 4) == kind && ((mode >> 4) % 4 != 0) == sized; };
+  };
+  raw(m / "zstd_cloud_4m", large_seed(mcap(0, 1, true), 9, 22, 0, one, f32 + honest));
+  raw(m / "zstd_cloud_unsized_f64", large_seed(mcap(0, 1, false), 9, 21, 0x4000, one, f64 + honest));
+  raw(m / "lz4_cloud_4m", large_seed(mcap(1, 1, true), 9, 22, 0, one, f32 + honest));
+  raw(m / "message_zstd_cloud_4m", large_seed(mcap(2, 1, true), 9, 22, 0, one, f32 + honest));
+  raw(m / "zstd_tiny_messages_8m", large_seed(mcap(0, 3, true), 9, 23, 0, zero, std::string(1, '\0') + honest));
+  raw(m / "lz4_small_cloud_then_filler", large_seed(mcap(1, 2, true), 9, 21, 0x1234, one, f32 + honest));
+  raw(m / "zstd_zeros_8g", large_seed(mcap(0, 0, true), 0, 33, 0, zero, honest));
+  raw(m / "lz4_zeros_3g", large_seed(mcap(1, 0, false), 0, 31, 0x8000, zero, honest));
+  raw(m / "zstd_cloud_one_more_declared", large_seed(mcap(0, 1, true), 4, 19, 0, one, f32 + plus_one));
+  // ROS 1 bags: bz2 = mode % 2, kind = (mode >> 1) % 3.
+  auto bag = [](bool bz2, int kind) { return [=](int mode) { return (mode % 2 == 1) == bz2 && (mode >> 1) % 3 == kind; }; };
+  raw(b / "lz4_cloud_4m", large_seed(bag(false, 1), 9, 22, 0, one, f32 + honest));
+  raw(b / "bz2_cloud_4m", large_seed(bag(true, 1), 9, 22, 0, one, f32 + honest));
+  raw(b / "bz2_zeros_3g", large_seed(bag(true, 0), 0, 31, 0x8000, zero, honest));
+  raw(b / "lz4_small_cloud_then_filler", large_seed(bag(false, 2), 9, 21, 0x1234, one, f64 + honest));
+  raw(b / "lz4_cloud_one_less_declared", large_seed(bag(false, 1), 4, 19, 0, one, f32 + std::string(1, '\5')));
+  // .db3: kind = mode % 3, sized = (mode >> 2) % 4 != 0, rows = 1 + (mode >> 4) % 3.
+  auto db3 = [](int kind, bool sized, int rows) {
+    return [=](int mode) { return mode % 3 == kind && ((mode >> 2) % 4 != 0) == sized && 1 + (mode >> 4) % 3 == rows; };
+  };
+  raw(d / "zstd_cloud_4m", large_seed(db3(1, true, 1), 9, 22, 0, one, f32));
+  raw(d / "zstd_cloud_unsized_3_rows", large_seed(db3(1, false, 3), 9, 21, 0, one, f64));
+  raw(d / "zstd_zeros_8g", large_seed(db3(0, true, 1), 0, 33, 0, zero, ""));
+  raw(d / "zstd_zeros_unsized_8g", large_seed(db3(0, false, 1), 4, 33, 0, zero, ""));
+  raw(d / "zstd_small_cloud_then_filler", large_seed(db3(2, true, 2), 9, 21, 0x1234, one, f32));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -268,6 +319,7 @@ int main(int argc, char** argv) {
     raw(d / "huge_and_nan.bin", std::string(reinterpret_cast<const char*>(odd.points.data()), odd.size() * sizeof(Point)));
     raw(d / "one_point.bin", floats({1, 1, 0, 0}));
   }
+  large_seeds(out);
   std::printf("seeds written to %s\n", out.string().c_str());
   return 0;
 }

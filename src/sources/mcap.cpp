@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <memory>
+#include <string_view>
 #include <system_error>
 
 #include "bag_file.hpp"
@@ -90,12 +92,7 @@ class Mcap : public Recording {
     name_ = name;
     const std::string& topic = options.topic;
     std::map<std::string, TopicInfo> topics;
-    struct Pending {
-      std::size_t file;
-      std::uint16_t channel;
-      MessageRef ref;
-    };
-    std::vector<Pending> found;
+    std::vector<std::uint16_t> found_channel;  // of each msgs_ entry, until the topic is chosen
     std::vector<std::map<std::uint16_t, std::string>> channel_topic(files.size());
     std::vector<std::map<std::uint16_t, bool>> channel_cloud(files.size());  // only clouds' messages are listed
     std::size_t chunk_number = 0;  // in each file
@@ -143,9 +140,9 @@ class Mcap : public Recording {
             if (it == channel_topic[k].end()) throw file_error(p, "MCAP message on channel " + std::to_string(ch) + " before its Channel record");
             topics[it->second].messages++;
             if (!channel_cloud[k][ch]) return;  // only a LiDAR topic can be read
-            const std::uint64_t data_off = base + r.offset + 9 + c.pos();
-            found.push_back({k, ch, {static_cast<double>(log_time / 1000000000) + 1e-9 * static_cast<double>(log_time % 1000000000),
-                                     chunk, data_off, r.content.size() - c.pos()}});
+            msgs_.push_back({static_cast<double>(log_time / 1000000000) + 1e-9 * static_cast<double>(log_time % 1000000000),
+                             base + r.offset, static_cast<std::uint32_t>(chunk), static_cast<std::uint32_t>(k)});
+            found_channel.push_back(ch);
           }
         });
       };
@@ -195,37 +192,46 @@ class Mcap : public Recording {
     info.topic = choose_topic(info.topics, topic, files.front().string());
     if (encodings_.count(info.topic))
       throw file_error(files.front().string(), "topic " + info.topic + " is encoded as '" + encodings_[info.topic] + "', not cdr");
-    for (const auto& m : found)
-      if (channel_topic[m.file][m.channel] == info.topic) {
-        msgs_.push_back(m.ref);
-        file_of_.push_back(m.file);
-      }
-    std::vector<std::size_t> order(msgs_.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return msgs_[a].time < msgs_[b].time; });
-    std::vector<MessageRef> sorted;
-    std::vector<std::size_t> files_sorted;
-    for (auto i : order) {
-      sorted.push_back(msgs_[i]);
-      files_sorted.push_back(file_of_[i]);
-      trajectory_.times.push_back(msgs_[i].time);
-    }
-    msgs_ = std::move(sorted);
-    file_of_ = std::move(files_sorted);
+    // Only the chosen topic's messages, in time order (stable); the list is the memory that grows
+    // with the number of messages (a chunk can hold millions of tiny ones), so it is filtered in
+    // place and sorted only where out of order.
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < msgs_.size(); ++i)
+      if (channel_topic[msgs_[i].file][found_channel[i]] == info.topic) msgs_[kept++] = msgs_[i];
+    msgs_.resize(kept);
+    std::vector<std::uint16_t>().swap(found_channel);
+    auto by_time = [](const Ref& a, const Ref& b) { return a.time < b.time; };
+    if (!std::is_sorted(msgs_.begin(), msgs_.end(), by_time)) std::stable_sort(msgs_.begin(), msgs_.end(), by_time);
+    trajectory_.times.reserve(msgs_.size());
+    for (const auto& m : msgs_) trajectory_.times.push_back(m.time);
     decoder_.emplace(info, true);
-    if (!msgs_.empty()) info.fields = decoder_->fields(message(0), files.front().string());
+    if (!msgs_.empty()) {
+      std::shared_ptr<const std::string> keep;
+      std::string owned;
+      info.fields = decoder_->fields(message(0, keep, owned), files.front().string());
+    }
   }
 
   std::size_t size() const override { return msgs_.size(); }
 
   PointCloud frame(std::size_t i) const override {
-    const std::string bytes = message(i);
-    const std::string what = files_[file_of_.at(i)]->path() + " (message " + std::to_string(i) + ")";
+    std::shared_ptr<const std::string> keep;
+    std::string owned;
+    const std::string_view bytes = message(i, keep, owned);
+    const std::string what = files_[msgs_.at(i).file]->path() + " (message " + std::to_string(i) + ")";
     return decoder_->points(bytes, what);
   }
 
  private:
   static constexpr std::size_t kNoChunk = ~std::size_t{0};
+  // A listed message: 24 bytes (a chunk of 256 MiB holds up to 8.7 million 31-byte Message
+  // records). `offset`: of its Message record, in its chunk or (chunk == kNoChunk32) the file.
+  static constexpr std::uint32_t kNoChunk32 = ~std::uint32_t{0};
+  struct Ref {
+    double time;
+    std::uint64_t offset;
+    std::uint32_t chunk, file;
+  };
   struct Chunk {
     ChunkSpec spec;
     std::size_t file;
@@ -240,27 +246,42 @@ class Mcap : public Recording {
     };
   }
 
-  std::string message(std::size_t i) const {
-    const MessageRef& m = msgs_.at(i);
-    const PositionalFile& f = *files_[file_of_[i]];
-    std::string bytes;
-    if (m.chunk == kNoChunk) {
-      bytes = f.read(m.offset, m.size, "message");
+  // The serialised message i: a view into its cached chunk (kept alive by `keep`; a message is
+  // never copied out of its chunk) or into `owned` (read from the file, or decompressed).
+  std::string_view message(std::size_t i, std::shared_ptr<const std::string>& keep, std::string& owned) const {
+    const Ref& m = msgs_.at(i);
+    const PositionalFile& f = *files_[m.file];
+    // The record (checked when listed): op, u64 length, then channel, sequence, log and publish
+    // times (22 bytes), then the data.
+    constexpr std::uint64_t kHead = 9 + 22;
+    std::string_view bytes;
+    std::uint64_t len = 0;
+    if (m.chunk == kNoChunk32) {
+      std::memcpy(&len, f.read(m.offset + 1, 8, "message").data(), 8);
+      if (len < 22) throw file_error(f.path(), "MCAP message record too short");
+      owned = f.read(m.offset + kHead, len - 22, "message");
+      bytes = owned;
     } else {
-      const auto data = cache_.get(m.chunk);
-      if (m.offset > data->size() || data->size() - m.offset < m.size) throw file_error(f.path(), "MCAP message beyond its chunk");
-      bytes = data->substr(static_cast<std::size_t>(m.offset), static_cast<std::size_t>(m.size));
+      keep = cache_.get(m.chunk);
+      const std::string& data = *keep;
+      if (m.offset > data.size() || data.size() - m.offset < kHead) throw file_error(f.path(), "MCAP message beyond its chunk");
+      std::memcpy(&len, data.data() + m.offset + 1, 8);
+      if (len < 22 || data.size() - m.offset - 9 < len) throw file_error(f.path(), "MCAP message beyond its chunk");
+      bytes = std::string_view(data).substr(static_cast<std::size_t>(m.offset + kHead), static_cast<std::size_t>(len - 22));
     }
     // A ROS 2 bag compressed by message: the record holds zstd frames of the CDR bytes.
-    if (is_zstd_frame(bytes)) return zstd_decompress_message(bytes, max_chunk_, f.path() + " (message " + std::to_string(i) + ")");
+    if (bytes.size() >= 4 && is_zstd_frame(std::string(bytes.substr(0, 4)))) {
+      owned = zstd_decompress_message(std::string(bytes), max_chunk_, f.path() + " (message " + std::to_string(i) + ")");
+      keep.reset();
+      bytes = owned;
+    }
     return bytes;
   }
 
   std::uint64_t max_chunk_;
   std::vector<std::unique_ptr<PositionalFile>> files_;
   std::vector<Chunk> chunks_;
-  std::vector<MessageRef> msgs_;
-  std::vector<std::size_t> file_of_;
+  std::vector<Ref> msgs_;
   std::map<std::string, std::string> encodings_;
   std::optional<LidarDecoder> decoder_;
   ChunkCache cache_;
