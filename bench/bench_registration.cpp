@@ -90,6 +90,16 @@ void report(benchmark::State& state, std::size_t regs, std::size_t accepted, std
   state.counters["median_deg"] = median(er);
 }
 
+// Every pair's query and match scans made ready for registration (outside the timing).
+std::pair<std::vector<dsc::PreparedScan>, std::vector<dsc::PreparedScan>> prepared_pairs(const dsc::RegistrationConfig& cfg) {
+  std::vector<dsc::PreparedScan> q, m;
+  for (const auto& x : pairs()) {
+    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg));
+    m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  }
+  return {q, m};
+}
+
 void BM_Prepare(benchmark::State& state) {
   const auto& p = pairs();
   std::size_t n = 0, points = 0;
@@ -143,10 +153,7 @@ BENCHMARK(BM_Register)->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond
 // The same on scans made ready once (normals outside the timing): what a cached scan costs.
 void BM_RegisterPrepared(benchmark::State& state) {
   const auto cfg = config_of(state);
-  std::vector<dsc::PreparedScan> q, m;
-  for (const auto& x : pairs())
-    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
-        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  const auto [q, m] = prepared_pairs(cfg);
   register_pairs(state, cfg, q, m);
 }
 BENCHMARK(BM_RegisterPrepared)->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond)->Iterations(2);
@@ -157,10 +164,7 @@ BENCHMARK(BM_RegisterPrepared)->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMil
 void BM_RegisterFalse(benchmark::State& state) {
   const auto cfg = config_of(state);
   const auto& p = pairs();
-  std::vector<dsc::PreparedScan> q, m;
-  for (const auto& x : p)
-    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
-        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  const auto [q, m] = prepared_pairs(cfg);
   std::size_t regs = 0, accepted = 0, coarse_rejected = 0;
   for (auto _ : state) {
     for (std::size_t k = 0; k < p.size(); ++k) {
@@ -192,10 +196,7 @@ void BM_Verify(benchmark::State& state) {
   dsc::RegistrationConfig cfg;
   if (state.range(1) == 1) cfg.coarse_voxel_size = 0.0;
   const auto& p = pairs();
-  std::vector<dsc::PreparedScan> q, m;
-  for (const auto& x : p)
-    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
-        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  const auto [q, m] = prepared_pairs(cfg);
   const std::size_t shift = state.range(0) == 1 ? p.size() / 2 : 0;
   std::size_t regs = 0, accepted = 0, icp = 0;
   std::vector<double> et, er;
@@ -220,10 +221,7 @@ BENCHMARK(BM_Verify)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Un
 void BM_Search(benchmark::State& state) {
   const dsc::RegistrationConfig cfg;
   const auto& p = pairs();
-  std::vector<dsc::PreparedScan> q, m;
-  for (const auto& x : p)
-    q.push_back(dsc::prepare_registration(dsc::prepare_scan(x.query, cfg), cfg)),
-        m.push_back(dsc::prepare_registration(dsc::prepare_scan(x.match, cfg), cfg));
+  const auto [q, m] = prepared_pairs(cfg);
   std::size_t n = 0;
   double score = 0.0;
   for (auto _ : state) {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "dsc/baselines.hpp"
 #include "dsc/error.hpp"
 
 namespace dsc::cli {
@@ -76,6 +77,24 @@ void add_sim_options(CLI::App& sub, SimArgs& a) {
 void add_sensor_option(CLI::App& sub, std::string& sensor) {
   sub.add_option("--sensor", sensor, "simulated sensor preset: hdl64e, vlp16, os1-64, random:SEED")->capture_default_str();
   sub.add_option("--sim-sensor", sensor, "same as --sensor")->group("");  // the older spelling, hidden
+}
+
+RegistrationConfig::Algorithm registration_algorithm(const std::string& name, const std::string& command) {
+  if (name == "gicp") return RegistrationConfig::Algorithm::GeneralizedIcp;
+  if (name == "point-to-plane") return RegistrationConfig::Algorithm::PointToPlane;
+  throw dsc::Error(command + ": --registration is gicp or point-to-plane, not '" + name + "'");
+}
+
+MethodPtr loop_yaw_method(const std::string& method) {
+  const bool own_yaw = method == "sc" || method == "isc" || method == "iris" || method.rfind("dsc", 0) == 0;
+  return own_yaw ? nullptr : std::make_shared<ScanContext>();
+}
+
+Database load_map(const std::string& path, const MapOrigin& origin) {
+  Database map = Database::load(path);
+  if (const std::string w = check_map_origin(map.origin(), origin, path); !w.empty())
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return map;
 }
 
 std::pair<std::size_t, std::size_t> parse_frame_range(const std::string& text, std::size_t n, const std::string& flag) {

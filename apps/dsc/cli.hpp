@@ -11,7 +11,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "dsc/database.hpp"
 #include "dsc/method_registry.hpp"
+#include "dsc/registration.hpp"
 #include "dsc/progress.hpp"
 #include "dsc/sources.hpp"
 
@@ -50,6 +52,17 @@ void add_sim_options(CLI::App& sub, SimArgs& a);
 // --sensor (and its older spelling --sim-sensor, hidden): one name in every sub-command.
 void add_sensor_option(CLI::App& sub, std::string& sensor);
 sources::SimSourceOptions sim_source_options(const SimArgs& a);
+// The loop pipeline's pieces that `dsc loop` and `dsc ros2` set up alike. `command` names the
+// command in errors.
+// --registration's value ("point-to-plane" or "gicp") as the algorithm.
+RegistrationConfig::Algorithm registration_algorithm(const std::string& name, const std::string& command);
+// The method that gives a verification's initial yaw for `method`: none where the method has its
+// own (Scan Context's column shift, DSC's yaw signature), else a Scan Context of the scans.
+MethodPtr loop_yaw_method(const std::string& method);
+// --load-db: the map at `path`, made by `origin`'s method and model (check_map_origin: another is
+// an error; a map of unknown origin is loaded with a warning on stderr).
+Database load_map(const std::string& path, const MapOrigin& origin);
+
 // Frames A:B of a sequence, B exclusive ("A:" to the end, ":B" from the start, "A" one frame);
 // `flag` names the option in the error. An open end is `n`.
 std::pair<std::size_t, std::size_t> parse_frame_range(const std::string& text, std::size_t n, const std::string& flag);

@@ -35,7 +35,6 @@
 
 #include "cli.hpp"
 #include "dsc/atomic_file.hpp"
-#include "dsc/baselines.hpp"
 #include "dsc/database.hpp"
 #include "dsc/error.hpp"
 #include "dsc/files.hpp"
@@ -154,9 +153,7 @@ int run_loop(const LoopArgs& a) {
   std::optional<dsc::Database> map;
   // Which method and model made the map: a loaded map is continued only by them; a saved one records them.
   const dsc::MapOrigin origin{method->name(), dsc::method_made_from(a.method, mo)};
-  if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
-  if (const std::string w = map ? dsc::check_map_origin(map->origin(), origin, a.load_db) : ""; !w.empty())
-    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (!a.load_db.empty()) map = dsc::cli::load_map(a.load_db, origin);
   if (verify && !dsc::registration_available())
     throw dsc::Error("loop: this dsc was built without Open3D (DSC_WITH_OPEN3D=OFF) and cannot verify loops; pass "
                      "--no-verify for unverified loop closures");
@@ -167,10 +164,7 @@ int run_loop(const LoopArgs& a) {
   lc_config.verify = verify;
   lc_config.verify_candidates = a.verify_candidates;
   if (a.track_frames) lc_config.track_frames = *a.track_frames;
-  if (a.registration == "gicp") lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::GeneralizedIcp;
-  else if (a.registration == "point-to-plane")
-    lc_config.registration.algorithm = dsc::RegistrationConfig::Algorithm::PointToPlane;
-  else throw dsc::Error("loop: --registration is gicp or point-to-plane, not '" + a.registration + "'");
+  lc_config.registration.algorithm = dsc::cli::registration_algorithm(a.registration, "loop");
   if (a.min_fitness) lc_config.registration.min_fitness = *a.min_fitness;
   if (a.max_rmse) lc_config.registration.max_rmse = *a.max_rmse;
   if (a.min_constraint) lc_config.registration.min_constraint = *a.min_constraint;
@@ -190,10 +184,7 @@ int run_loop(const LoopArgs& a) {
                      "--optimize or --g2o");
   // The initial yaw of a verification: the method's own (Scan Context's column shift, DSC's yaw
   // signature), else a Scan Context of the two scans (M2DP has none).
-  dsc::MethodPtr yaw_method;
-  const bool own_yaw =
-      a.method == "sc" || a.method == "isc" || a.method == "iris" || a.method.rfind("dsc", 0) == 0;
-  if (verify && !own_yaw) yaw_method = std::make_shared<dsc::ScanContext>();
+  const dsc::MethodPtr yaw_method = verify ? dsc::cli::loop_yaw_method(a.method) : nullptr;
   // Errors about the loaded map (its payloads, its key size) name the map file.
   auto about_map = [&](const dsc::Error& e) {
     return a.load_db.empty() ? e : dsc::file_error(a.load_db, e.what());

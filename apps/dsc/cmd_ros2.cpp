@@ -25,7 +25,6 @@
 
 #include "cli.hpp"
 #include "dsc/atomic_file.hpp"
-#include "dsc/baselines.hpp"
 #include "dsc/error.hpp"
 #include "dsc/loop_pipeline.hpp"
 #include "dsc/method_registry.hpp"
@@ -92,8 +91,7 @@ int run_ros2(const Ros2Args& a) {
   if (a.verify_candidates < 1) throw dsc::Error("ros2: --verify-candidates must be >= 1");
   if (a.depth > 100000) throw dsc::Error("ros2: --depth must be at most 100000 (0: the profile's)");
   if (!(a.wait_publisher >= 0.0)) throw dsc::Error("ros2: --wait-publisher must be >= 0");
-  if (a.registration != "point-to-plane" && a.registration != "gicp")
-    throw dsc::Error("ros2: --registration is gicp or point-to-plane, not '" + a.registration + "'");
+  const auto algorithm = dsc::cli::registration_algorithm(a.registration, "ros2");
   if (!dsc::registration_available())
     throw dsc::Error("ros2: this dsc was built without Open3D (DSC_WITH_OPEN3D=OFF): loops cannot be verified, "
                      "and only verified loops (with a relative pose) are published");
@@ -120,19 +118,14 @@ int run_ros2(const Ros2Args& a) {
   lc.verify = true;
   lc.verify_candidates = a.verify_candidates;
   if (a.track_frames) lc.track_frames = *a.track_frames;
-  lc.registration.algorithm = a.registration == "gicp" ? dsc::RegistrationConfig::Algorithm::GeneralizedIcp
-                                                       : dsc::RegistrationConfig::Algorithm::PointToPlane;
-  const bool own_yaw = a.method == "sc" || a.method == "isc" || a.method == "iris" || a.method.rfind("dsc", 0) == 0;
+  lc.registration.algorithm = algorithm;
   std::optional<dsc::Database> map;
   // A loaded map is continued only by the method and model that made it; a saved one records them.
   const dsc::MapOrigin origin{method->name(), dsc::method_made_from(a.method, mo)};
-  if (!a.load_db.empty()) map = dsc::Database::load(a.load_db);
-  if (const std::string w = map ? dsc::check_map_origin(map->origin(), origin, a.load_db) : ""; !w.empty())
-    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (!a.load_db.empty()) map = dsc::cli::load_map(a.load_db, origin);
   std::optional<dsc::LoopPipeline> holder;
   try {
-    holder.emplace(method, dsc::LoopPipelineConfig{lc, 1}, std::move(map),
-                   own_yaw ? nullptr : std::make_shared<dsc::ScanContext>());
+    holder.emplace(method, dsc::LoopPipelineConfig{lc, 1}, std::move(map), dsc::cli::loop_yaw_method(a.method));
   } catch (const dsc::Error& e) {
     if (a.load_db.empty()) throw;
     throw dsc::file_error(a.load_db, e.what());

@@ -104,9 +104,16 @@ struct SearchGrid {
 
 struct PreparedScan::Impl {
   O3Cloud cloud;
-  // The cloud averaged per coarse_voxel cube (RegistrationConfig::coarse_voxel_size), where > 0.
+  // The cloud averaged per coarse_voxel cube (RegistrationConfig::coarse_voxel_size, where > 0),
+  // for the coarse stage of a registration of this scan as the query: made at the first use
+  // (thread-safe), so a scan that is only ever a match does not make it.
   double coarse_voxel = 0.0;
-  std::shared_ptr<O3Cloud> coarse;
+  mutable std::once_flag coarse_once;
+  mutable std::shared_ptr<O3Cloud> coarse;
+  const O3Cloud& coarse_cloud() const {
+    std::call_once(coarse_once, [&] { coarse = cloud.VoxelDownSample(coarse_voxel); });
+    return *coarse;
+  }
   SearchGrid grid;
   // The elevations (radians, from the sensor) the scan's points span: 1st to 99th percentile.
   double min_elevation = -M_PI / 2, max_elevation = M_PI / 2;
@@ -178,10 +185,7 @@ PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   if (pc.points_.size() > std::size_t(c.neighbours))
     pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(c.neighbours), /*fast_normal_computation=*/true);
   impl->grid = search_grid(pc, c);
-  if (c.coarse_voxel_size > 0.0) {
-    impl->coarse_voxel = c.coarse_voxel_size;
-    impl->coarse = pc.VoxelDownSample(c.coarse_voxel_size);
-  }
+  impl->coarse_voxel = c.coarse_voxel_size;
   if (!pc.points_.empty()) {
     std::vector<double> elevation;
     elevation.reserve(pc.points_.size());
@@ -234,11 +238,14 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
   const O3Cloud* const src = &source.impl()->cloud;
   const O3Cloud* const tgt = &target.impl()->cloud;
 
-  // The coarse stage's query points (multi-scale: averaged per coarse_voxel_size cube).
-  std::shared_ptr<O3Cloud> src_coarse;
-  if (c.coarse_voxel_size > 0.0)
-    src_coarse = source.impl()->coarse_voxel == c.coarse_voxel_size ? source.impl()->coarse
-                                                                    : src->VoxelDownSample(c.coarse_voxel_size);
+  // The coarse stage's query points (multi-scale: averaged per coarse_voxel_size cube); made
+  // here for a scan prepared with another coarse_voxel_size.
+  const O3Cloud* src_coarse = src;
+  std::shared_ptr<O3Cloud> own_coarse;
+  if (c.coarse_voxel_size > 0.0) {
+    if (source.impl()->coarse_voxel == c.coarse_voxel_size) src_coarse = &source.impl()->coarse_cloud();
+    else src_coarse = (own_coarse = src->VoxelDownSample(c.coarse_voxel_size)).get();
+  }
   auto run_on = [&](const O3Cloud& from, double distance, int iterations, const Eigen::Matrix4d& init) {
     const o3r::ICPConvergenceCriteria crit(1e-6, 1e-6, iterations);
     if (c.algorithm == RegistrationConfig::Algorithm::GeneralizedIcp)
@@ -247,7 +254,7 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     return o3r::RegistrationICP(from, *tgt, distance, init, o3r::TransformationEstimationPointToPlane(), crit);
   };
   auto run_coarse = [&](int iterations, const Eigen::Matrix4d& init) {
-    return run_on(src_coarse ? *src_coarse : *src, c.coarse_distance, iterations, init);
+    return run_on(*src_coarse, c.coarse_distance, iterations, init);
   };
   // Fitness over the structure (points whose surface is not horizontal: walls, poles, cars):
   // the ground matches ground anywhere, so it says nothing about the place. Counted over the
