@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#include <nanoflann.hpp>
 
 #include "dsc/error.hpp"
 #ifdef DSC_HAVE_OPEN3D
@@ -102,8 +103,36 @@ struct SearchGrid {
   int side() const { return 2 * half + 1; }
 };
 
+// A scan's points as nanoflann reads them.
+struct PointsAdaptor {
+  const std::vector<Eigen::Vector3d>* points = nullptr;
+  std::size_t kdtree_get_point_count() const { return points->size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const { return (*points)[i][Eigen::Index(d)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+// The k-d tree ICP finds a match scan's correspondences in: the tree Open3D's KDTreeFlann builds
+// (nanoflann, leaf size 15, the points in their order), kept with the prepared scan instead of
+// rebuilt in every ICP call.
+using PointTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointsAdaptor>, PointsAdaptor,
+                                                      3, Eigen::Index>;
+
 struct PreparedScan::Impl {
   O3Cloud cloud;
+  // The k-d tree of `cloud` for a registration onto this scan, made at the first use
+  // (thread-safe), so a scan that is only ever a query does not make it.
+  mutable std::once_flag tree_once;
+  mutable PointsAdaptor tree_points;
+  mutable std::unique_ptr<PointTree> tree_index;
+  const PointTree& tree() const {
+    std::call_once(tree_once, [&] {
+      tree_points.points = &cloud.points_;
+      tree_index = std::make_unique<PointTree>(3, tree_points, nanoflann::KDTreeSingleIndexAdaptorParams(15));
+    });
+    return *tree_index;
+  }
   // The cloud averaged per coarse_voxel cube (RegistrationConfig::coarse_voxel_size, where > 0),
   // for the coarse stage of a registration of this scan as the query: made at the first use
   // (thread-safe), so a scan that is only ever a match does not make it.
@@ -218,6 +247,107 @@ Scan prepare_scan(const dsc::PointCloud& cloud, const RegistrationConfig& c) {
   return s;
 }
 
+namespace {
+
+// nanoflann result set: the nearest point closer than sqrt(bound), the bound shrinking to the
+// nearest found so far (a k = 1 search that prunes every branch beyond the correspondence
+// distance from the start). It may start from a known point and its distance (the point's
+// nearest in the previous ICP iteration): then only branches nearer than it are searched.
+class NearestWithin {
+ public:
+  explicit NearestWithin(double bound, Eigen::Index index = -1) : worst_(bound), index_(index) {}
+  bool full() const { return true; }
+  bool addPoint(double d, Eigen::Index i) {
+    if (d < worst_) worst_ = d, index_ = i;
+    return true;
+  }
+  double worstDist() const { return worst_; }
+  Eigen::Index index() const { return index_; }
+
+ private:
+  double worst_;
+  Eigen::Index index_;
+};
+
+// The squared distance as nanoflann's L2_Simple_Adaptor sums it (the same value bit for bit).
+double squared_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  double r = 0.0;
+  for (Eigen::Index d = 0; d < 3; ++d) {
+    const double diff = a[d] - b[d];
+    r += diff * diff;
+  }
+  return r;
+}
+
+// The correspondences of `moved` (source points already at `pose`) in `target`: each point's
+// nearest target point closer than `distance`, with fitness and inlier RMSE as Open3D's
+// RegistrationResult has them (fitness over every source point). `nearest` holds each point's
+// nearest target point of the previous call (-1: none), as the search's start, and is updated.
+o3r::RegistrationResult correspondences(const std::vector<Eigen::Vector3d>& moved, const PreparedScan::Impl& target,
+                                        double distance, const Eigen::Matrix4d& pose, std::vector<int>& nearest) {
+  o3r::RegistrationResult out(pose);
+  const PointTree& tree = target.tree();
+  const auto& tp = target.cloud.points_;
+  const double bound = distance * distance;
+  nearest.resize(moved.size(), -1);
+  double error2 = 0.0;
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    NearestWithin found(bound);
+    if (const int h = nearest[i]; h >= 0) {
+      const double d = squared_distance(moved[i], tp[std::size_t(h)]);
+      if (d < bound) found = NearestWithin(d, h);
+    }
+    tree.findNeighbors(found, moved[i].data(), nanoflann::SearchParams());
+    nearest[i] = int(found.index());
+    if (found.index() < 0) continue;
+    error2 += found.worstDist();
+    out.correspondence_set_.emplace_back(int(i), int(found.index()));
+  }
+  if (!out.correspondence_set_.empty()) {
+    const double n = double(out.correspondence_set_.size());
+    out.fitness_ = n / double(moved.size());
+    out.inlier_rmse_ = std::sqrt(error2 / n);
+  }
+  return out;
+}
+
+// Point-to-plane ICP: Open3D's RegistrationICP step for step (its estimation, its stopping rule,
+// the same correspondences), on the match scan's k-d tree made once, each point's search
+// starting from its nearest point of the iteration before.
+o3r::RegistrationResult point_to_plane_icp(const O3Cloud& source, const PreparedScan::Impl& target, double distance,
+                                           const Eigen::Matrix4d& initial, const o3r::ICPConvergenceCriteria& crit) {
+  const o3r::TransformationEstimationPointToPlane estimation;
+  O3Cloud moved;  // points only: the estimation reads the target's normals, not the source's
+  moved.points_ = source.points_;
+  if (!initial.isIdentity()) moved.Transform(initial);
+  Eigen::Matrix4d pose = initial;
+  std::vector<int> nearest;
+  o3r::RegistrationResult result = correspondences(moved.points_, target, distance, pose, nearest);
+  for (int i = 0; i < crit.max_iteration_; ++i) {
+    const Eigen::Matrix4d update = estimation.ComputeTransformation(moved, target.cloud, result.correspondence_set_);
+    pose = update * pose;
+    moved.Transform(update);
+    const o3r::RegistrationResult last = std::move(result);
+    result = correspondences(moved.points_, target, distance, pose, nearest);
+    if (std::abs(last.fitness_ - result.fitness_) < crit.relative_fitness_ &&
+        std::abs(last.inlier_rmse_ - result.inlier_rmse_) < crit.relative_rmse_)
+      break;
+  }
+  return result;
+}
+
+// The correspondences of `source` at `pose` (Open3D's EvaluateRegistration on the kept tree).
+o3r::RegistrationResult evaluate_at(const O3Cloud& source, const PreparedScan::Impl& target, double distance,
+                                    const Eigen::Matrix4d& pose) {
+  O3Cloud moved;
+  moved.points_ = source.points_;
+  if (!pose.isIdentity()) moved.Transform(pose);
+  std::vector<int> nearest;
+  return correspondences(moved.points_, target, distance, pose, nearest);
+}
+
+}  // namespace
+
 RegistrationResult register_scans(const Scan& source, const Scan& target, const Eigen::Matrix4d& initial,
                                   const RegistrationConfig& c) {
   return register_scans(prepare_registration(source, c), prepare_registration(target, c), initial, c);
@@ -251,7 +381,7 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
     if (c.algorithm == RegistrationConfig::Algorithm::GeneralizedIcp)
       return o3r::RegistrationGeneralizedICP(from, *tgt, distance, init, o3r::TransformationEstimationForGeneralizedICP(),
                                              crit);
-    return o3r::RegistrationICP(from, *tgt, distance, init, o3r::TransformationEstimationPointToPlane(), crit);
+    return point_to_plane_icp(from, *target.impl(), distance, init, crit);
   };
   auto run_coarse = [&](int iterations, const Eigen::Matrix4d& init) {
     return run_on(*src_coarse, c.coarse_distance, iterations, init);
@@ -279,7 +409,7 @@ RegistrationResult register_scans(const PreparedScan& source, const PreparedScan
   };
   // The fitness at `pose` (at fine_distance); below `bound` the registration ends there, rejected.
   auto rejected_at = [&](const Eigen::Matrix4d& pose, double bound, double& measured) {
-    const auto at = o3r::EvaluateRegistration(*src, *tgt, c.fine_distance, pose);
+    const auto at = evaluate_at(*src, *target.impl(), c.fine_distance, pose);
     measured = fitness(at.correspondence_set_, pose);
     if (measured >= bound) return false;
     out.pose = pose;
