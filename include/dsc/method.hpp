@@ -2,6 +2,7 @@
 // The one interface that DSC and every baseline implement, so that the evaluation harness, the
 // database and the CLI treat them alike.
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -30,6 +31,9 @@ struct RetrievalTraits {
   // True: L2 distance between keys is the method's own distance (similarity = -L2 or a
   // monotone function of it), so top-1 by key search is final. False: key search gives
   // `candidates` candidates that are re-ranked with similarity() (Scan Context's ring key).
+  // kAllCandidates: a pairwise method (SGPR), whose key only indexes the map; similarity()
+  // scores every candidate.
+  static constexpr int kAllCandidates = std::numeric_limits<int>::max();
   bool key_is_final = true;
   int candidates = 10;
 };

@@ -25,20 +25,24 @@ struct MethodOptions {
   std::filesystem::path pointnetvlad_model;
   // Locus-SP ("locus-sp"): its model file. Empty: locus::LocusMethod::default_model_path().
   std::filesystem::path locus_model;
+  // SGPR ("sgpr"): its model file. Empty: sgpr::SgprMethod::default_model_path().
+  std::filesystem::path sgpr_model;
 };
 
 // The PointNetVLAD model make_method("pointnetvlad", options) reads.
 std::filesystem::path pointnetvlad_model_path(const MethodOptions& options);
 // The Locus-SP model make_method("locus-sp", options) reads.
 std::filesystem::path locus_model_path(const MethodOptions& options);
+// The SGPR model make_method("sgpr", options) reads.
+std::filesystem::path sgpr_model_path(const MethodOptions& options);
 
 // The shipped model: dsc::model_path("dsc-default.dscm") ($DSC_MODEL, else share/dsc/models of the
 // install prefix or build tree; dsc/resources.hpp).
 std::filesystem::path default_model_path();
 
 // Names this build can make: "dsc" (when the model library is built), "sc", "isc", "m2dp", "iris",
-// "ssc", "ssc-nicp" (when the baselines are built), "pointnetvlad", "locus-sp" (with the model
-// library).
+// "ssc", "ssc-nicp" (when the baselines are built), "pointnetvlad", "locus-sp", "sgpr" (with the
+// model library).
 std::vector<std::string> available_methods();
 
 // "dsc" -> 1, "dsc-yawN" (DSC with N = 2..360 yaw hypotheses, DscMethod::with_yaw_hypotheses)
@@ -60,7 +64,7 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 std::string method_origin(const std::string& name, const MethodOptions& options);
 
 // Comma-separated list -> names ("dsc,sc" -> {"dsc", "sc"}); "all" -> available_methods() less
-// "ssc" and "ssc-nicp", which need labelled scans, and "pointnetvlad" and "locus-sp", which are
+// "ssc", "ssc-nicp" and "sgpr", which need labelled scans, and "pointnetvlad" and "locus-sp", which are
 // named explicitly.
 std::vector<std::string> parse_method_list(const std::string& list);
 

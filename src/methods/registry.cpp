@@ -17,6 +17,7 @@
 #include "dsc/dsc_method.hpp"
 #include "dsc/locus.hpp"
 #include "dsc/pointnetvlad.hpp"
+#include "dsc/sgpr.hpp"
 #endif
 
 namespace dsc {
@@ -74,6 +75,7 @@ std::vector<std::string> available_methods() {
 #ifdef DSC_HAVE_MODEL
   names.push_back("pointnetvlad");
   names.push_back("locus-sp");
+  names.push_back("sgpr");
 #endif
   return names;
 }
@@ -84,6 +86,15 @@ std::filesystem::path locus_model_path(const MethodOptions& options) {
   return locus::LocusMethod::default_model_path();
 #else
   return model_path("locus.dscm");
+#endif
+}
+
+std::filesystem::path sgpr_model_path(const MethodOptions& options) {
+  if (!options.sgpr_model.empty()) return options.sgpr_model;
+#ifdef DSC_HAVE_MODEL
+  return sgpr::SgprMethod::default_model_path();
+#else
+  return model_path("sgpr.dscm");
 #endif
 }
 
@@ -190,6 +201,19 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
     throw Error("method 'locus-sp' is not available in this build (src/model was not built)");
 #endif
   }
+  if (name == "sgpr") {
+#ifdef DSC_HAVE_MODEL
+    if (options.random_init_seed)
+      return std::make_shared<sgpr::SgprMethod>(sgpr::SgprMethod::random_init(*options.random_init_seed));
+    const auto path = sgpr_model_path(options);
+    if (!std::filesystem::exists(path))
+      throw file_error(path.string(), "SGPR model not found ($DSC_SGPR_MODEL or models/sgpr.dscm; or train one with "
+                                      "`dsc train-sgpr`)");
+    return std::make_shared<sgpr::SgprMethod>(sgpr::SgprMethod::load(path));
+#else
+    throw Error("method 'sgpr' is not available in this build (src/model was not built)");
+#endif
+  }
   const auto avail = available_methods();
   if (std::find(avail.begin(), avail.end(), name) == avail.end()) {
     std::string list;
@@ -220,15 +244,19 @@ std::string method_origin(const std::string& name, const MethodOptions& options)
   if (name == "locus-sp")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
                                     : "model " + locus_model_path(options).string();
+  if (name == "sgpr")
+    return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
+                                    : "model " + sgpr_model_path(options).string();
   if (dsc_yaw_hypotheses(name) == 0) return "default config";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)";
   return "model " + (options.model.empty() ? default_model_path() : options.model).string();
 }
 
 std::string method_made_from(const std::string& name, const MethodOptions& options) {
-  if (name == "pointnetvlad" || name == "locus-sp")
+  if (name == "pointnetvlad" || name == "locus-sp" || name == "sgpr")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed)
                                     : "model " + hex16(fnv1a(read_file(name == "locus-sp" ? locus_model_path(options)
+                                                                       : name == "sgpr"   ? sgpr_model_path(options)
                                                                                           : pointnetvlad_model_path(options))));
   if (dsc_yaw_hypotheses(name) == 0) return "default";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed);
@@ -236,9 +264,9 @@ std::string method_made_from(const std::string& name, const MethodOptions& optio
 }
 
 std::vector<std::string> parse_method_list(const std::string& list) {
-  if (list == "all") {  // every method that reads points alone: SSC needs per-point labels
+  if (list == "all") {  // every method that reads points alone: SSC and SGPR need per-point labels
     auto names = available_methods();
-    for (const char* semantic : {"ssc", "ssc-nicp"})
+    for (const char* semantic : {"ssc", "ssc-nicp", "sgpr"})
       names.erase(std::remove(names.begin(), names.end(), std::string(semantic)), names.end());
     // PointNetVLAD and Locus-SP need their own model files and are named explicitly.
     for (const char* learned : {"pointnetvlad", "locus-sp"})

@@ -1,0 +1,187 @@
+// dsc train-sgpr: SGPR's graph similarity network on the semantic graphs of simulated drives
+// (exact and noisy labels), checkpoints scored on the validation drive (models/sgpr.md).
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "cli.hpp"
+#include "dsc/atomic_file.hpp"
+#include "dsc/error.hpp"
+#include "dsc/eval/ground_truth.hpp"
+#include "dsc/eval/harness.hpp"
+#include "dsc/eval/metrics.hpp"
+#include "dsc/eval/perturb.hpp"
+#include "dsc/eval/sources.hpp"
+#include "dsc/sgpr_train.hpp"
+#include "dsc/train.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace sg = dsc::sgpr;
+
+struct Args {
+  std::string train = "01,03,04,09,10";
+  std::uint64_t sim_seed = 1;
+  std::size_t stride = 2;
+  std::size_t max_frames = 0;
+  std::string val = "val-city";
+  std::uint64_t val_seed = 2;
+  int val_stride = 4;
+  std::string sim_root;
+  double label_noise = 0.1, label_confusion = 0.2;  // the noisy version of every frame (0, 0: none)
+  int threads = 2;
+  sg::SgprTrainConfig cfg;
+  std::string out = "train-sgpr-out";
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+dsc::eval::OpenedSource open_sim(const std::string& nn, std::uint64_t seed, const std::string& root) {
+  dsc::cli::SimArgs sim;
+  sim.root = root;
+  sim.seed = seed;
+  return dsc::eval::open_simulated(nn, dsc::cli::sim_source_options(sim));
+}
+
+// A frame's graphs: exact labels, then (when asked) noisy ones.
+std::vector<std::vector<sg::Node>> versions(const dsc::PointCloud& cloud, const dsc::eval::PerturbConfig& noise,
+                                            std::uint64_t frame, const sg::GraphConfig& g) {
+  std::vector<std::vector<sg::Node>> v{sg::semantic_graph(cloud, g)};
+  if (noise.noisy_labels()) v.push_back(sg::semantic_graph(dsc::eval::perturb(cloud, noise, frame), g));
+  return v;
+}
+
+int run(const Args& a) {
+  if (a.stride < 1 || a.val_stride < 1) throw dsc::Error("--stride and --val-stride must be >= 1");
+  for (const double f : {a.label_noise, a.label_confusion})
+    if (!(f >= 0.0 && f <= 1.0)) throw dsc::Error("--label-noise and --label-confusion are fractions in [0, 1]");
+  const sg::SgprConfig& net = a.cfg.network;
+  net.validate();
+  fs::create_directories(a.out);
+  dsc::eval::PerturbConfig noise;
+  noise.label_noise = a.label_noise;
+  noise.label_confusion = a.label_confusion;
+
+  sg::GraphSet set;
+  const auto drives = split(a.train);
+  for (std::size_t d = 0; d < drives.size(); ++d) {
+    const auto src = open_sim(drives[d], a.sim_seed, a.sim_root);
+    std::size_t n = src.source->size();
+    if (a.max_frames) n = std::min(n, a.max_frames);
+    const auto poses = dsc::sources::rendered_lidar_poses(*src.source, n);
+    if (!poses) throw dsc::Error(drives[d] + ": not a simulated source");
+    std::vector<std::size_t> frames;
+    for (std::size_t i = 0; i < n; i += a.stride) frames.push_back(i);
+    std::vector<std::vector<std::vector<sg::Node>>> graphs(frames.size());
+    dsc::eval::PerturbConfig drive_noise = noise;
+    drive_noise.seed = 1000 + d;
+    dsc::eval::parallel_for(frames.size(), a.threads, [&](std::size_t k) {
+      graphs[k] = versions(src.source->frame(frames[k]), drive_noise, frames[k], net.graph);
+    });
+    std::size_t nodes = 0;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      nodes += graphs[k][0].size();
+      set.add(static_cast<std::uint32_t>(d), static_cast<std::uint32_t>(frames[k]), (*poses)[frames[k]].block<3, 1>(0, 3),
+              std::move(graphs[k]));
+    }
+    std::fprintf(stderr, "sim-%s (world %llu): %zu frames, %.1f nodes a graph\n", drives[d].c_str(),
+                 static_cast<unsigned long long>(a.sim_seed), frames.size(),
+                 frames.empty() ? 0.0 : static_cast<double>(nodes) / static_cast<double>(frames.size()));
+  }
+
+  // Validation: the protocol pairs of the validation drive, graphs (exact and noisy) made once.
+  const auto vsrc = open_sim(a.val, a.val_seed, a.sim_root);
+  dsc::eval::GroundTruthConfig gt;
+  const auto vpairs = dsc::train::protocol_validation_pairs(vsrc.source->trajectory(), gt, a.val_stride);
+  const auto vframes = dsc::eval::frames_of(vpairs);
+  std::vector<std::vector<std::vector<sg::Node>>> vgraphs(vframes.size());
+  dsc::eval::PerturbConfig val_noise = noise;  // the evaluation's noisy-label draw (seed 0)
+  dsc::eval::parallel_for(vframes.size(), a.threads, [&](std::size_t k) {
+    vgraphs[k] = versions(vsrc.source->frame(vframes[k]), val_noise, vframes[k], net.graph);
+  });
+  std::map<std::uint32_t, std::size_t> slot;
+  for (std::size_t k = 0; k < vframes.size(); ++k) slot[vframes[k]] = k;
+  std::size_t positives = 0;
+  for (const auto& p : vpairs) positives += p.label;
+  std::fprintf(stderr, "validation %s (world %llu): %zu frames, %zu pairs (%zu positive)\n", a.val.c_str(),
+               static_cast<unsigned long long>(a.val_seed), vframes.size(), vpairs.size(), positives);
+  // The selection score: F1max on the validation pairs, the mean over the label versions.
+  std::string detail;
+  auto validate = [&](const sg::SgprMethod& m) {
+    const std::size_t nv = vgraphs.empty() ? 0 : vgraphs[0].size();
+    double sum = 0;
+    detail.clear();
+    for (std::size_t v = 0; v < nv; ++v) {
+      std::vector<Eigen::VectorXf> e(vframes.size());
+      dsc::eval::parallel_for(vframes.size(), a.threads, [&](std::size_t k) { e[k] = m.embed(vgraphs[k][v]); });
+      std::vector<double> scores;
+      std::vector<int> labels;
+      for (const auto& p : vpairs) {
+        const auto& x = e[slot.at(p.query)];
+        const auto& y = e[slot.at(p.database)];
+        scores.push_back(0.5 * (m.pair_score(x, y) + m.pair_score(y, x)));
+        labels.push_back(p.label);
+      }
+      const double f1 = dsc::eval::pair_metrics(scores, labels).f1_max;
+      char buf[48];
+      std::snprintf(buf, sizeof buf, "%s%.4f", v ? "," : "", f1);
+      detail += buf;
+      sum += f1;
+    }
+    return nv ? sum / static_cast<double>(nv) : 0.0;
+  };
+
+  std::string log = "checkpoint,step,train_s,loss,val_score,val_f1max_exact,val_f1max_noisy\n";
+  int index = 0;
+  const auto result = sg::train_sgpr(a.cfg, set, validate, [&](const sg::SgprCheckpoint& c) {
+    char line[200];
+    std::snprintf(line, sizeof line, "%d,%d,%.1f,%.4f,%.4f,%s\n", index++, c.step, c.seconds, c.loss, c.validation,
+                  detail.c_str());
+    log += line;
+    std::fprintf(stderr, "step %d: %.0f s, loss %.4f, validation %.4f (%s)\n", c.step, c.seconds, c.loss,
+                 c.validation, detail.c_str());
+    dsc::write_file_atomic(fs::path(a.out) / "train_log.csv", log);
+  });
+  result.best_model.save(fs::path(a.out) / "best.dscm");
+  const auto& b = result.checkpoints[result.best];
+  std::printf("best checkpoint: step %d (validation %.4f); wrote %s\n", b.step, b.validation,
+              (fs::path(a.out) / "best.dscm").string().c_str());
+  return 0;
+}
+
+}  // namespace
+
+DSC_COMMAND("train-sgpr", "Train SGPR's graph similarity network on simulated drives (models/sgpr.md)", [](CLI::App& sub) {
+  auto a = std::make_shared<Args>();
+  sub.add_option("--train", a->train, "simulated training drives")->capture_default_str();
+  sub.add_option("--sim-seed", a->sim_seed, "world seed of the training drives")->capture_default_str();
+  sub.add_option("--stride", a->stride, "use every N-th frame of a training drive")->capture_default_str();
+  sub.add_option("--max-frames", a->max_frames, "only the first N frames of each drive (quick runs)");
+  sub.add_option("--val", a->val, "validation drive")->capture_default_str();
+  sub.add_option("--val-seed", a->val_seed, "world seed of the validation drive")->capture_default_str();
+  sub.add_option("--val-stride", a->val_stride, "protocol pairs over every N-th validation frame")->capture_default_str();
+  sub.add_option("--sim-root", a->sim_root, "folder of the real KITTI trajectories (default: the data folder)");
+  sub.add_option("--label-noise", a->label_noise, "each frame also with noisy labels: this fraction of points a random other class")
+      ->capture_default_str();
+  sub.add_option("--label-confusion", a->label_confusion, "... and this fraction of a confusable class's points its partner")
+      ->capture_default_str();
+  sub.add_option("--threads", a->threads, "threads making the graphs (training itself: one)")->capture_default_str();
+  sub.add_option("--batch", a->cfg.batch, "pairs per step, half positive (each scored in both orders)")->capture_default_str();
+  sub.add_option("--lr", a->cfg.lr, "Adam learning rate")->capture_default_str();
+  sub.add_option("--weight-decay", a->cfg.weight_decay, "Adam weight decay")->capture_default_str();
+  sub.add_option("--steps-per-checkpoint", a->cfg.steps_per_checkpoint, "steps between validations")->capture_default_str();
+  sub.add_option("--max-checkpoints", a->cfg.max_checkpoints, "at most this many")->capture_default_str();
+  sub.add_option("--time-budget", a->cfg.time_budget_s, "seconds of training (validation excluded)")->capture_default_str();
+  sub.add_option("--seed", a->cfg.seed, "weights and batches")->capture_default_str();
+  sub.add_option("--out", a->out, "output folder: best.dscm, train_log.csv")->capture_default_str();
+  return [a] { return run(*a); };
+});
