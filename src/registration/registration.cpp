@@ -18,6 +18,7 @@
 #include <omp.h>
 
 #include <open3d/geometry/PointCloud.h>
+#include <open3d/utility/Eigen.h>
 #include <open3d/pipelines/registration/CorrespondenceChecker.h>
 #include <open3d/pipelines/registration/Feature.h>
 #include <open3d/pipelines/registration/GeneralizedICP.h>
@@ -205,14 +206,38 @@ SearchGrid search_grid(const O3Cloud& pc, const RegistrationConfig& c) {
 
 }  // namespace
 
+namespace {
+
+// Open3D's EstimateNormals (k nearest neighbours, fast eigen solver) with the neighbours found in
+// the scan's own k-d tree, the one registrations onto it search, instead of a second tree built
+// inside Open3D: the per-point covariances are Open3D's ComputeCovariance of the same k
+// neighbours in the same order, so the normals are the same bit for bit.
+void estimate_normals(O3Cloud& pc, const PointTree& tree, int k) {
+  std::vector<Eigen::Index> index(static_cast<std::size_t>(k));
+  std::vector<double> d2(static_cast<std::size_t>(k));
+  std::vector<int> neighbours;
+  pc.covariances_.resize(pc.points_.size());
+  for (std::size_t i = 0; i < pc.points_.size(); ++i) {
+    nanoflann::KNNResultSet<double, Eigen::Index> found(static_cast<std::size_t>(k));
+    found.init(index.data(), d2.data());
+    tree.findNeighbors(found, pc.points_[i].data(), nanoflann::SearchParams());
+    neighbours.assign(index.begin(), index.begin() + std::ptrdiff_t(found.size()));
+    pc.covariances_[i] = neighbours.size() >= 3 ? open3d::utility::ComputeCovariance(pc.points_, neighbours)
+                                                : Eigen::Matrix3d::Identity();
+  }
+  pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(k), /*fast_normal_computation=*/true);
+  pc.covariances_.clear();  // normals only: generalized ICP estimates its own covariances
+}
+
+}  // namespace
+
 PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   const OmpThreads threads(c.threads);
   auto impl = std::make_shared<PreparedScan::Impl>();
   O3Cloud& pc = impl->cloud;
   pc.points_.resize(std::size_t(s.cols()));
   for (Eigen::Index i = 0; i < s.cols(); ++i) pc.points_[std::size_t(i)] = s.col(i).cast<double>();
-  if (pc.points_.size() > std::size_t(c.neighbours))
-    pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(c.neighbours), /*fast_normal_computation=*/true);
+  if (pc.points_.size() > std::size_t(c.neighbours)) estimate_normals(pc, impl->tree(), c.neighbours);
   impl->grid = search_grid(pc, c);
   impl->coarse_voxel = c.coarse_voxel_size;
   if (!pc.points_.empty()) {
