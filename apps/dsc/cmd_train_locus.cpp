@@ -6,7 +6,7 @@
 #include <map>
 #include <sstream>
 
-#include "cli.hpp"
+#include "train_drives.hpp"
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/ground_truth.hpp"
@@ -21,36 +21,14 @@ namespace fs = std::filesystem;
 namespace lc = dsc::locus;
 
 struct Args {
-  std::string train = "01,03,04,09,10";
-  std::uint64_t sim_seed = 1;
-  std::size_t stride = 2;
-  std::size_t max_frames = 0;
-  std::string val = "val-city";
-  std::uint64_t val_seed = 2;
-  int val_stride = 4;
-  std::string sim_root;
+  dsc::cli::TrainDrives d;
   lc::LocusTrainConfig cfg;
   int max_frame_gap = 10;
   std::string out = "train-locus-out";
 };
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-dsc::eval::OpenedSource open_sim(const std::string& nn, std::uint64_t seed, const std::string& root) {
-  dsc::cli::SimArgs sim;
-  sim.root = root;
-  sim.seed = seed;
-  return dsc::eval::open_simulated(nn, dsc::cli::sim_source_options(sim));
-}
-
 int run(const Args& a) {
-  if (a.stride < 1 || a.val_stride < 1 || a.max_frame_gap < 1)
+  if (a.d.stride < 1 || a.d.val_stride < 1 || a.max_frame_gap < 1)
     throw dsc::Error("--stride, --val-stride and --max-frame-gap must be >= 1");
   const lc::LocusConfig& net = a.cfg.network;
   net.validate();
@@ -58,19 +36,19 @@ int run(const Args& a) {
   // Training segments: every stride-th frame of each drive; frame ids drive * 10^7 + frame, so
   // no pair crosses drives.
   lc::SegmentSet set;
-  const auto drives = split(a.train);
+  const auto drives = a.d.drives();
   for (std::size_t d = 0; d < drives.size(); ++d) {
-    const auto src = open_sim(drives[d], a.sim_seed, a.sim_root);
+    const auto src = a.d.open(drives[d], a.d.sim_seed);
     std::size_t n = src.source->size();
-    if (a.max_frames) n = std::min(n, a.max_frames);
+    if (a.d.max_frames) n = std::min(n, a.d.max_frames);
     const auto poses = dsc::sources::rendered_lidar_poses(*src.source, n);
     if (!poses) throw dsc::Error(drives[d] + ": not a simulated source");
     const std::size_t before = set.size();
-    for (std::size_t i = 0; i < n; i += a.stride)
+    for (std::size_t i = 0; i < n; i += a.d.stride)
       set.add_frame(static_cast<std::uint32_t>(d * 10000000 + i), lc::segment_cloud(src.source->frame(i), net.segmentation),
                     (*poses)[i], net);
     std::fprintf(stderr, "sim-%s (world %llu): %zu frames, %zu segments\n", drives[d].c_str(),
-                 static_cast<unsigned long long>(a.sim_seed), (n + a.stride - 1) / a.stride, set.size() - before);
+                 static_cast<unsigned long long>(a.d.sim_seed), (n + a.d.stride - 1) / a.d.stride, set.size() - before);
   }
   lc::PairConfig pc;
   pc.max_frame_gap = a.max_frame_gap;
@@ -78,15 +56,15 @@ int run(const Args& a) {
   std::fprintf(stderr, "%zu segments, %zu same-object pairs\n", set.size(), pairs.size());
 
   // Validation: the protocol pairs of the validation drive at val_stride, segments cut once.
-  const auto vsrc = open_sim(a.val, a.val_seed, a.sim_root);
+  const auto vsrc = a.d.open(a.d.val, a.d.val_seed);
   dsc::eval::GroundTruthConfig gt;
-  const auto vpairs = dsc::train::protocol_validation_pairs(vsrc.source->trajectory(), gt, a.val_stride);
+  const auto vpairs = dsc::train::protocol_validation_pairs(vsrc.source->trajectory(), gt, a.d.val_stride);
   std::map<std::uint32_t, std::vector<lc::Segment>> vsegs;
   for (const auto f : dsc::eval::frames_of(vpairs)) vsegs[f] = lc::segment_cloud(vsrc.source->frame(f), net.segmentation);
   std::size_t positives = 0;
   for (const auto& p : vpairs) positives += p.label;
-  std::fprintf(stderr, "validation %s (world %llu): %zu frames, %zu pairs (%zu positive)\n", a.val.c_str(),
-               static_cast<unsigned long long>(a.val_seed), vsegs.size(), vpairs.size(), positives);
+  std::fprintf(stderr, "validation %s (world %llu): %zu frames, %zu pairs (%zu positive)\n", a.d.val.c_str(),
+               static_cast<unsigned long long>(a.d.val_seed), vsegs.size(), vpairs.size(), positives);
   auto validate = [&](const lc::LocusMethod& m) {
     std::map<std::uint32_t, dsc::Descriptor> desc;
     for (const auto& [f, segs] : vsegs) {
@@ -125,14 +103,7 @@ int run(const Args& a) {
 
 DSC_COMMAND("train-locus", "Train Locus's segment network on simulated drives (models/locus.md)", [](CLI::App& sub) {
   auto a = std::make_shared<Args>();
-  sub.add_option("--train", a->train, "simulated training drives")->capture_default_str();
-  sub.add_option("--sim-seed", a->sim_seed, "world seed of the training drives")->capture_default_str();
-  sub.add_option("--stride", a->stride, "use every N-th frame of a training drive")->capture_default_str();
-  sub.add_option("--max-frames", a->max_frames, "only the first N frames of each drive (quick runs)");
-  sub.add_option("--val", a->val, "validation drive")->capture_default_str();
-  sub.add_option("--val-seed", a->val_seed, "world seed of the validation drive")->capture_default_str();
-  sub.add_option("--val-stride", a->val_stride, "protocol pairs over every N-th validation frame")->capture_default_str();
-  sub.add_option("--sim-root", a->sim_root, "folder of the real KITTI trajectories (default: the data folder)");
+  a->d.add_options(sub);
   sub.add_option("--max-frame-gap", a->max_frame_gap, "same-object pairs from frames at most N apart")->capture_default_str();
   sub.add_option("--batch", a->cfg.batch, "pairs per step")->capture_default_str();
   sub.add_option("--lr", a->cfg.lr, "Adam learning rate")->capture_default_str();

@@ -6,7 +6,7 @@
 #include <mutex>
 #include <sstream>
 
-#include "cli.hpp"
+#include "train_drives.hpp"
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/eval/ground_truth.hpp"
@@ -23,34 +23,12 @@ namespace fs = std::filesystem;
 namespace sg = dsc::sgpr;
 
 struct Args {
-  std::string train = "01,03,04,09,10";
-  std::uint64_t sim_seed = 1;
-  std::size_t stride = 2;
-  std::size_t max_frames = 0;
-  std::string val = "val-city";
-  std::uint64_t val_seed = 2;
-  int val_stride = 4;
-  std::string sim_root;
+  dsc::cli::TrainDrives d;
   double label_noise = 0.1, label_confusion = 0.2;  // the noisy version of every frame (0, 0: none)
   int threads = 2;
   sg::SgprTrainConfig cfg;
   std::string out = "train-sgpr-out";
 };
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-dsc::eval::OpenedSource open_sim(const std::string& nn, std::uint64_t seed, const std::string& root) {
-  dsc::cli::SimArgs sim;
-  sim.root = root;
-  sim.seed = seed;
-  return dsc::eval::open_simulated(nn, dsc::cli::sim_source_options(sim));
-}
 
 // A frame's graphs: exact labels, then (when asked) noisy ones.
 std::vector<std::vector<sg::Node>> versions(const dsc::PointCloud& cloud, const dsc::eval::PerturbConfig& noise,
@@ -61,7 +39,7 @@ std::vector<std::vector<sg::Node>> versions(const dsc::PointCloud& cloud, const 
 }
 
 int run(const Args& a) {
-  if (a.stride < 1 || a.val_stride < 1) throw dsc::Error("--stride and --val-stride must be >= 1");
+  if (a.d.stride < 1 || a.d.val_stride < 1) throw dsc::Error("--stride and --val-stride must be >= 1");
   for (const double f : {a.label_noise, a.label_confusion})
     if (!(f >= 0.0 && f <= 1.0)) throw dsc::Error("--label-noise and --label-confusion are fractions in [0, 1]");
   const sg::SgprConfig& net = a.cfg.network;
@@ -72,15 +50,15 @@ int run(const Args& a) {
   noise.label_confusion = a.label_confusion;
 
   sg::GraphSet set;
-  const auto drives = split(a.train);
+  const auto drives = a.d.drives();
   for (std::size_t d = 0; d < drives.size(); ++d) {
-    const auto src = open_sim(drives[d], a.sim_seed, a.sim_root);
+    const auto src = a.d.open(drives[d], a.d.sim_seed);
     std::size_t n = src.source->size();
-    if (a.max_frames) n = std::min(n, a.max_frames);
+    if (a.d.max_frames) n = std::min(n, a.d.max_frames);
     const auto poses = dsc::sources::rendered_lidar_poses(*src.source, n);
     if (!poses) throw dsc::Error(drives[d] + ": not a simulated source");
     std::vector<std::size_t> frames;
-    for (std::size_t i = 0; i < n; i += a.stride) frames.push_back(i);
+    for (std::size_t i = 0; i < n; i += a.d.stride) frames.push_back(i);
     std::vector<std::vector<std::vector<sg::Node>>> graphs(frames.size());
     dsc::eval::PerturbConfig drive_noise = noise;
     drive_noise.seed = 1000 + d;
@@ -94,14 +72,14 @@ int run(const Args& a) {
               std::move(graphs[k]));
     }
     std::fprintf(stderr, "sim-%s (world %llu): %zu frames, %.1f nodes a graph\n", drives[d].c_str(),
-                 static_cast<unsigned long long>(a.sim_seed), frames.size(),
+                 static_cast<unsigned long long>(a.d.sim_seed), frames.size(),
                  frames.empty() ? 0.0 : static_cast<double>(nodes) / static_cast<double>(frames.size()));
   }
 
   // Validation: the protocol pairs of the validation drive, graphs (exact and noisy) made once.
-  const auto vsrc = open_sim(a.val, a.val_seed, a.sim_root);
+  const auto vsrc = a.d.open(a.d.val, a.d.val_seed);
   dsc::eval::GroundTruthConfig gt;
-  const auto vpairs = dsc::train::protocol_validation_pairs(vsrc.source->trajectory(), gt, a.val_stride);
+  const auto vpairs = dsc::train::protocol_validation_pairs(vsrc.source->trajectory(), gt, a.d.val_stride);
   const auto vframes = dsc::eval::frames_of(vpairs);
   std::vector<std::vector<std::vector<sg::Node>>> vgraphs(vframes.size());
   dsc::eval::PerturbConfig val_noise = noise;  // the evaluation's noisy-label draw (seed 0)
@@ -112,8 +90,8 @@ int run(const Args& a) {
   for (std::size_t k = 0; k < vframes.size(); ++k) slot[vframes[k]] = k;
   std::size_t positives = 0;
   for (const auto& p : vpairs) positives += p.label;
-  std::fprintf(stderr, "validation %s (world %llu): %zu frames, %zu pairs (%zu positive)\n", a.val.c_str(),
-               static_cast<unsigned long long>(a.val_seed), vframes.size(), vpairs.size(), positives);
+  std::fprintf(stderr, "validation %s (world %llu): %zu frames, %zu pairs (%zu positive)\n", a.d.val.c_str(),
+               static_cast<unsigned long long>(a.d.val_seed), vframes.size(), vpairs.size(), positives);
   // The selection score: F1max on the validation pairs, the mean over the label versions.
   std::string detail;
   auto validate = [&](const sg::SgprMethod& m) {
@@ -162,14 +140,7 @@ int run(const Args& a) {
 
 DSC_COMMAND("train-sgpr", "Train SGPR's graph similarity network on simulated drives (models/sgpr.md)", [](CLI::App& sub) {
   auto a = std::make_shared<Args>();
-  sub.add_option("--train", a->train, "simulated training drives")->capture_default_str();
-  sub.add_option("--sim-seed", a->sim_seed, "world seed of the training drives")->capture_default_str();
-  sub.add_option("--stride", a->stride, "use every N-th frame of a training drive")->capture_default_str();
-  sub.add_option("--max-frames", a->max_frames, "only the first N frames of each drive (quick runs)");
-  sub.add_option("--val", a->val, "validation drive")->capture_default_str();
-  sub.add_option("--val-seed", a->val_seed, "world seed of the validation drive")->capture_default_str();
-  sub.add_option("--val-stride", a->val_stride, "protocol pairs over every N-th validation frame")->capture_default_str();
-  sub.add_option("--sim-root", a->sim_root, "folder of the real KITTI trajectories (default: the data folder)");
+  a->d.add_options(sub);
   sub.add_option("--label-noise", a->label_noise, "each frame also with noisy labels: this fraction of points a random other class")
       ->capture_default_str();
   sub.add_option("--label-confusion", a->label_confusion, "... and this fraction of a confusable class's points its partner")

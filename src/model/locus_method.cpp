@@ -204,20 +204,7 @@ std::vector<std::pair<std::string, std::vector<std::int64_t>>> locus_tensor_shap
 LocusMethod::LocusMethod(LocusConfig config, std::vector<LocusTensor> tensors)
     : config_(std::move(config)), tensors_(std::move(tensors)) {
   config_.validate();
-  const auto shapes = locus_tensor_shapes(config_);
-  if (tensors_.size() != shapes.size())
-    throw Error("locus model: " + std::to_string(tensors_.size()) + " tensors, the configuration implies " +
-                std::to_string(shapes.size()));
-  for (std::size_t i = 0; i < shapes.size(); ++i) {
-    std::int64_t n = 1;
-    for (auto d : shapes[i].second) n *= d;
-    if (tensors_[i].name != shapes[i].first || tensors_[i].shape != shapes[i].second ||
-        static_cast<std::int64_t>(tensors_[i].data.size()) != n)
-      throw Error("locus model: tensor " + std::to_string(i) + " ('" + tensors_[i].name + "') is not " +
-                  shapes[i].first + " of the configuration's shape");
-    for (float v : tensors_[i].data)
-      if (!std::isfinite(v)) throw Error("locus model: tensor '" + tensors_[i].name + "' holds a non-finite value");
-  }
+  model::check_tensors("locus model", locus_tensor_shapes(config_), tensors_);
 }
 
 LocusMethod LocusMethod::random_init(std::uint64_t seed, const LocusConfig& config) {
@@ -239,23 +226,11 @@ LocusMethod LocusMethod::random_init(std::uint64_t seed, const LocusConfig& conf
 }
 
 LocusMethod LocusMethod::load(const std::filesystem::path& path) {
-  const std::string source = path.string();
-  const std::string bytes = read_file(path);
-  LocusConfig config;
-  auto named = model::decode_tensor_file(bytes, source, kFormat, [&](const nlohmann::json& j) { config = from_json(j); });
-  std::vector<LocusTensor> t;
-  for (auto& n : named) t.push_back({n.name, n.shape, std::move(n.data)});
-  try {
-    return LocusMethod(config, std::move(t));
-  } catch (const Error& e) {
-    throw file_error(source, e.what());
-  }
+  return model::load_tensor_model<LocusMethod, LocusTensor>(path, kFormat, from_json);
 }
 
 void LocusMethod::save(const std::filesystem::path& path) const {
-  std::vector<model::NamedTensor> named;
-  for (const auto& t : tensors_) named.push_back({t.name, t.shape, t.data});
-  write_file_atomic(path, model::encode_tensor_file(kFormat, to_json(config_), named));
+  model::save_tensor_model(path, kFormat, to_json(config_), tensors_);
 }
 
 std::filesystem::path LocusMethod::default_model_path() {

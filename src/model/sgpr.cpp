@@ -248,20 +248,7 @@ std::vector<std::pair<std::string, std::vector<std::int64_t>>> sgpr_tensor_shape
 SgprMethod::SgprMethod(SgprConfig config, std::vector<SgprTensor> tensors)
     : config_(std::move(config)), tensors_(std::move(tensors)) {
   config_.validate();
-  const auto shapes = sgpr_tensor_shapes(config_);
-  if (tensors_.size() != shapes.size())
-    throw Error("sgpr model: " + std::to_string(tensors_.size()) + " tensors, the configuration implies " +
-                std::to_string(shapes.size()));
-  for (std::size_t i = 0; i < shapes.size(); ++i) {
-    std::int64_t n = 1;
-    for (auto d : shapes[i].second) n *= d;
-    if (tensors_[i].name != shapes[i].first || tensors_[i].shape != shapes[i].second ||
-        static_cast<std::int64_t>(tensors_[i].data.size()) != n)
-      throw Error("sgpr model: tensor " + std::to_string(i) + " ('" + tensors_[i].name + "') is not " +
-                  shapes[i].first + " of the configuration's shape");
-    for (float v : tensors_[i].data)
-      if (!std::isfinite(v)) throw Error("sgpr model: tensor '" + tensors_[i].name + "' holds a non-finite value");
-  }
+  model::check_tensors("sgpr model", sgpr_tensor_shapes(config_), tensors_);
 }
 
 SgprMethod SgprMethod::random_init(std::uint64_t seed, const SgprConfig& config) {
@@ -283,23 +270,11 @@ SgprMethod SgprMethod::random_init(std::uint64_t seed, const SgprConfig& config)
 }
 
 SgprMethod SgprMethod::load(const std::filesystem::path& path) {
-  const std::string source = path.string();
-  const std::string bytes = read_file(path);
-  SgprConfig config;
-  auto named = model::decode_tensor_file(bytes, source, kFormat, [&](const nlohmann::json& j) { config = from_json(j); });
-  std::vector<SgprTensor> t;
-  for (auto& n : named) t.push_back({n.name, n.shape, std::move(n.data)});
-  try {
-    return SgprMethod(config, std::move(t));
-  } catch (const Error& e) {
-    throw file_error(source, e.what());
-  }
+  return model::load_tensor_model<SgprMethod, SgprTensor>(path, kFormat, from_json);
 }
 
 void SgprMethod::save(const std::filesystem::path& path) const {
-  std::vector<model::NamedTensor> named;
-  for (const auto& t : tensors_) named.push_back({t.name, t.shape, t.data});
-  write_file_atomic(path, model::encode_tensor_file(kFormat, to_json(config_), named));
+  model::save_tensor_model(path, kFormat, to_json(config_), tensors_);
 }
 
 std::filesystem::path SgprMethod::default_model_path() {

@@ -10,6 +10,7 @@
 #include "dsc/error.hpp"
 #include "dsc/locus_train.hpp"
 #include "dsc/splitmix64.hpp"
+#include "rounds.hpp"
 
 namespace dsc::locus {
 
@@ -179,38 +180,28 @@ LocusTrainResult train_locus(const LocusTrainConfig& config, const SegmentSet& s
     net->train();
   };
   checkpoint(0, 0.0, 0.0);
-  double seconds = 0, last_round = 0;
-  int step = 0;
   const auto labels = torch::arange(config.batch, torch::kLong);
-  for (int round = 0; round < config.max_checkpoints; ++round) {
-    if (round > 0 && seconds + last_round > config.time_budget_s) break;
-    const auto t0 = std::chrono::steady_clock::now();
-    double loss_sum = 0;
-    for (int s = 0; s < config.steps_per_checkpoint; ++s, ++step) {
-      std::vector<SegmentInput> a, b;
-      std::unordered_set<int> used;
-      while (static_cast<int>(a.size()) < config.batch) {
-        const std::size_t p = rng.below(pairs.size());
-        if (!used.insert(object[p]).second) continue;
-        const bool swap = rng.uniform() < 0.5;
-        a.push_back(segments.input(swap ? pairs[p].second : pairs[p].first));
-        b.push_back(segments.input(swap ? pairs[p].first : pairs[p].second));
-      }
-      auto [ga, ea] = batch_tensors(a, config.network);
-      auto [gb, eb] = batch_tensors(b, config.network);
-      const auto za = net->forward(ga, ea), zb = net->forward(gb, eb);
-      const auto logits = torch::matmul(za, zb.t()) / config.temperature;
-      const auto loss = 0.5 * (torch::nn::functional::cross_entropy(logits, labels) +
-                               torch::nn::functional::cross_entropy(logits.t(), labels));
-      opt.zero_grad();
-      loss.backward();
-      opt.step();
-      loss_sum += loss.item<double>();
+  train::train_in_rounds(config.max_checkpoints, config.steps_per_checkpoint, config.time_budget_s, [&] {
+    std::vector<SegmentInput> a, b;
+    std::unordered_set<int> used;
+    while (static_cast<int>(a.size()) < config.batch) {
+      const std::size_t p = rng.below(pairs.size());
+      if (!used.insert(object[p]).second) continue;
+      const bool swap = rng.uniform() < 0.5;
+      a.push_back(segments.input(swap ? pairs[p].second : pairs[p].first));
+      b.push_back(segments.input(swap ? pairs[p].first : pairs[p].second));
     }
-    last_round = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    seconds += last_round;
-    checkpoint(step, seconds, loss_sum / config.steps_per_checkpoint);
-  }
+    auto [ga, ea] = batch_tensors(a, config.network);
+    auto [gb, eb] = batch_tensors(b, config.network);
+    const auto za = net->forward(ga, ea), zb = net->forward(gb, eb);
+    const auto logits = torch::matmul(za, zb.t()) / config.temperature;
+    const auto loss = 0.5 * (torch::nn::functional::cross_entropy(logits, labels) +
+                             torch::nn::functional::cross_entropy(logits.t(), labels));
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    return loss.item<double>();
+  }, checkpoint);
   return result;
 }
 

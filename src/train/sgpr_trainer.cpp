@@ -10,6 +10,7 @@
 #include "dsc/error.hpp"
 #include "dsc/sgpr_train.hpp"
 #include "dsc/splitmix64.hpp"
+#include "rounds.hpp"
 
 namespace dsc::sgpr {
 
@@ -251,55 +252,45 @@ SgprTrainResult train_sgpr(const SgprTrainConfig& config, const GraphSet& set,
     net->train();
   };
   checkpoint(0, 0.0, 0.0);
-  double seconds = 0, last_round = 0;
-  int step = 0;
   const int max_nodes = config.network.graph.max_nodes;
-  for (int round = 0; round < config.max_checkpoints; ++round) {
-    if (round > 0 && seconds + last_round > config.time_budget_s) break;
-    const auto t0 = std::chrono::steady_clock::now();
-    double loss_sum = 0;
-    for (int s = 0; s < config.steps_per_checkpoint; ++s, ++step) {
-      std::vector<std::vector<Node>> a, b;
-      std::vector<float> target;
-      while (static_cast<int>(a.size()) < config.batch) {
-        const std::uint32_t i = anchors[rng.below(anchors.size())];
-        std::uint32_t j = 0;
-        const bool positive = static_cast<int>(a.size()) % 2 == 0;
-        if (positive) {
-          const bool far = !revisit[i].empty() && (near[i].empty() || rng.uniform() < config.revisit_fraction);
-          const auto& list = far ? revisit[i] : near[i];
-          j = list[rng.below(list.size())];
-        } else {
-          const auto& frames = of_drive[set.drive[i]];
-          bool found = false;
-          for (int tries = 0; tries < 50 && !found; ++tries) {
-            j = frames[rng.below(frames.size())];
-            found = (set.position[i] - set.position[j]).squaredNorm() > n2;
-          }
-          if (!found) continue;
+  train::train_in_rounds(config.max_checkpoints, config.steps_per_checkpoint, config.time_budget_s, [&] {
+    std::vector<std::vector<Node>> a, b;
+    std::vector<float> target;
+    while (static_cast<int>(a.size()) < config.batch) {
+      const std::uint32_t i = anchors[rng.below(anchors.size())];
+      std::uint32_t j = 0;
+      const bool positive = static_cast<int>(a.size()) % 2 == 0;
+      if (positive) {
+        const bool far = !revisit[i].empty() && (near[i].empty() || rng.uniform() < config.revisit_fraction);
+        const auto& list = far ? revisit[i] : near[i];
+        j = list[rng.below(list.size())];
+      } else {
+        const auto& frames = of_drive[set.drive[i]];
+        bool found = false;
+        for (int tries = 0; tries < 50 && !found; ++tries) {
+          j = frames[rng.below(frames.size())];
+          found = (set.position[i] - set.position[j]).squaredNorm() > n2;
         }
-        a.push_back(sample(i));
-        b.push_back(sample(j));
-        target.push_back(positive ? 1.f : 0.f);
+        if (!found) continue;
       }
-      std::vector<const std::vector<Node>*> all;
-      for (const auto& g : a) all.push_back(&g);
-      for (const auto& g : b) all.push_back(&g);
-      const auto e = net->embed(batch_input(all, max_nodes));
-      const auto B = static_cast<std::int64_t>(a.size());
-      const auto ea = e.slice(0, 0, B), eb = e.slice(0, B, 2 * B);
-      const auto pred = torch::cat({net->head(ea, eb), net->head(eb, ea)});
-      auto t = torch::from_blob(target.data(), {B}, torch::kFloat32).clone();
-      const auto loss = F::binary_cross_entropy_with_logits(pred, torch::cat({t, t}));
-      opt.zero_grad();
-      loss.backward();
-      opt.step();
-      loss_sum += loss.item<double>();
+      a.push_back(sample(i));
+      b.push_back(sample(j));
+      target.push_back(positive ? 1.f : 0.f);
     }
-    last_round = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    seconds += last_round;
-    checkpoint(step, seconds, loss_sum / config.steps_per_checkpoint);
-  }
+    std::vector<const std::vector<Node>*> all;
+    for (const auto& g : a) all.push_back(&g);
+    for (const auto& g : b) all.push_back(&g);
+    const auto e = net->embed(batch_input(all, max_nodes));
+    const auto B = static_cast<std::int64_t>(a.size());
+    const auto ea = e.slice(0, 0, B), eb = e.slice(0, B, 2 * B);
+    const auto pred = torch::cat({net->head(ea, eb), net->head(eb, ea)});
+    auto t = torch::from_blob(target.data(), {B}, torch::kFloat32).clone();
+    const auto loss = F::binary_cross_entropy_with_logits(pred, torch::cat({t, t}));
+    opt.zero_grad();
+    loss.backward();
+    opt.step();
+    return loss.item<double>();
+  }, checkpoint);
   return result;
 }
 
