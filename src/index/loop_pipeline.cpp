@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -66,40 +67,80 @@ LoopFrame LoopPipeline::process(const PointCloud& cloud, FrameId id, double time
   return finish(streamed_, {0, id, time, camera_pose}, method_->describe(cloud), std::move(g));
 }
 
-void LoopPipeline::run(const FrameSource& source, const std::vector<StreamedFrame>& frames,
-                       const std::function<void(const LoopFrame&)>& on_frame, const ProgressFn& progress) {
-  const std::size_t threads = std::size_t(std::max(1, config_.threads));
-  const std::size_t window = threads * 4, n = frames.size(), first = streamed_;
-  std::vector<Descriptor> desc(window);
-  std::vector<std::optional<FrameGeometry>> geom(window);
-  for (std::size_t w0 = 0; w0 < n; w0 += window) {
-    const std::size_t w1 = std::min(n, w0 + window);
-    std::atomic<std::size_t> next{w0};
-    std::vector<std::thread> pool;
-    std::exception_ptr failure;
-    std::mutex fail_mutex;
+namespace {
+
+// One window of frames described and prepared by worker threads (started at construction,
+// joined by wait(), which rethrows a worker's failure).
+class DescribedWindow {
+ public:
+  DescribedWindow(const FrameSource& source, const std::vector<StreamedFrame>& frames, std::size_t w0, std::size_t w1,
+                  std::size_t threads, const Method& method, const LoopClosure& closure, bool verify)
+      : w0_(w0), desc_(w1 - w0), geom_(w1 - w0), next_(w0) {
     for (std::size_t t = 0; t < std::min(threads, w1 - w0); ++t) {
-      pool.emplace_back([&] {
+      pool_.emplace_back([&, w1, verify] {
         try {
-          for (std::size_t i = next++; i < w1; i = next++) {
+          for (std::size_t i = next_++; i < w1; i = next_++) {
             const PointCloud cloud = source.frame(frames[i].source_index);
-            desc[i - w0] = method_->describe(cloud);
-            if (config_.closure.verify) geom[i - w0] = closure_.prepare(cloud);
+            desc_[i - w0_] = method.describe(cloud);
+            if (verify) geom_[i - w0_] = closure.prepare(cloud);
           }
         } catch (...) {
-          const std::lock_guard<std::mutex> lock(fail_mutex);
-          failure = std::current_exception();
+          const std::lock_guard<std::mutex> lock(fail_mutex_);
+          failure_ = std::current_exception();
         }
       });
     }
-    for (auto& th : pool) th.join();
-    if (failure) std::rethrow_exception(failure);
+  }
+  ~DescribedWindow() { join(); }
+  DescribedWindow(const DescribedWindow&) = delete;
+  DescribedWindow& operator=(const DescribedWindow&) = delete;
+
+  void wait() {
+    join();
+    if (failure_) std::rethrow_exception(failure_);
+  }
+  Descriptor& descriptor(std::size_t i) { return desc_[i - w0_]; }
+  std::optional<FrameGeometry>& geometry(std::size_t i) { return geom_[i - w0_]; }
+
+ private:
+  void join() {
+    for (auto& th : pool_)
+      if (th.joinable()) th.join();
+  }
+  std::size_t w0_;
+  std::vector<Descriptor> desc_;
+  std::vector<std::optional<FrameGeometry>> geom_;
+  std::atomic<std::size_t> next_;
+  std::exception_ptr failure_;
+  std::mutex fail_mutex_;
+  std::vector<std::thread> pool_;
+};
+
+}  // namespace
+
+void LoopPipeline::run(const FrameSource& source, const std::vector<StreamedFrame>& frames,
+                       const std::function<void(const LoopFrame&)>& on_frame, const ProgressFn& progress) {
+  // Windows of frames: the workers describe and prepare window k + 1 while this thread runs
+  // window k through the map in order (verification, the one serial step, overlaps describe).
+  const std::size_t threads = std::size_t(std::max(1, config_.threads));
+  const std::size_t window = threads * 4, n = frames.size(), first = streamed_;
+  const bool verify = config_.closure.verify;
+  auto start = [&](std::size_t w0) {
+    return std::make_unique<DescribedWindow>(source, frames, w0, std::min(n, w0 + window), threads, *method_, closure_,
+                                             verify);
+  };
+  std::unique_ptr<DescribedWindow> current = n ? start(0) : nullptr;
+  for (std::size_t w0 = 0; w0 < n; w0 += window) {
+    const std::size_t w1 = std::min(n, w0 + window);
+    current->wait();
+    std::unique_ptr<DescribedWindow> ahead = w1 < n ? start(w1) : nullptr;
     for (std::size_t i = w0; i < w1; ++i) {
-      const LoopFrame f = finish(first + i, frames[i], std::move(desc[i - w0]), std::move(geom[i - w0]));
-      geom[i - w0].reset();
+      const LoopFrame f = finish(first + i, frames[i], std::move(current->descriptor(i)), std::move(current->geometry(i)));
+      current->geometry(i).reset();
       if (on_frame) on_frame(f);
     }
     if (progress) progress(w1, n, "");
+    current = std::move(ahead);
   }
 }
 

@@ -8,7 +8,9 @@
 
 #include "dsc/database.hpp"
 #include "dsc/error.hpp"
+#include "dsc/frame_source.hpp"
 #include "dsc/loop_closure.hpp"
+#include "dsc/loop_pipeline.hpp"
 #include "synthetic_scene.hpp"
 #include "test_data.hpp"
 
@@ -477,4 +479,77 @@ TEST(LoopClosure, TrackingVerifiesTheLastMatchsNeighboursFirst) {
   EXPECT_EQ(on_summary.correct, 2u);
   EXPECT_EQ(on_summary.wrong(), 0u);
   EXPECT_EQ(off_summary.correct, 1u);
+}
+
+namespace {
+
+// Two streets driven alternately, one frame every 40 s, each pass shifted a little (as in
+// PreparedScanCacheChangesNothing): a source of 21 frames, so run() streams three windows.
+class TwoStreetsSource : public dsc::FrameSource {
+ public:
+  TwoStreetsSource() : streets_{dsc::test::scene_points(1), dsc::test::scene_points(2)} {
+    for (std::size_t i = 0; i < 21; ++i) {
+      traj_.camera_poses.push_back(at(500.0 * double(i % 2), 0.0));
+      traj_.times.push_back(40.0 * double(i));
+    }
+  }
+  std::string name() const override { return "two-streets"; }
+  std::size_t size() const override { return traj_.size(); }
+  dsc::PointCloud frame(std::size_t i) const override {
+    const double k = double(i % 5);
+    return dsc::test::scan_from(streets_[i % 2], dsc::test::pose_xyz_yaw(0.3 * k, 0.1 * k, 0.0, 0.02 * k), 0.01,
+                                std::uint64_t(i + 1));
+  }
+  const dsc::Trajectory& trajectory() const override { return traj_; }
+
+ private:
+  std::vector<std::vector<Eigen::Vector3d>> streets_;
+  dsc::Trajectory traj_;
+};
+
+// One key for every scan: the descriptor cannot tell the streets apart, registration must.
+class OneKeyMethod : public FakeMethod {
+ public:
+  OneKeyMethod() : FakeMethod(true) {}
+  dsc::Descriptor describe(const dsc::PointCloud&) const override { return desc({0.0f}); }
+};
+
+}  // namespace
+
+// run() describes and prepares the next window on worker threads while this one is verified:
+// its frames, loops and poses are those of process() frame by frame, bit for bit.
+TEST(LoopPipeline, RunIsProcessFrameByFrame) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
+  const TwoStreetsSource source;
+  const auto method = std::make_shared<OneKeyMethod>();
+  dsc::LoopPipelineConfig cfg;
+  cfg.threads = 2;  // windows of 8 frames
+  cfg.closure.verify = true;
+  const auto frames = dsc::stream_plan(source, {});
+  ASSERT_EQ(frames.size(), 21u);
+  dsc::LoopPipeline streamed(method, cfg), one_by_one(method, cfg);
+  std::vector<dsc::LoopFrame> got;
+  std::vector<std::size_t> progress;
+  streamed.run(source, frames, [&](const dsc::LoopFrame& f) { got.push_back(f); },
+               [&](std::size_t done, std::size_t, const std::string&) { progress.push_back(done); });
+  EXPECT_EQ(progress, (std::vector<std::size_t>{8, 16, 21}));
+  ASSERT_EQ(got.size(), frames.size());
+  std::size_t loops = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto& f = frames[i];
+    const dsc::LoopFrame ref = one_by_one.process(source.frame(f.source_index), f.id, f.time, f.camera_pose);
+    EXPECT_EQ(got[i].index, ref.index);
+    ASSERT_EQ(got[i].match.has_value(), ref.match.has_value()) << "frame " << i;
+    if (!ref.match) continue;
+    EXPECT_EQ(got[i].match->match, ref.match->match);
+    EXPECT_EQ(got[i].match->reported, ref.match->reported);
+    EXPECT_EQ(got[i].match->registrations, ref.match->registrations);
+    ASSERT_EQ(got[i].match->registration.has_value(), ref.match->registration.has_value());
+    if (ref.match->registration) {
+      EXPECT_EQ(got[i].match->registration->pose, ref.match->registration->pose);
+    }
+    loops += std::size_t(ref.match->reported);
+  }
+  EXPECT_GE(loops, 15u);  // frames 2..20 revisit their street; most verify at a candidate
+  EXPECT_EQ(streamed.session_loops().size(), loops);
 }
