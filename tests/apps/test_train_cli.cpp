@@ -13,28 +13,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_run.hpp"
 #include "test_data.hpp"
 
 namespace {
 
 using Json = nlohmann::json;
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
+using dsc::test::CliRun;
 
-CliRun dsc_train(const std::string& args) {
-  const std::string cmd = std::string("'") + DSC_BINARY + "' train " + args + " 2>&1";
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+CliRun dsc_train(const std::string& args) { return dsc::test::run_dsc("train " + args); }
 
 Json recipe_file() {
   std::ifstream in(dsc::test::source_dir() / "models" / "dsc-default.recipe.json");
