@@ -67,6 +67,7 @@ struct LoopArgs {
   std::size_t max_frames = 0;
   std::size_t stride = 1;
   int threads = 2;
+  int verify_threads = 1;
   // Verification and the pose graph.
   bool no_verify = false;
   bool global_registration = false;
@@ -101,6 +102,7 @@ void check_loop_args(const LoopArgs& a) {
     throw dsc::Error("loop: --frame-offset must be in [0, 2^62]");
   if (a.time_offset && !(std::fabs(*a.time_offset) <= 1e11)) throw dsc::Error("loop: --time-offset must be within +-1e11 s");
   if (a.threads < 1 || a.threads > 1024) throw dsc::Error("loop: --threads must be in 1..1024");
+  if (a.verify_threads < 1 || a.verify_threads > 64) throw dsc::Error("loop: --verify-threads must be in 1..64");
   if (a.stride < 1) throw dsc::Error("loop: --stride must be >= 1");
   if (a.verify_candidates < 1) throw dsc::Error("loop: --verify-candidates must be >= 1");
   if (a.track_frames && (*a.track_frames < 0 || *a.track_frames > 1000))
@@ -163,6 +165,7 @@ int run_loop(const LoopArgs& a) {
     throw dsc::Error("loop: --plot needs cairo, and this dsc was built without it (DSC_BUILD_PLOTS=OFF)");
   lc_config.verify = verify;
   lc_config.verify_candidates = a.verify_candidates;
+  lc_config.verify_threads = a.verify_threads;
   if (a.track_frames) lc_config.track_frames = *a.track_frames;
   lc_config.registration.algorithm = dsc::cli::registration_algorithm(a.registration, "loop");
   if (a.min_fitness) lc_config.registration.min_fitness = *a.min_fitness;
@@ -364,11 +367,12 @@ int run_loop(const LoopArgs& a) {
                double(n) / std::max(secs, 1e-9), loops);
   if (verify)
     std::fprintf(stderr,
-                 "verification: %zu frames had candidates verified, %zu candidates, %.1f ms each (wall), %.1f ms "
-                 "CPU (one thread); %.1f ms CPU a frame\n",
-                 pipeline.frames_verified(), lc.registrations(),
+                 "verification: %zu frames had candidates verified, %zu candidates (+%zu run ahead and not "
+                 "needed), %.1f ms each (wall), %.1f ms CPU; %.1f ms CPU a frame\n",
+                 pipeline.frames_verified(), lc.registrations(), lc.speculative_registrations(),
                  1e3 * lc.registration_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
-                 1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
+                 1e3 * lc.registration_cpu_seconds() /
+                     double(std::max<std::size_t>(1, lc.registrations() + lc.speculative_registrations())),
                  1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, n)));
   if (have_poses && !lc.outcomes().empty()) {
     const dsc::LoopSummary s = lc.summary();
@@ -498,6 +502,9 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
                              "odometry and trajectories hold the streamed frames)")
                   ->capture_default_str();
               sub.add_option("--threads", a->threads, "describe() worker threads")->capture_default_str();
+              sub.add_option("--verify-threads", a->verify_threads,
+                             "candidates of a frame verified at once (the same loops; 1: one after another)")
+                  ->capture_default_str();
               sub.add_flag("--no-verify", a->no_verify,
                            "report the best match by descriptor distance alone (no registration, old CSV)");
               sub.add_option("--verify-candidates", a->verify_candidates,

@@ -57,6 +57,10 @@ struct LoopClosureConfig {
   // are never accepted.
   bool verify = false;
   int verify_candidates = 3;
+  // Threads verifying a frame's candidates: 1 verifies them one after another on the calling
+  // thread; n > 1 verifies up to n at once (the same loops, the same registrations, sooner; the
+  // candidates after an accepted one in its batch cost CPU for nothing).
+  int verify_threads = 1;
   // Loop tracking: for this many frames after a frame's verified loop to map frame j, the map
   // frames next to j (the next one in the direction the matches move, j itself, the previous
   // one) are verified first, before the descriptor's candidates: a revisit continues, also
@@ -84,7 +88,7 @@ struct LoopMatch {
   // candidate's), pose = the query scan's pose in the match scan's LiDAR frame.
   std::optional<RegistrationResult> registration;
   int registrations = 0;        // candidates verified for this frame
-  double verify_cpu_seconds = 0.0;  // CPU time of the calling thread verifying this frame's candidates
+  double verify_cpu_seconds = 0.0;  // CPU time of verifying this frame's candidates (up to the accepted one)
   struct Tried {
     FrameId frame = 0;
     std::size_t index = 0;
@@ -183,6 +187,9 @@ class LoopClosure {
   // with RegistrationConfig::threads = 1 the work itself, whatever else loads the machine), over
   // all frames, the candidates' scan preparation included.
   std::size_t registrations() const noexcept { return registrations_; }
+  // Registrations run ahead beside an accepted one (verify_threads > 1) and discarded; their CPU
+  // is in registration_cpu_seconds().
+  std::size_t speculative_registrations() const noexcept { return speculative_registrations_; }
   double registration_seconds() const noexcept { return registration_seconds_; }
   double registration_cpu_seconds() const noexcept { return registration_cpu_seconds_; }
 
@@ -215,7 +222,7 @@ class LoopClosure {
   std::optional<std::size_t> track_match_;
   int track_age_ = 0;
   int track_direction_ = 1;
-  std::size_t registrations_ = 0;
+  std::size_t registrations_ = 0, speculative_registrations_ = 0;
   double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;
   // Least recently used first.
   std::list<std::size_t> cache_order_;

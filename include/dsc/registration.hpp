@@ -155,6 +155,10 @@ class PreparedScan {
   std::size_t size() const noexcept;
   bool empty() const noexcept { return size() == 0; }
   int neighbours() const noexcept { return neighbours_; }
+  // The points (LiDAR frame, metres) and their unit surface normals (sign arbitrary), one per
+  // column, as the registration uses them.
+  Eigen::Matrix3Xd points() const;
+  Eigen::Matrix3Xd normals() const;
   struct Impl;
   const Impl* impl() const noexcept { return impl_.get(); }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <string>
+#include <thread>
 
 #include <Eigen/LU>
 
@@ -255,38 +256,88 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     for (const Ranked& r : ranked)
       if (std::none_of(candidates.begin(), candidates.end(), [&](const auto& c) { return c.first.index == r.index; }))
         candidates.emplace_back(r, false);
-    for (const auto& [r, tracked] : candidates) {
-      LoopMatch m = match_of(r);
-      if (!geometry) break;
-      if (tracked) m.reported = true;  // not the descriptor's: no gate
-      if (!m.reported) break;          // ranked by distance: the rest are farther
-      const auto g = stored_geometry(r.index);
-      if (!g) continue;
-      const bool yaws = (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty());
-      if (!m.yaw && yaws) {
-        // The match's yaw in the query's frame, as relative_yaw(query, match) gives it.
-        const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, g->yaw);
-        if (y) m.yaw = *y;
+    // The candidates are verified in order, the first accepted one is the loop. With
+    // verify_threads > 1 the next candidates are verified beside it on other threads, in batches
+    // of that many: the same loop and registrations, found sooner; a batch's candidates after
+    // the accepted one were run ahead for nothing (counted in speculative_registrations()).
+    struct Job {
+      LoopMatch m;
+      PreparedScan match_scan;
+      RegistrationResult result;
+      double cpu = 0.0;  // CPU seconds of this candidate: its match's preparation and verification
+    };
+    const std::size_t batch = std::size_t(std::max(1, config_.verify_threads));
+    std::size_t next = 0;
+    bool done = false;
+    // The next candidate to verify (its yaw where the method gives one), nullopt at the end.
+    auto next_job = [&]() -> std::optional<Job> {
+      while (next < candidates.size()) {
+        const auto& [r, tracked] = candidates[next++];
+        LoopMatch m = match_of(r);
+        if (!geometry) break;
+        if (tracked) m.reported = true;  // not the descriptor's: no gate
+        if (!m.reported) break;          // ranked by distance: the rest are farther
+        const auto g = stored_geometry(r.index);
+        if (!g) continue;
+        const bool yaws =
+            (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty());
+        if (!m.yaw && yaws) {
+          // The match's yaw in the query's frame, as relative_yaw(query, match) gives it.
+          const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, g->yaw);
+          if (y) m.yaw = *y;
+        }
+        Job j;
+        j.m = std::move(m);
+        return j;
       }
+      next = candidates.size();
+      return std::nullopt;
+    };
+    while (!done) {
+      std::vector<Job> jobs;
       const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = thread_cpu_seconds();
-      if (query_scan.empty())
-        query_scan = geometry->prepared.empty() ? prepare_registration(geometry->scan, config_.registration)
-                                                : geometry->prepared;
-      const PreparedScan match_scan = prepared_entry(r.index);
-      ++registrations_;
-      ++count;
-      m.registration = verify_scans(query_scan, match_scan, config_.registration);
-      frame_cpu += thread_cpu_seconds() - c0;
-      registration_cpu_seconds_ += thread_cpu_seconds() - c0;
-      registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      tried.push_back({m.match, m.match_index, m.distance, *m.registration});
-      m.reported = m.registration->accepted;
-      if (m.reported) {
-        first = m;
-        break;
+      while (jobs.size() < batch) {
+        auto j = next_job();
+        if (!j) break;
+        const double c0 = thread_cpu_seconds();
+        if (query_scan.empty())
+          query_scan = geometry->prepared.empty() ? prepare_registration(geometry->scan, config_.registration)
+                                                  : geometry->prepared;
+        j->match_scan = prepared_entry(j->m.match_index);
+        j->cpu = thread_cpu_seconds() - c0;
+        jobs.push_back(std::move(*j));
       }
-      if (!first) first = m;
+      if (jobs.empty()) break;
+      auto run = [&](Job& j) {
+        const double c0 = thread_cpu_seconds();
+        j.result = verify_scans(query_scan, j.match_scan, config_.registration);
+        j.cpu += thread_cpu_seconds() - c0;
+      };
+      std::vector<std::thread> ahead;
+      for (std::size_t b = 1; b < jobs.size(); ++b) ahead.emplace_back(run, std::ref(jobs[b]));
+      run(jobs[0]);
+      for (auto& t : ahead) t.join();
+      registration_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      for (Job& j : jobs) {
+        registration_cpu_seconds_ += j.cpu;
+        if (done) {
+          ++speculative_registrations_;
+          continue;
+        }
+        ++registrations_;
+        ++count;
+        frame_cpu += j.cpu;
+        LoopMatch& m = j.m;
+        m.registration = j.result;
+        tried.push_back({m.match, m.match_index, m.distance, *m.registration});
+        m.reported = m.registration->accepted;
+        if (m.reported) {
+          first = m;
+          done = true;
+        } else if (!first) {
+          first = m;
+        }
+      }
     }
     if (first) out = first;
     out->registrations = count;

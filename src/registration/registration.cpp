@@ -52,6 +52,8 @@ Scan prepare_scan(const dsc::PointCloud&, const RegistrationConfig&) { no_open3d
 
 struct PreparedScan::Impl {};
 std::size_t PreparedScan::size() const noexcept { return 0; }
+Eigen::Matrix3Xd PreparedScan::points() const { return Eigen::Matrix3Xd(3, 0); }
+Eigen::Matrix3Xd PreparedScan::normals() const { return Eigen::Matrix3Xd(3, 0); }
 PreparedScan prepare_registration(const Scan&, const RegistrationConfig&) { no_open3d(); }
 
 RegistrationResult register_scans(const Scan&, const Scan&, const Eigen::Matrix4d&, const RegistrationConfig&) {
@@ -161,6 +163,17 @@ struct PreparedScan::Impl {
 std::size_t PreparedScan::size() const noexcept { return impl_ ? impl_->cloud.points_.size() : 0; }
 
 namespace {
+Eigen::Matrix3Xd columns(const std::vector<Eigen::Vector3d>& v) {
+  Eigen::Matrix3Xd m(3, Eigen::Index(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) m.col(Eigen::Index(i)) = v[i];
+  return m;
+}
+}  // namespace
+
+Eigen::Matrix3Xd PreparedScan::points() const { return impl_ ? columns(impl_->cloud.points_) : Eigen::Matrix3Xd(3, 0); }
+Eigen::Matrix3Xd PreparedScan::normals() const { return impl_ ? columns(impl_->cloud.normals_) : Eigen::Matrix3Xd(3, 0); }
+
+namespace {
 
 bool is_structure(const O3Cloud& pc, std::size_t i, const RegistrationConfig& c) {
   return !pc.HasNormals() || std::abs(pc.normals_[i].z()) < c.max_normal_z;
@@ -208,25 +221,33 @@ SearchGrid search_grid(const O3Cloud& pc, const RegistrationConfig& c) {
 
 namespace {
 
-// Open3D's EstimateNormals (k nearest neighbours, fast eigen solver) with the neighbours found in
-// the scan's own k-d tree, the one registrations onto it search, instead of a second tree built
-// inside Open3D: the per-point covariances are Open3D's ComputeCovariance of the same k
-// neighbours in the same order, so the normals are the same bit for bit.
+// Normals as Open3D's EstimateNormals makes them (the covariance of each point's k nearest
+// neighbours, Open3D's ComputeCovariance; the eigenvector of its smallest eigenvalue, (0, 0, 1)
+// where there is none), with the neighbours from the scan's own k-d tree, the one registrations
+// onto it search, and the 3x3 eigenproblem solved in closed form by Eigen on the calling thread.
+// EstimateNormals itself builds a second tree and runs an OpenMP team as large as the machine's
+// cores whatever the caller's thread setting; its idle team threads spinning after each scan
+// cost dsc loop about a sixth of its CPU. The normals agree with Open3D's to ~1e-9 (up to sign,
+// which point-to-plane ICP and the structure test do not see).
 void estimate_normals(O3Cloud& pc, const PointTree& tree, int k) {
   std::vector<Eigen::Index> index(static_cast<std::size_t>(k));
   std::vector<double> d2(static_cast<std::size_t>(k));
   std::vector<int> neighbours;
-  pc.covariances_.resize(pc.points_.size());
+  pc.normals_.resize(pc.points_.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
   for (std::size_t i = 0; i < pc.points_.size(); ++i) {
     nanoflann::KNNResultSet<double, Eigen::Index> found(static_cast<std::size_t>(k));
     found.init(index.data(), d2.data());
     tree.findNeighbors(found, pc.points_[i].data(), nanoflann::SearchParams());
     neighbours.assign(index.begin(), index.begin() + std::ptrdiff_t(found.size()));
-    pc.covariances_[i] = neighbours.size() >= 3 ? open3d::utility::ComputeCovariance(pc.points_, neighbours)
-                                                : Eigen::Matrix3d::Identity();
+    Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+    if (neighbours.size() >= 3) {
+      solver.computeDirect(open3d::utility::ComputeCovariance(pc.points_, neighbours));
+      const Eigen::Vector3d n = solver.eigenvectors().col(0);
+      if (n.allFinite() && n.norm() > 0.0) normal = n.normalized();
+    }
+    pc.normals_[i] = normal;
   }
-  pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(k), /*fast_normal_computation=*/true);
-  pc.covariances_.clear();  // normals only: generalized ICP estimates its own covariances
 }
 
 }  // namespace

@@ -516,8 +516,9 @@ class OneKeyMethod : public FakeMethod {
 
 }  // namespace
 
-// run() describes and prepares the next window on worker threads while this one is verified:
-// its frames, loops and poses are those of process() frame by frame, bit for bit.
+// run() describes and prepares the next window on worker threads while this one is verified,
+// and verifies two candidates of a frame at once: its frames, loops, poses and registrations
+// are those of process() frame by frame with one candidate after another, bit for bit.
 TEST(LoopPipeline, RunIsProcessFrameByFrame) {
   if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const TwoStreetsSource source;
@@ -527,7 +528,9 @@ TEST(LoopPipeline, RunIsProcessFrameByFrame) {
   cfg.closure.verify = true;
   const auto frames = dsc::stream_plan(source, {});
   ASSERT_EQ(frames.size(), 21u);
-  dsc::LoopPipeline streamed(method, cfg), one_by_one(method, cfg);
+  dsc::LoopPipeline one_by_one(method, cfg);
+  cfg.closure.verify_threads = 2;
+  dsc::LoopPipeline streamed(method, cfg);
   std::vector<dsc::LoopFrame> got;
   std::vector<std::size_t> progress;
   streamed.run(source, frames, [&](const dsc::LoopFrame& f) { got.push_back(f); },
@@ -552,4 +555,7 @@ TEST(LoopPipeline, RunIsProcessFrameByFrame) {
   }
   EXPECT_GE(loops, 15u);  // frames 2..20 revisit their street; most verify at a candidate
   EXPECT_EQ(streamed.session_loops().size(), loops);
+  EXPECT_EQ(streamed.closure().registrations(), one_by_one.closure().registrations());
+  EXPECT_EQ(one_by_one.closure().speculative_registrations(), 0u);
+  EXPECT_GT(streamed.closure().speculative_registrations(), 0u);  // a wrong street's candidate beside the right one
 }

@@ -1,6 +1,7 @@
-// dsc's point-to-plane ICP runs Open3D's RegistrationICP step for step on a k-d tree kept with the
-// prepared match scan (not rebuilt in every call) and a search that prunes beyond the
-// correspondence distance: its poses, RMSE and correspondences are Open3D's, bit for bit.
+// dsc's registration against Open3D's own calls: the normals are those of Open3D's
+// EstimateNormals (k = 15, up to sign, to ~1e-9), and point-to-plane ICP, which runs Open3D's
+// RegistrationICP step for step on a k-d tree kept with the prepared match scan and a search
+// pruned at the correspondence distance, gives Open3D's pose on the same normals.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -15,34 +16,63 @@ namespace {
 
 namespace o3r = open3d::pipelines::registration;
 
-// A cloud as prepare_registration makes it: the points in double, normals from 15 neighbours.
-open3d::geometry::PointCloud open3d_cloud(const dsc::Scan& s, int neighbours) {
+// The prepared scan's points and normals as an Open3D cloud.
+open3d::geometry::PointCloud open3d_cloud(const dsc::PreparedScan& s) {
   open3d::geometry::PointCloud pc;
-  for (Eigen::Index i = 0; i < s.cols(); ++i) pc.points_.push_back(s.col(i).cast<double>());
-  pc.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(neighbours), true);
+  const Eigen::Matrix3Xd p = s.points(), n = s.normals();
+  for (Eigen::Index i = 0; i < p.cols(); ++i) {
+    pc.points_.push_back(p.col(i));
+    pc.normals_.push_back(n.col(i));
+  }
   return pc;
+}
+
+struct Scans {
+  dsc::Scan match, query, other;
+};
+Scans scans(const dsc::RegistrationConfig& cfg) {
+  return {dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(4), Eigen::Matrix4d::Identity()), cfg),
+          dsc::prepare_scan(
+              dsc::test::scan_from(dsc::test::scene_points(4), dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, 0.2)), cfg),
+          dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(7), Eigen::Matrix4d::Identity()), cfg)};
 }
 
 }  // namespace
 
+TEST(Open3dParity, NormalsAreOpen3dsUpToSign) {
+  omp_set_num_threads(1);
+  const dsc::RegistrationConfig cfg;
+  const auto s = scans(cfg);
+  const dsc::PreparedScan p = dsc::prepare_registration(s.match, cfg);
+  auto ref = open3d_cloud(p);
+  ref.normals_.clear();
+  ref.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(cfg.neighbours), true);
+  const Eigen::Matrix3Xd n = p.normals();
+  ASSERT_EQ(std::size_t(n.cols()), ref.normals_.size());
+  ASSERT_GT(n.cols(), 1000);
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < n.cols(); ++i) {
+    EXPECT_NEAR(n.col(i).norm(), 1.0, 1e-12);
+    worst = std::max(worst, 1.0 - std::abs(n.col(i).dot(ref.normals_[std::size_t(i)])));
+  }
+  EXPECT_LT(worst, 1e-9);
+}
+
 // Two scans of two scenes' places (a true pair and a false one), from a pose 1.5 m and 8 degrees
 // off: dsc's two stages (single-scale, no early bound) against Open3D's RegistrationICP run the
-// same way, coarse (3 m, 20 iterations) then fine (1 m, 30).
+// same way on the same points and normals, coarse (3 m, 20 iterations) then fine (1 m, 30).
 TEST(Open3dParity, PointToPlaneIcpIsOpen3dsBitForBit) {
   omp_set_num_threads(1);
   dsc::RegistrationConfig cfg;
   cfg.coarse_voxel_size = 0.0;
   cfg.min_coarse_fitness = 0.0;
-  const dsc::Scan match =
-      dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(4), Eigen::Matrix4d::Identity()), cfg);
-  const dsc::Scan query = dsc::prepare_scan(
-      dsc::test::scan_from(dsc::test::scene_points(4), dsc::test::pose_xyz_yaw(1.0, -0.6, 0.0, 0.2)), cfg);
-  const dsc::Scan other =
-      dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(7), Eigen::Matrix4d::Identity()), cfg);
+  const auto s = scans(cfg);
   const Eigen::Matrix4d initial = dsc::test::pose_xyz_yaw(1.0 + 1.2, -0.6 - 0.9, 0.0, 0.2 + 8.0 * M_PI / 180.0);
-  for (const dsc::Scan* target : {&match, &other}) {
-    const auto r = dsc::register_scans(query, *target, initial, cfg);
-    const auto src = open3d_cloud(query, cfg.neighbours), tgt = open3d_cloud(*target, cfg.neighbours);
+  const dsc::PreparedScan query = dsc::prepare_registration(s.query, cfg);
+  for (const dsc::Scan* target : {&s.match, &s.other}) {
+    const dsc::PreparedScan match = dsc::prepare_registration(*target, cfg);
+    const auto r = dsc::register_scans(query, match, initial, cfg);
+    const auto src = open3d_cloud(query), tgt = open3d_cloud(match);
     const auto coarse = o3r::RegistrationICP(src, tgt, cfg.coarse_distance, initial,
                                              o3r::TransformationEstimationPointToPlane(),
                                              o3r::ICPConvergenceCriteria(1e-6, 1e-6, cfg.coarse_iterations));

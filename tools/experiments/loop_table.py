@@ -36,7 +36,8 @@ def main():
         if not done:
             continue  # a run still going (or stopped)
         frames, secs, fps, _ = done
-        proposed, cands, _, cpu = num(r"verification: (\d+) frames had candidates verified, (\d+) candidates, "
+        proposed, cands, _, cpu = num(r"verification: (\d+) frames had candidates verified, (\d+) candidates"
+                                      r"(?: \(\+\d+ run ahead and not needed\))?, "
                                       r"([\d.]+) ms each \(wall\), ([\d.]+) ms CPU", text)
         (revisits,) = num(r"recall is over the\s+(\d+) frames", text, int)
         loops, correct, wrong, recall = num(r"verified loops: (\d+), (\d+) correct, (\d+) wrong; recall ([\d.]+)", text)
