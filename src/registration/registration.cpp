@@ -11,6 +11,9 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 #include <nanoflann.hpp>
 
 #include "dsc/error.hpp"
@@ -206,7 +209,8 @@ SearchGrid search_grid(const O3Cloud& pc, const RegistrationConfig& c) {
   g.phase_side = (side + 1) / 2;
   for (int p = 0; p < 4; ++p) {
     const int px = p % 2, py = p / 2;
-    g.phase[p].assign(std::size_t(g.phase_side) * std::size_t(g.phase_side), 0);
+    // 16 bytes of padding: the search reads its rows 16 bytes at a time.
+    g.phase[p].assign(std::size_t(g.phase_side) * std::size_t(g.phase_side) + 16, 0);
     for (int v = 0; 2 * v + py < side; ++v)
       for (int u = 0; 2 * u + px < side; ++u)
         g.phase[p][std::size_t(v) * std::size_t(g.phase_side) + std::size_t(u)] =
@@ -520,8 +524,48 @@ struct Peak {
   int dx = 0, dy = 0;
   unsigned score = 0;
 };
+#ifdef __SSE2__
+// The 2-cell-step search of best_translation for windows of at most 16 columns: each row of the
+// phase grid read 16 bytes at a time and added to 16-bit sums (a point adds at most 2, so up to
+// 32 767 points cannot overflow them). The same sums as the plain loop, bit for bit.
+Peak best_translation_sse2(const std::vector<Eigen::Vector2d>& pts, const SearchGrid& t, double yaw, int x0, int y0,
+                           int n) {
+  const int side = t.side();
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  alignas(16) std::uint16_t sums[16 * 16] = {};
+  const int lo = std::min(x0, y0), hi = std::max(x0, y0) + 2 * (n - 1);
+  const __m128i zero = _mm_setzero_si128();
+  const std::size_t ps = std::size_t(t.phase_side);
+  for (const Eigen::Vector2d& p : pts) {
+    const int x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
+    const int y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
+    if (std::min(x, y) + lo < 0 || std::max(x, y) + hi >= side) continue;
+    const int gx = x + x0, gy = y + y0;
+    const std::uint8_t* g = t.phase[(gy % 2) * 2 + gx % 2].data() + std::size_t(gy / 2) * ps + std::size_t(gx / 2);
+    for (int r = 0; r < n; ++r, g += ps) {
+      const __m128i row = _mm_loadu_si128(reinterpret_cast<const __m128i*>(g));
+      __m128i* a = reinterpret_cast<__m128i*>(sums + 16 * r);
+      _mm_store_si128(a, _mm_add_epi16(_mm_load_si128(a), _mm_unpacklo_epi8(row, zero)));
+      _mm_store_si128(a + 1, _mm_add_epi16(_mm_load_si128(a + 1), _mm_unpackhi_epi8(row, zero)));
+    }
+  }
+  Peak best{yaw, x0, y0, 0};
+  bool first = true;
+  for (int r = 0; r < n; ++r)
+    for (int j = 0; j < n; ++j)
+      if (first || sums[16 * r + j] > best.score) {  // the first maximum in row-major order
+        best = {yaw, x0 + 2 * j, y0 + 2 * r, sums[16 * r + j]};
+        first = false;
+      }
+  return best;
+}
+#endif
+
 Peak best_translation(const std::vector<Eigen::Vector2d>& pts, const SearchGrid& t, double yaw, int x0, int y0, int step,
                       int n, std::vector<std::uint32_t>& acc) {
+#ifdef __SSE2__
+  if (step == 2 && n <= 16 && pts.size() <= 32767) return best_translation_sse2(pts, t, yaw, x0, y0, n);
+#endif
   const int side = t.side();
   const double cy = std::cos(yaw), sy = std::sin(yaw);
   acc.assign(std::size_t(n) * std::size_t(n), 0u);
