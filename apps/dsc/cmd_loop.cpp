@@ -367,9 +367,12 @@ int run_loop(const LoopArgs& a) {
                double(n) / std::max(secs, 1e-9), loops);
   if (verify)
     std::fprintf(stderr,
-                 "verification: %zu frames had candidates verified, %zu candidates (+%zu run ahead and not "
-                 "needed), %.1f ms each (wall), %.1f ms CPU; %.1f ms CPU a frame\n",
-                 pipeline.frames_verified(), lc.registrations(), lc.speculative_registrations(),
+                 "verification: %zu frames had candidates verified, %zu candidates%s, %.1f ms each (wall), %.1f ms "
+                 "CPU; %.1f ms CPU a frame\n",
+                 pipeline.frames_verified(), lc.registrations(),
+                 lc.speculative_registrations()
+                     ? (" (+" + std::to_string(lc.speculative_registrations()) + " run ahead and not needed)").c_str()
+                     : "",
                  1e3 * lc.registration_seconds() / double(std::max<std::size_t>(1, lc.registrations())),
                  1e3 * lc.registration_cpu_seconds() /
                      double(std::max<std::size_t>(1, lc.registrations() + lc.speculative_registrations())),

@@ -269,7 +269,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     const std::size_t batch = std::size_t(std::max(1, config_.verify_threads));
     std::size_t next = 0;
     bool done = false;
-    // The next candidate to verify (its yaw where the method gives one), nullopt at the end.
+    // The next candidate to verify, nullopt at the end.
     auto next_job = [&]() -> std::optional<Job> {
       while (next < candidates.size()) {
         const auto& [r, tracked] = candidates[next++];
@@ -277,15 +277,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         if (!geometry) break;
         if (tracked) m.reported = true;  // not the descriptor's: no gate
         if (!m.reported) break;          // ranked by distance: the rest are farther
-        const auto g = stored_geometry(r.index);
-        if (!g) continue;
-        const bool yaws =
-            (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty());
-        if (!m.yaw && yaws) {
-          // The match's yaw in the query's frame, as relative_yaw(query, match) gives it.
-          const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, g->yaw);
-          if (y) m.yaw = *y;
-        }
+        if (!stored_geometry(r.index)) continue;
         Job j;
         j.m = std::move(m);
         return j;
@@ -339,7 +331,17 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         }
       }
     }
-    if (first) out = first;
+    if (first) {
+      // The descriptor's yaw of the loop (or of the best-ranked candidate), where the method
+      // gives one: the match's yaw in the query's frame, as relative_yaw(query, match) gives it.
+      // Only for this one: the verification does not start from it.
+      if (!first->yaw) {
+        const auto g = stored_geometry(first->match_index);
+        if (g && (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty()))
+          if (const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, g->yaw)) first->yaw = *y;
+      }
+      out = first;
+    }
     out->registrations = count;
     out->verify_cpu_seconds = frame_cpu;
     out->tried = std::move(tried);

@@ -27,7 +27,7 @@ def pct(v, q):
 
 def main():
     out = sys.argv[1]
-    rows, all_t, all_r = [], [], []
+    rows, all_t, all_r, all_per = [], [], [], []
     tot = dict(frames=0, proposed=0, loops=0, wrong=0, revisits=0, correct=0, cands=0, cpu_s=0.0, secs=0.0)
     for log in sorted(glob.glob(os.path.join(out, "log_*.txt"))):
         s = os.path.basename(log)[4:-4]
@@ -48,23 +48,33 @@ def main():
         er = [float(r["error_deg"]) for r in accepted]
         all_t += et
         all_r += er
+        # The median of the per-frame verification CPU, where the run wrote its frames CSV.
+        median = None
+        frames_csv = os.path.join(out, f"frames_{s}.csv")
+        if os.path.exists(frames_csv):
+            with open(frames_csv) as f:
+                per = [float(r["verify_cpu_ms"]) for r in csv.DictReader(f)]
+            all_per.extend(per)
+            median = pct(per, .5)
         rows.append((s, int(frames), int(proposed), int(loops), int(wrong), recall, et, er, ate, cpu,
-                     cpu * cands / frames, fps))
+                     cpu * cands / frames, median, fps))
         for k, v in (("frames", frames), ("proposed", proposed), ("loops", loops), ("wrong", wrong),
                      ("revisits", revisits), ("correct", round(recall * revisits)), ("cands", cands),
                      ("cpu_s", cands * cpu / 1e3), ("secs", secs)):
             tot[k] += v
     print("| seq | frames | verified frames | loops | wrong | recall | error median (m / deg) | error p95 (m / deg) "
-          "| ATE before -> after (m) | ms CPU a candidate, a frame | frames/s |")
+          "| ATE before -> after (m) | ms CPU a candidate, a frame (mean, median) | frames/s |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for s, frames, proposed, loops, wrong, recall, et, er, ate, cpu, per_frame, fps in rows:
+    for s, frames, proposed, loops, wrong, recall, et, er, ate, cpu, per_frame, median, fps in rows:
         a = f"{ate[0]:.2f} -> {ate[1]:.3f} ({ate[2]:.1f}x)" if ate else "-"
+        m = f"{median:.1f}" if median is not None else "-"
         print(f"| {s} | {frames} | {proposed} | {loops} | {wrong} | {recall:.3f} | {pct(et, .5):.3f} / {pct(er, .5):.2f} "
-              f"| {pct(et, .95):.3f} / {pct(er, .95):.2f} | {a} | {cpu:.1f}, {per_frame:.1f} | {fps:.1f} |")
+              f"| {pct(et, .95):.3f} / {pct(er, .95):.2f} | {a} | {cpu:.1f}, {per_frame:.1f}, {m} | {fps:.1f} |")
     rec = tot["correct"] / max(1, tot["revisits"])
     print(f"| all | {tot['frames']:.0f} | {tot['proposed']:.0f} | {tot['loops']:.0f} | {tot['wrong']:.0f} | {rec:.3f} | "
           f"{pct(all_t, .5):.3f} / {pct(all_r, .5):.2f} | {pct(all_t, .95):.3f} / {pct(all_r, .95):.2f} | | "
-          f"{1e3 * tot['cpu_s'] / max(1, tot['cands']):.1f}, {1e3 * tot['cpu_s'] / max(1, tot['frames']):.1f} | "
+          f"{1e3 * tot['cpu_s'] / max(1, tot['cands']):.1f}, {1e3 * tot['cpu_s'] / max(1, tot['frames']):.1f}, "
+          f"{pct(all_per, .5) if all_per else float('nan'):.1f} | "
           f"{tot['frames'] / max(tot['secs'], 1e-9):.1f} |")
     return 0
 

@@ -19,6 +19,7 @@ for s in $SEQS; do
   echo "== $s (stride $STRIDE) $(date -u +%H:%M:%S)"
   # shellcheck disable=SC2086
   nice -n 19 "$DSC" loop --sim "$s" --stride "$STRIDE" --out "$OUT/loops_$s.csv" \
-    --registrations-out "$OUT/registrations_$s.csv" $LOOP_ARGS $extra 2>"$OUT/log_$s.txt"
+    --registrations-out "$OUT/registrations_$s.csv" --frames-out "$OUT/frames_$s.csv" $LOOP_ARGS $extra \
+    2>"$OUT/log_$s.txt"
   grep -E "frames in|verification:|verified loops|trajectory error" "$OUT/log_$s.txt" || true
 done
