@@ -10,8 +10,9 @@
 //                Euclidean transform, row then whole L2 normalisation -> d x d (4096 for d = 64)
 //
 // LocusMethod ("locus-sp", below) puts them together with a trained segment network (a small
-// SegMap-style 3-D CNN on each segment's voxel grid; models/locus.md). Every function is
-// deterministic and thread-safe.
+// SegMap-style 3-D CNN on each segment's voxel grid; models/locus.md); LocusTemporalMethod
+// ("locus") adds the temporal pooling over the previous frames of the sequence, with the same
+// network. Every function is deterministic and thread-safe.
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -87,6 +88,31 @@ std::vector<int> match_previous(const Features& features, const std::vector<Eige
                                 const std::vector<Eigen::Vector3f>& previous_centroids,
                                 const Eigen::Isometry3f& current_to_previous, int feature_k = 5,
                                 double radius = 2.0);
+
+// The temporal pooling's settings (the public code's values).
+struct TemporalConfig {
+  int frames = 3;           // previous frames pooled over (the original's n_frames_max)
+  int feature_k = 5;        // match_previous: candidates among the nearest previous features
+  double radius = 2.0;      // match_previous: ... whose centroid is within this (m)
+  int min_segments = 7;     // a frame with fewer segments has no correspondence, from or to it
+
+  void validate() const;    // throws dsc::Error (BadInput) naming the bad field
+};
+
+// One frame's segments as the pooling sees them: a feature row and a centroid (sensor frame) each.
+struct FrameSegments {
+  Features features;
+  std::vector<Eigen::Vector3f> centroids;
+};
+
+// The correspondence chain for temporal_pool: links[n][s] is the segment of past[n] (frame
+// t - n - 1) that segment s of frame t - n (current for n = 0, else past[n - 1]) corresponds to,
+// by match_previous with the frames' relative pose; past_poses[n] is past[n]'s sensor pose in the
+// current frame (maps its points into the current frame). All -1 from or to a frame with fewer
+// than config.min_segments segments.
+std::vector<std::vector<int>> temporal_links(const FrameSegments& current, const std::vector<FrameSegments>& past,
+                                             const std::vector<Eigen::Isometry3f>& past_poses,
+                                             const TemporalConfig& config = {});
 
 // Second-order pooling: M(a, b) = max over segments i of f_i(a) g_i(b) (d x d).
 Eigen::MatrixXf second_order_pool(const Features& f, const Features& g);
@@ -172,9 +198,39 @@ class LocusMethod : public Method {
   const LocusConfig& config() const noexcept { return config_; }
   const std::vector<LocusTensor>& tensors() const noexcept { return tensors_; }
 
+  // A frame's segments through the network (empty features when it has none).
+  FrameSegments frame_segments(const std::vector<Segment>& segments) const;
+
  private:
   LocusConfig config_;
   std::vector<LocusTensor> tensors_;
+};
+
+// Locus with temporal pooling ("locus"): the segment features f of LocusMethod, g = (spatial_pool(f)
+// + temporal_pool(f, past features, temporal_links(...))) / 2, then global_descriptor(f, g), as
+// the public code's 'spatiotemporal' mode. describe() alone has no previous frame (the temporal
+// feature is then f itself); describe_with_past() is given them by the caller that streams the
+// sequence, with their poses from the sequence's trajectory.
+class LocusTemporalMethod : public LocusMethod {
+ public:
+  explicit LocusTemporalMethod(LocusMethod segments, TemporalConfig temporal = {});
+
+  std::string name() const override { return "locus"; }
+  int past_frames() const override { return temporal_.frames; }
+  Descriptor describe(const PointCloud& cloud) const override;
+  // Uses the first temporal.frames of `past`.
+  Descriptor describe_with_past(const PointCloud& cloud, const std::vector<PastFrame>& past) const override;
+
+  // The global descriptor of segments already cut (empty when the current frame has too few):
+  // past[n] is frame t - n - 1, past_poses[n] its pose in the current frame.
+  std::vector<float> describe_segments_with_past(const std::vector<Segment>& current,
+                                                 const std::vector<std::vector<Segment>>& past,
+                                                 const std::vector<Eigen::Isometry3f>& past_poses) const;
+
+  const TemporalConfig& temporal() const noexcept { return temporal_; }
+
+ private:
+  TemporalConfig temporal_;
 };
 
 }  // namespace dsc::locus

@@ -8,9 +8,19 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "dsc/point_cloud.hpp"
 
 namespace dsc {
+
+// A frame before the one being described, for methods that pool over a sequence (Locus).
+struct PastFrame {
+  PointCloud cloud;
+  // Its sensor pose in the described frame's sensor frame: maps its points into that frame
+  // (T_now^-1 T_past of the sequence's poses).
+  Eigen::Matrix4d pose = Eigen::Matrix4d::Identity();
+};
 
 // A method's description of one scan. `values` is the method's own representation (row-major
 // rows x cols: DSC's 256-d vector is 1 x 256, Scan Context's image 20 x 60, ...). `key` is the
@@ -51,6 +61,16 @@ class Method {
   virtual double similarity(const Descriptor& a, const Descriptor& b) const = 0;
 
   virtual RetrievalTraits retrieval() const { return {}; }
+
+  // How many previous frames of a sequence describe_with_past() reads; 0 (the default): the
+  // method describes a scan alone. Callers that stream a sequence (the evaluation harness) hand
+  // them over; describe() alone is the same scan with no previous frame.
+  virtual int past_frames() const { return 0; }
+  // describe(cloud) given the frames before it, the nearest first (past[0] is the previous frame;
+  // fewer than past_frames() at the start of a sequence). Same thread-safety as describe().
+  virtual Descriptor describe_with_past(const PointCloud& cloud, const std::vector<PastFrame>& /*past*/) const {
+    return describe(cloud);
+  }
 
   // The keys a query searches a map with. The map stores each frame's `key`; a stored frame's key
   // distance to the query is the smallest over these. Default: the key alone. DSC with yaw

@@ -1,5 +1,6 @@
 #include "dsc/eval/harness.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -152,6 +153,26 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
   if (error) std::rethrow_exception(error);
 }
 
+std::vector<PastFrame> past_frames(const FrameSource& source, std::size_t frame, int count) {
+  std::vector<PastFrame> past;
+  if (count <= 0) return past;
+  const Eigen::Matrix4d now_inverse = source.lidar_pose(frame).inverse();
+  for (std::size_t n = 1; n <= static_cast<std::size_t>(count) && n <= frame; ++n)
+    past.push_back({source.frame(frame - n), now_inverse * source.lidar_pose(frame - n)});
+  return past;
+}
+
+std::vector<PastFrame> perturb_past(const std::vector<PastFrame>& past, const PerturbConfig& perturbation,
+                                    std::size_t frame) {
+  if (!perturbation.active()) return past;
+  const double yaw = perturbation_yaw(perturbation, frame);
+  Eigen::Matrix4d r = Eigen::Matrix4d::Identity();
+  r(0, 0) = std::cos(yaw), r(0, 1) = -std::sin(yaw), r(1, 0) = std::sin(yaw), r(1, 1) = std::cos(yaw);
+  std::vector<PastFrame> out;
+  for (const auto& p : past) out.push_back({perturb(p.cloud, perturbation, frame), r * p.pose * r.transpose()});
+  return out;
+}
+
 namespace {
 
 // The one describing loop: result[p][m][frame] when keep, else only the cache is filled.
@@ -206,14 +227,21 @@ std::vector<std::vector<std::vector<Descriptor>>> describe_multi(
     if (load) {
       const auto t0 = std::chrono::steady_clock::now();
       const PointCloud raw = source.frame(f);
+      int history = 0;  // previous frames some method still to describe reads
+      for (std::size_t m = 0; m < nm; ++m)
+        for (std::size_t p = 0; p < np; ++p)
+          if (missing[p][m]) history = std::max(history, methods[m].method->past_frames());
+      const std::vector<PastFrame> past_raw = past_frames(source, f, history);
       load_s = seconds_since(t0);
       for (std::size_t p = 0; p < np; ++p) {
         if (!any_missing[p]) continue;
         const PointCloud cloud = perturbations[p].active() ? perturb(raw, perturbations[p], f) : raw;
+        const std::vector<PastFrame> past = perturb_past(past_raw, perturbations[p], f);
         for (std::size_t m = 0; m < nm; ++m) {
           if (!missing[p][m]) continue;
           const auto t1 = std::chrono::steady_clock::now();
-          Descriptor d = methods[m].method->describe(cloud);
+          const Method& method = *methods[m].method;
+          Descriptor d = method.past_frames() > 0 ? method.describe_with_past(cloud, past) : method.describe(cloud);
           describe_s[p][m] = seconds_since(t1);
           if (cache) cache->store(methods[m], source_id, perturbations[p], f, d);
           if (keep) result[p][m][f] = std::move(d);

@@ -75,6 +75,7 @@ std::vector<std::string> available_methods() {
 #ifdef DSC_HAVE_MODEL
   names.push_back("pointnetvlad");
   names.push_back("locus-sp");
+  names.push_back("locus");
   names.push_back("sgpr");
 #endif
   return names;
@@ -188,17 +189,20 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
     throw Error("method 'pointnetvlad' is not available in this build (src/model was not built)");
 #endif
   }
-  if (name == "locus-sp") {
+  if (name == "locus-sp" || name == "locus") {  // Locus-SP and Locus share the segment network
 #ifdef DSC_HAVE_MODEL
-    if (options.random_init_seed)
-      return std::make_shared<locus::LocusMethod>(locus::LocusMethod::random_init(*options.random_init_seed));
-    const auto path = locus_model_path(options);
-    if (!std::filesystem::exists(path))
-      throw file_error(path.string(), "Locus model not found ($DSC_LOCUS_MODEL or models/locus.dscm; or train one "
-                                      "with `dsc train-locus`)");
-    return std::make_shared<locus::LocusMethod>(locus::LocusMethod::load(path));
+    const auto segments = [&] {
+      if (options.random_init_seed) return locus::LocusMethod::random_init(*options.random_init_seed);
+      const auto path = locus_model_path(options);
+      if (!std::filesystem::exists(path))
+        throw file_error(path.string(), "Locus model not found ($DSC_LOCUS_MODEL or models/locus.dscm; or train "
+                                        "one with `dsc train-locus`)");
+      return locus::LocusMethod::load(path);
+    };
+    if (name == "locus") return std::make_shared<locus::LocusTemporalMethod>(segments());
+    return std::make_shared<locus::LocusMethod>(segments());
 #else
-    throw Error("method 'locus-sp' is not available in this build (src/model was not built)");
+    throw Error("method '" + name + "' is not available in this build (src/model was not built)");
 #endif
   }
   if (name == "sgpr") {
@@ -228,7 +232,16 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
 }
 
 std::string method_fingerprint(const Method& method, const std::string& made_from) {
-  const Descriptor d = method.describe(probe_cloud());
+  // A method that reads previous frames is probed with two: the probe 1 m and 2 m behind.
+  std::vector<PastFrame> past;
+  for (int n = 1; n <= std::min(method.past_frames(), 2); ++n) {
+    PastFrame p{probe_cloud(), Eigen::Matrix4d::Identity()};
+    p.pose(0, 3) = -1.0 * n;
+    for (auto& q : p.cloud.points) q.x += static_cast<float>(n);
+    past.push_back(std::move(p));
+  }
+  const Descriptor d = method.past_frames() > 0 ? method.describe_with_past(probe_cloud(), past)
+                                                : method.describe(probe_cloud());
   std::ostringstream s;
   s << method.name() << '|' << made_from << '|' << d.rows << 'x' << d.cols << '|';
   s.write(reinterpret_cast<const char*>(d.values.data()), static_cast<std::streamsize>(d.values.size() * sizeof(float)));
@@ -241,7 +254,7 @@ std::string method_origin(const std::string& name, const MethodOptions& options)
   if (name == "pointnetvlad")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
                                     : "model " + pointnetvlad_model_path(options).string();
-  if (name == "locus-sp")
+  if (name == "locus-sp" || name == "locus")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
                                     : "model " + locus_model_path(options).string();
   if (name == "sgpr")
@@ -253,9 +266,9 @@ std::string method_origin(const std::string& name, const MethodOptions& options)
 }
 
 std::string method_made_from(const std::string& name, const MethodOptions& options) {
-  if (name == "pointnetvlad" || name == "locus-sp" || name == "sgpr")
+  if (name == "pointnetvlad" || name == "locus-sp" || name == "locus" || name == "sgpr")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed)
-                                    : "model " + hex16(fnv1a(read_file(name == "locus-sp" ? locus_model_path(options)
+                                    : "model " + hex16(fnv1a(read_file(name.rfind("locus", 0) == 0 ? locus_model_path(options)
                                                                        : name == "sgpr"   ? sgpr_model_path(options)
                                                                                           : pointnetvlad_model_path(options))));
   if (dsc_yaw_hypotheses(name) == 0) return "default";
@@ -269,7 +282,7 @@ std::vector<std::string> parse_method_list(const std::string& list) {
     for (const char* semantic : {"ssc", "ssc-nicp", "sgpr"})
       names.erase(std::remove(names.begin(), names.end(), std::string(semantic)), names.end());
     // PointNetVLAD and Locus-SP need their own model files and are named explicitly.
-    for (const char* learned : {"pointnetvlad", "locus-sp"})
+    for (const char* learned : {"pointnetvlad", "locus-sp", "locus"})
       names.erase(std::remove(names.begin(), names.end(), std::string(learned)), names.end());
     return names;
   }

@@ -223,6 +223,35 @@ std::vector<int> match_previous(const Features& features, const std::vector<Eige
   return out;
 }
 
+void TemporalConfig::validate() const {
+  if (frames < 0 || frames > 100) throw Error("locus temporal config: frames must be in [0, 100]");
+  if (feature_k < 1 || feature_k > 1000) throw Error("locus temporal config: feature_k must be in [1, 1000]");
+  if (!(radius > 0) || !std::isfinite(radius)) throw Error("locus temporal config: radius must be > 0");
+  if (min_segments < 0) throw Error("locus temporal config: min_segments must be >= 0");
+}
+
+std::vector<std::vector<int>> temporal_links(const FrameSegments& current, const std::vector<FrameSegments>& past,
+                                             const std::vector<Eigen::Isometry3f>& past_poses,
+                                             const TemporalConfig& config) {
+  config.validate();
+  if (past.size() != past_poses.size()) throw Error("locus::temporal_links: one pose per past frame needed");
+  std::vector<std::vector<int>> links;
+  const FrameSegments* from = &current;
+  Eigen::Isometry3f from_pose = Eigen::Isometry3f::Identity();  // `from`'s pose in the current frame
+  for (std::size_t n = 0; n < past.size(); ++n) {
+    const FrameSegments& to = past[n];
+    const auto size = [](const FrameSegments& f) { return static_cast<int>(f.features.rows()); };
+    if (size(*from) < config.min_segments || size(to) < config.min_segments)
+      links.emplace_back(from->centroids.size(), -1);
+    else
+      links.push_back(match_previous(from->features, from->centroids, to.features, to.centroids,
+                                     past_poses[n].inverse() * from_pose, config.feature_k, config.radius));
+    from = &to;
+    from_pose = past_poses[n];
+  }
+  return links;
+}
+
 Eigen::MatrixXf second_order_pool(const Features& f, const Features& g) {
   if (f.rows() != g.rows() || f.rows() == 0)
     throw Error("locus::second_order_pool: f and g need the same, non-zero number of rows");

@@ -258,23 +258,32 @@ Features LocusMethod::segment_features(const std::vector<SegmentInput>& inputs) 
   return out;
 }
 
-std::vector<float> LocusMethod::describe_segments(const std::vector<Segment>& segments) const {
-  if (static_cast<int>(segments.size()) <= config_.spatial_k) return {};
+FrameSegments LocusMethod::frame_segments(const std::vector<Segment>& segments) const {
   std::vector<SegmentInput> inputs;
-  std::vector<Eigen::Vector3f> centroids;
+  FrameSegments out;
   for (const auto& s : segments) {
     inputs.push_back(segment_input(s, config_));
-    centroids.push_back(s.centroid);
+    out.centroids.push_back(s.centroid);
   }
-  const Features f = segment_features(inputs);
-  return global_descriptor(f, spatial_pool(f, centroids, config_.spatial_k, config_.pooling_beta), config_.power_alpha);
+  out.features = segment_features(inputs);
+  return out;
 }
 
-Descriptor LocusMethod::describe(const PointCloud& cloud) const {
+std::vector<float> LocusMethod::describe_segments(const std::vector<Segment>& segments) const {
+  if (static_cast<int>(segments.size()) <= config_.spatial_k) return {};
+  const FrameSegments s = frame_segments(segments);
+  return global_descriptor(s.features, spatial_pool(s.features, s.centroids, config_.spatial_k, config_.pooling_beta),
+                           config_.power_alpha);
+}
+
+namespace {
+
+// The method's Descriptor of a global descriptor (empty: too few segments, zeros flagged in aux).
+Descriptor to_descriptor(std::vector<float> values, const LocusConfig& config) {
   Descriptor d;
-  d.values = describe_segments(segment_cloud(cloud, config_.segmentation));
+  d.values = std::move(values);
   const bool ok = !d.values.empty();
-  if (!ok) d.values.assign(static_cast<std::size_t>(config_.feature_dim) * config_.feature_dim, 0.f);
+  if (!ok) d.values.assign(static_cast<std::size_t>(config.feature_dim) * config.feature_dim, 0.f);
   d.rows = 1;
   d.cols = static_cast<std::uint32_t>(d.values.size());
   d.key = d.values;
@@ -282,10 +291,54 @@ Descriptor LocusMethod::describe(const PointCloud& cloud) const {
   return d;
 }
 
+}  // namespace
+
+Descriptor LocusMethod::describe(const PointCloud& cloud) const {
+  return to_descriptor(describe_segments(segment_cloud(cloud, config_.segmentation)), config_);
+}
+
+LocusTemporalMethod::LocusTemporalMethod(LocusMethod segments, TemporalConfig temporal)
+    : LocusMethod(std::move(segments)), temporal_(temporal) {
+  temporal_.validate();
+}
+
+std::vector<float> LocusTemporalMethod::describe_segments_with_past(
+    const std::vector<Segment>& current, const std::vector<std::vector<Segment>>& past,
+    const std::vector<Eigen::Isometry3f>& past_poses) const {
+  const LocusConfig& c = config();
+  if (static_cast<int>(current.size()) <= c.spatial_k) return {};
+  if (past.size() != past_poses.size()) throw Error("locus: one pose per past frame needed");
+  const FrameSegments now = frame_segments(current);
+  std::vector<FrameSegments> before;
+  std::vector<Features> before_features;
+  for (const auto& p : past) {
+    before.push_back(frame_segments(p));
+    before_features.push_back(before.back().features);
+  }
+  const Features spatial = spatial_pool(now.features, now.centroids, c.spatial_k, c.pooling_beta);
+  const Features temporal = temporal_pool(now.features, before_features,
+                                          temporal_links(now, before, past_poses, temporal_), c.pooling_beta);
+  return global_descriptor(now.features, (spatial + temporal) / 2, c.power_alpha);
+}
+
+Descriptor LocusTemporalMethod::describe(const PointCloud& cloud) const { return describe_with_past(cloud, {}); }
+
+Descriptor LocusTemporalMethod::describe_with_past(const PointCloud& cloud, const std::vector<PastFrame>& past) const {
+  const auto& seg = config().segmentation;
+  std::vector<std::vector<Segment>> before;
+  std::vector<Eigen::Isometry3f> poses;
+  for (std::size_t n = 0; n < past.size() && static_cast<int>(n) < temporal_.frames; ++n) {
+    if (!past[n].pose.allFinite()) throw Error("locus: a past frame's pose is not finite");
+    before.push_back(segment_cloud(past[n].cloud, seg));
+    poses.emplace_back(past[n].pose.cast<float>());
+  }
+  return to_descriptor(describe_segments_with_past(segment_cloud(cloud, seg), before, poses), config());
+}
+
 double LocusMethod::similarity(const Descriptor& a, const Descriptor& b) const {
   const std::size_t n = static_cast<std::size_t>(config_.feature_dim) * config_.feature_dim;
   if (a.values.size() != n || b.values.size() != n || a.aux.size() != 1 || b.aux.size() != 1)
-    throw Error("locus-sp: descriptors of another shape (expected 1 x " + std::to_string(n) + ")");
+    throw Error(name() + ": descriptors of another shape (expected 1 x " + std::to_string(n) + ")");
   if (a.aux[0] == 0.f || b.aux[0] == 0.f) return -2.0;
   return -l2_distance(a.values.data(), b.values.data(), n);
 }

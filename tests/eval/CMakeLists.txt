@@ -10,6 +10,7 @@ dsc_add_test(test_eval SOURCES
   test_ground_truth.cpp
   test_perturb.cpp
   test_harness.cpp
+  test_harness_past.cpp
   test_eval_run.cpp
   LIBS ${DSC_EVAL_TEST_LIBS})
 if(TARGET dsc_io)

@@ -58,6 +58,14 @@ TEST(EvalMethods, DscYawHypothesesNames) {
   EXPECT_THROW(make_method("locus-sp", missing), dsc::Error);
   const auto all = parse_method_list("all");
   EXPECT_EQ(std::find(all.begin(), all.end(), "locus-sp"), all.end());
+  // Locus (temporal pooling): the same segment network, three previous frames, its own cache.
+  const auto locus = make_method("locus", o);
+  EXPECT_EQ(locus->name(), "locus");
+  EXPECT_EQ(locus->past_frames(), 3);
+  EXPECT_EQ(make_method("locus-sp", o)->past_frames(), 0);
+  EXPECT_NE(make_method_entry("locus", o).fingerprint, make_method_entry("locus-sp", o).fingerprint);
+  EXPECT_THROW(make_method("locus", missing), dsc::Error);
+  EXPECT_EQ(std::find(all.begin(), all.end(), "locus"), all.end());
 #endif
 }
 

@@ -16,11 +16,14 @@
 #include "dsc/fnv1a.hpp"
 #include "dsc/io.hpp"
 #include "dsc/locus.hpp"
+#include "locus_golden.hpp"
 #include "test_data.hpp"
 
 using namespace dsc;
 using namespace dsc::locus;
 using Eigen::Vector3f;
+using dsc::test::expect_locus_golden;
+using dsc::test::print_locus_golden;
 
 namespace {
 
@@ -377,23 +380,6 @@ PointCloud golden_scene() {
 
 std::vector<float> golden_of(const LocusMethod& m) { return m.describe(golden_scene()).values; }
 
-void print_golden(const char* name, const std::vector<float>& d) {
-  double s0 = 0, s1 = 0;
-  for (std::size_t i = 0; i < d.size(); ++i) (i % 2 ? s1 : s0) += d[i];
-  std::printf("constexpr float %s[8] = {", name);
-  for (int i = 0; i < 8; ++i) std::printf("%s%.9gf", i ? ", " : "", d[i * 512]);
-  std::printf("};\nconstexpr double %sSums[2] = {%.10f, %.10f};\n", name, s0, s1);
-}
-
-void expect_golden(const std::vector<float>& d, const float (&values)[8], const double (&sums)[2]) {
-  ASSERT_EQ(d.size(), 4096u);
-  for (int i = 0; i < 8; ++i) EXPECT_NEAR(d[i * 512], values[i], 1e-6) << i;
-  double s0 = 0, s1 = 0;
-  for (std::size_t i = 0; i < d.size(); ++i) (i % 2 ? s1 : s0) += d[i];
-  EXPECT_NEAR(s0, sums[0], 1e-5);
-  EXPECT_NEAR(s1, sums[1], 1e-5);
-}
-
 }  // namespace
 
 TEST(LocusGolden, SceneHasADescriptor) {
@@ -403,20 +389,15 @@ TEST(LocusGolden, SceneHasADescriptor) {
   EXPECT_EQ(d.aux, std::vector<float>{1.f});
 }
 
-TEST(LocusGolden, UntrainedNetworkOnAHandMadeScene) { expect_golden(golden_of(LocusMethod::random_init(5)), kGoldenRandom, kGoldenRandomSums); }
+TEST(LocusGolden, UntrainedNetworkOnAHandMadeScene) { expect_locus_golden(golden_of(LocusMethod::random_init(5)), kGoldenRandom, kGoldenRandomSums); }
 
 TEST(LocusGolden, ShippedModelOnAHandMadeScene) {
-  const auto path = dsc::test::source_dir() / "models/locus.dscm";
-  const std::string hash = dsc::hex16(dsc::fnv1a(dsc::read_file(path)));
-  if (hash != kGoldenModel)
-    GTEST_SKIP() << "models/locus.dscm (FNV-1a " << hash << ") is not the model the golden descriptor was recorded "
-                 << "from (" << kGoldenModel << "): regenerate the constants (command above kGoldenModel)";
-  expect_golden(golden_of(LocusMethod::load(path)), kGoldenShipped, kGoldenShippedSums);
+  DSC_REQUIRE_LOCUS_MODEL(kGoldenModel);
+  expect_locus_golden(golden_of(LocusMethod::load(dsc::test::shipped_locus_model())), kGoldenShipped, kGoldenShippedSums);
 }
 
 TEST(LocusGolden, DISABLED_PrintConstants) {
-  std::printf("constexpr const char* kGoldenModel = \"%s\";\n",
-              dsc::hex16(dsc::fnv1a(dsc::read_file(dsc::test::source_dir() / "models/locus.dscm"))).c_str());
-  print_golden("kGoldenShipped", golden_of(LocusMethod::load(dsc::test::source_dir() / "models/locus.dscm")));
-  print_golden("kGoldenRandom", golden_of(LocusMethod::random_init(5)));
+  std::printf("constexpr const char* kGoldenModel = \"%s\";\n", dsc::test::shipped_locus_hash().c_str());
+  print_locus_golden("kGoldenShipped", golden_of(LocusMethod::load(dsc::test::shipped_locus_model())));
+  print_locus_golden("kGoldenRandom", golden_of(LocusMethod::random_init(5)));
 }
