@@ -6,7 +6,9 @@
 // sampling to 4096 points and the torch-free fast path), the same with the LibTorch forward
 // instead (pointnetvlad_describe_torch), and the time of one training tuple (P = 2, N = 6: 10
 // scans forward + backward) for MLP output widths 128 .. 1024, the sizing rule of
-// docs/baselines.md.
+// docs/baselines.md. SGPR (full build, the shipped model): describe() of the labelled 08/1500 (the
+// semantic graph and its embedding) and one similarity() of 1500 against 720 (the tensor network
+// and the head in both orders: what a query pays per candidate).
 // Run single-threaded: build-*/bench/bench_baselines [--benchmark_filter=sc]
 #include <benchmark/benchmark.h>
 
@@ -22,6 +24,7 @@
 #ifdef DSC_BENCH_POINTNETVLAD
 #include "dsc/pointnetvlad.hpp"
 #include "../src/model/pointnetvlad_net.hpp"  // internal: the LibTorch network
+#include "dsc/sgpr.hpp"
 #endif
 
 namespace {
@@ -157,6 +160,32 @@ void pointnetvlad_train_tuple(benchmark::State& state) {
   }
   state.counters["parameters"] = double(net->num_parameters());
 }
+// The shipped SGPR model, or none after SkipWithError.
+std::optional<dsc::sgpr::SgprMethod> sgpr_model(benchmark::State& state) {
+  const auto path = dsc::sgpr::SgprMethod::default_model_path();
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError("no SGPR model");
+    return std::nullopt;
+  }
+  return dsc::sgpr::SgprMethod::load(path);
+}
+
+void sgpr_describe(benchmark::State& state) {
+  const auto m = sgpr_model(state);
+  if (!m) return;
+  const auto& cloud = labelled_08("001500");
+  for (auto _ : state) benchmark::DoNotOptimize(m->describe(cloud));
+  state.counters["nodes"] = double(m->describe(cloud).aux.at(0));
+}
+
+void sgpr_similarity(benchmark::State& state) {
+  const auto m = sgpr_model(state);
+  if (!m) return;
+  const dsc::Descriptor a = m->describe(labelled_08("001500")), b = m->describe(labelled_08("000720"));
+  for (auto _ : state) benchmark::DoNotOptimize(m->similarity(a, b));
+}
+BENCHMARK(sgpr_describe)->Unit(benchmark::kMillisecond);
+BENCHMARK(sgpr_similarity)->Unit(benchmark::kMicrosecond);
 BENCHMARK(pointnetvlad_describe)->Unit(benchmark::kMillisecond);
 BENCHMARK(pointnetvlad_describe_torch)->Unit(benchmark::kMillisecond);
 BENCHMARK(pointnetvlad_prepare)->Unit(benchmark::kMillisecond);
