@@ -1,5 +1,5 @@
 // `dsc train-sgpr` and `dsc eval --methods sgpr` refuse bad input with exit code 2 and a message
-// naming the problem, before any training or scoring starts.
+// naming the problem, before any training or scoring starts; `dsc loop --method sgpr` runs.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -65,4 +65,13 @@ TEST_F(SgprCli, EvalSgprRefusesUnlabelledScansAndAMissingModelWithExitTwo) {
   // A labelled scan pair is scored (the untrained network: the pipeline, not the model).
   r = run_dsc("eval --input " + at("scans") + " --methods sgpr --random-init 1" + pairs + " --out " + at("e3"));
   EXPECT_EQ(r.code, 0) << r.out;
+}
+
+TEST_F(SgprCli, LoopRunsWithThePairwiseMethod) {
+  // A few frames of the demo drive: every candidate is scored by the network (untrained here).
+  const CliRun r = run_dsc("loop --method sgpr --random-init 1 --sim demo --sim-root '" +
+                           (fs::path(DSC_SOURCE_DIR) / "data").string() + "' --sim-frames 0:20 --out " + at("loop"));
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("method sgpr"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("20 frames in"), std::string::npos) << r.out;
 }
