@@ -479,7 +479,11 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               dsc::cli::add_input_options(sub, a->input);
               sub.add_option("--sim", a->sim, "stream the simulator along this real KITTI trajectory, e.g. 00");
               dsc::cli::add_sim_options(sub, a->simulator);
-              sub.add_option("--method", a->method, "dsc, dsc-yawN (N yaw hypotheses), sc, isc, m2dp, iris")->capture_default_str();
+              std::string methods;
+              for (const auto& m : dsc::available_methods()) methods += (methods.empty() ? "" : ", ") + m;
+              sub.add_option("--method", a->method,
+                             "the place-recognition method: " + methods + ", or dsc-yawN (N yaw hypotheses)")
+                  ->capture_default_str();
               dsc::cli::add_model_options(sub, a->network);
               sub.add_option("--threshold", a->threshold,
                              "verify / report only candidates whose distance (L2 of keys; -similarity for re-ranking "
