@@ -222,6 +222,10 @@ class LoopClosure {
   std::optional<std::size_t> track_match_;
   int track_age_ = 0;
   int track_direction_ = 1;
+  // Whether the method's descriptors with a yaw part (aux) give a relative yaw: asked of the
+  // first such descriptor, the same for every one after it.
+  std::optional<bool> aux_gives_yaw_;
+  bool aux_gives_yaw(const Descriptor& d);
   std::size_t registrations_ = 0, speculative_registrations_ = 0;
   double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;
   // Least recently used first.

@@ -157,6 +157,11 @@ FrameGeometry LoopClosure::prepare(const PointCloud& cloud) const {
   return g;
 }
 
+bool LoopClosure::aux_gives_yaw(const Descriptor& d) {
+  if (!aux_gives_yaw_) aux_gives_yaw_ = method_->relative_yaw(d, d).has_value();
+  return *aux_gives_yaw_;
+}
+
 std::optional<FrameGeometry> LoopClosure::stored_geometry(std::size_t index) const {
   return unpack_entry(db_->payload(index), db_->key(index), db_->dim()).geometry;
 }
@@ -230,7 +235,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
   // keeps the descriptor's yaw part (aux: DSC's yaw signature) with the frame's geometry, so a
   // later frame's registration starts from the descriptor's yaw (reverse revisits need it).
   if (geometry && traits_.key_is_final && !yaw_method_ && geometry->yaw.empty() && geometry->yaw.aux.empty() &&
-      !d.aux.empty() && method_->relative_yaw(d, d).has_value())
+      !d.aux.empty() && aux_gives_yaw(d))
     geometry->yaw.aux = d.aux;
   if (config_.verify && out) {
     out->reported = false;
