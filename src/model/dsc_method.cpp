@@ -194,7 +194,7 @@ std::vector<double> DscMethod::signature_scores(const Descriptor& a, const Descr
     double sum = 0.0;
     int count = 0;
     for (int j = 0; j < S; ++j) {
-      const int jb = ((j - k) % S + S) % S;
+      const int jb = j >= k ? j - k : j - k + S;  // (j - k) mod S
       const double nn = na[static_cast<std::size_t>(j)] * nb[static_cast<std::size_t>(jb)];
       if (nn == 0.0) continue;
       double dot = 0.0;
