@@ -75,6 +75,11 @@ int run_describe(const DescribeArgs& a) {
   const dsc::sources::OpenedSource in = dsc::cli::open_inputs(a.input).front();
   const dsc::FrameSource& seq = *in.source;
   if (seq.size() == 0) throw dsc::file_error(a.input.paths.front(), "no frames");
+  // A method that pools over the previous frames (locus) gets them, with the recording's poses.
+  const int history = seq.trajectory().size() == seq.size() ? method->past_frames() : 0;
+  if (method->past_frames() > 0 && history == 0)
+    std::fprintf(stderr, "note: %s has no pose per frame: %s describes each frame without its previous frames\n",
+                 seq.name().c_str(), method->name().c_str());
   {
     std::vector<dsc::Descriptor> out(seq.size());
     std::atomic<std::size_t> next{0}, done{0};
@@ -84,7 +89,8 @@ int run_describe(const DescribeArgs& a) {
     auto work = [&] {
       for (std::size_t i; (i = next++) < seq.size();) {
         try {
-          out[i] = method->describe(seq.frame(i));
+          out[i] = history > 0 ? method->describe_with_past(seq.frame(i), dsc::past_frames(seq, i, history))
+                               : method->describe(seq.frame(i));
         } catch (...) {
           std::lock_guard<std::mutex> lock(mutex);
           if (!error) error = std::current_exception();

@@ -153,15 +153,6 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
   if (error) std::rethrow_exception(error);
 }
 
-std::vector<PastFrame> past_frames(const FrameSource& source, std::size_t frame, int count) {
-  std::vector<PastFrame> past;
-  if (count <= 0) return past;
-  const Eigen::Matrix4d now_inverse = source.lidar_pose(frame).inverse();
-  for (std::size_t n = 1; n <= static_cast<std::size_t>(count) && n <= frame; ++n)
-    past.push_back({source.frame(frame - n), now_inverse * source.lidar_pose(frame - n)});
-  return past;
-}
-
 std::vector<PastFrame> perturb_past(const std::vector<PastFrame>& past, const PerturbConfig& perturbation,
                                     std::size_t frame) {
   if (!perturbation.active()) return past;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli_run.hpp"
+#include "dsc/descriptor_file.hpp"
 
 namespace {
 
@@ -45,6 +46,21 @@ TEST_F(LocusCli, RefusesAMissingOrDamagedModelAndScoresADrive) {
     EXPECT_NE(r.out.find(damaged.string()), std::string::npos) << cmd << "\n" << r.out;
   }
   EXPECT_FALSE(fs::exists(root_ / "d.dscd"));
+
+  // dsc describe of the recording gives each frame its previous ones: frame 0 (none) is the
+  // scan described alone, frame 3 (three before it) is not.
+  ASSERT_EQ(run_dsc("describe --method locus --random-init 1 --input " + at("scans") + " --out " + at("all.dscd")).code, 0);
+  for (const char* f : {"000000", "000003"})
+    ASSERT_EQ(run_dsc("describe --method locus --random-init 1 --input '" + (scans / "velodyne" / f).string() +
+                      ".bin' --out " + at(std::string(f) + ".dscd")).code, 0);
+  const auto all = dsc::io::read_descriptor_file(root_ / "all.dscd");
+  const auto first = dsc::io::read_descriptor_file(root_ / "000000.dscd");
+  const auto fourth = dsc::io::read_descriptor_file(root_ / "000003.dscd");
+  ASSERT_EQ(all.size(), 4u);
+  ASSERT_EQ(all.stride(), 4096u);
+  const std::vector<float> a0(all.data(0), all.data(0) + 4096), a3(all.data(3), all.data(3) + 4096);
+  EXPECT_EQ(a0, first.values);
+  EXPECT_NE(a3, fourth.values);
 
   // The four frames scored with their previous frames (the untrained network: the pipeline only).
   r = run_dsc("eval --input " + at("scans") + " --methods locus,locus-sp --random-init 1" + pairs + " --out " + at("e3"));

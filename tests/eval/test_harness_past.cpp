@@ -58,14 +58,14 @@ TEST(HarnessPast, TheMethodGetsThePreviousFramesAndTheirPoses) {
 
 TEST(HarnessPast, PastFramesComeFromTheTrajectory) {
   FakeSource source({{0, 0}, {2, 1}, {5, 3}}, {0, 1, 2});
-  const auto past = past_frames(source, 2, 5);  // only two exist
+  const auto past = dsc::past_frames(source, 2, 5);  // only two exist
   ASSERT_EQ(past.size(), 2u);
   for (std::size_t n = 0; n < 2; ++n) {
     const Eigen::Matrix4d want = source.lidar_pose(2).inverse() * source.lidar_pose(1 - n);
     EXPECT_TRUE(past[n].pose.isApprox(want, 1e-12)) << n;
     EXPECT_EQ(past[n].cloud.points.at(0).x, source.frame(1 - n).points.at(0).x);
   }
-  EXPECT_TRUE(past_frames(source, 2, 0).empty());
+  EXPECT_TRUE(dsc::past_frames(source, 2, 0).empty());
 }
 
 TEST(HarnessPast, ThePerturbationTurnsTheWholeWindow) {

@@ -94,11 +94,7 @@ void prefetch_descriptors(const FrameSource& source, std::string source_id, cons
                           const DescribeOptions& options, const ProgressFn& progress = {},
                           std::vector<DescribeStats>* stats = nullptr);
 
-// The `count` frames before `frame` (fewer at the start), the nearest first, each with its sensor
-// pose in `frame`'s sensor frame from the source's trajectory: what a method with past_frames() > 0
-// is given when the harness describes `frame`.
-std::vector<PastFrame> past_frames(const FrameSource& source, std::size_t frame, int count);
-// The previous frames as frame `frame`'s perturbation sees them: each cloud perturbed with the
+// The previous frames (dsc::past_frames) as frame `frame`'s perturbation sees them: each cloud perturbed with the
 // draw of `frame` (the same yaw and occluded sector for the whole window, as a sensor mounted
 // that way), each pose turned by that yaw (R T R^T).
 std::vector<PastFrame> perturb_past(const std::vector<PastFrame>& past, const PerturbConfig& perturbation,
