@@ -74,7 +74,9 @@ class LoopPipeline {
   LoopPipeline(MethodPtr method, LoopPipelineConfig config, std::optional<Database> map = std::nullopt,
                MethodPtr yaw_method = nullptr);
 
-  // Describes and prepares `cloud`, queries the map, joins it.
+  // Describes and prepares `cloud`, queries the map, joins it. A method that pools over the
+  // previous frames (Method::past_frames() > 0) describes `cloud` alone here; run() gives it the
+  // source's previous frames.
   LoopFrame process(const PointCloud& cloud, FrameId id, double time,
                     const std::optional<Eigen::Matrix4d>& camera_pose = std::nullopt);
   // Streams `frames` of `source` in order: describe() and prepare() run ahead on worker

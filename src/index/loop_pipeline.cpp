@@ -80,8 +80,14 @@ class DescribedWindow {
       pool_.emplace_back([&, w1, verify] {
         try {
           for (std::size_t i = next_++; i < w1; i = next_++) {
-            const PointCloud cloud = source.frame(frames[i].source_index);
-            desc_[i - w0_] = method.describe(cloud);
+            const std::size_t at = frames[i].source_index;
+            const PointCloud cloud = source.frame(at);
+            // A method that pools over time (Locus) gets the recording's previous frames with
+            // their poses, where the recording has poses.
+            const int past = method.past_frames();
+            desc_[i - w0_] = past > 0 && source.trajectory().size() > at
+                                 ? method.describe_with_past(cloud, past_frames(source, at, past))
+                                 : method.describe(cloud);
             if (verify) geom_[i - w0_] = closure.prepare(cloud);
           }
         } catch (...) {

@@ -1,6 +1,8 @@
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -558,4 +560,46 @@ TEST(LoopPipeline, RunIsProcessFrameByFrame) {
   EXPECT_EQ(streamed.closure().registrations(), one_by_one.closure().registrations());
   EXPECT_EQ(one_by_one.closure().speculative_registrations(), 0u);
   EXPECT_GT(streamed.closure().speculative_registrations(), 0u);  // a wrong street's candidate beside the right one
+}
+
+namespace {
+
+// A method that pools over its 2 previous frames: records how many it was given, and the pose of
+// the previous one.
+class PastCountingMethod : public OneKeyMethod {
+ public:
+  int past_frames() const override { return 2; }
+  dsc::Descriptor describe_with_past(const dsc::PointCloud& cloud, const std::vector<dsc::PastFrame>& past) const override {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    given.push_back(past.size());
+    if (!past.empty()) previous_x.push_back(past[0].pose(0, 3));
+    return describe(cloud);
+  }
+  mutable std::vector<std::size_t> given;
+  mutable std::vector<double> previous_x;
+
+ private:
+  mutable std::mutex mutex_;
+};
+
+}  // namespace
+
+// run() gives a method that pools over time the source's previous frames with their poses in the
+// frame's sensor frame: none for the first frame, one for the second, then two.
+TEST(LoopPipeline, RunGivesAPoolingMethodItsPreviousFrames) {
+  const TwoStreetsSource source;
+  const auto method = std::make_shared<PastCountingMethod>();
+  dsc::LoopPipelineConfig cfg;
+  cfg.threads = 2;
+  dsc::LoopPipeline pipeline(method, cfg);
+  pipeline.run(source, dsc::stream_plan(source, {}), {});
+  auto given = method->given;
+  std::sort(given.begin(), given.end());
+  std::vector<std::size_t> want(21, 2);
+  want[0] = 0;
+  want[1] = 1;
+  EXPECT_EQ(given, want);
+  // Consecutive frames are 500 m apart along x (the source's calibration is the identity).
+  ASSERT_EQ(method->previous_x.size(), 20u);
+  for (double x : method->previous_x) EXPECT_DOUBLE_EQ(std::abs(x), 500.0);
 }
