@@ -267,10 +267,11 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     // the accepted one were run ahead for nothing (counted in speculative_registrations()).
     struct Job {
       LoopMatch m;
+      Descriptor match_yaw;  // the match's stored yaw part (its descriptor's yaw, below)
       PreparedScan match_scan;
-      RegistrationResult result;
       double cpu = 0.0;  // CPU seconds of this candidate: its match's preparation and verification
     };
+    Descriptor first_yaw;  // match_yaw of `first`
     const std::size_t batch = std::size_t(std::max(1, config_.verify_threads));
     std::size_t next = 0;
     bool done = false;
@@ -282,9 +283,11 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         if (!geometry) break;
         if (tracked) m.reported = true;  // not the descriptor's: no gate
         if (!m.reported) break;          // ranked by distance: the rest are farther
-        if (!stored_geometry(r.index)) continue;
+        auto g = stored_geometry(r.index);
+        if (!g) continue;
         Job j;
         j.m = std::move(m);
+        j.match_yaw = std::move(g->yaw);
         return j;
       }
       next = candidates.size();
@@ -307,7 +310,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       if (jobs.empty()) break;
       auto run = [&](Job& j) {
         const double c0 = thread_cpu_seconds();
-        j.result = verify_scans(query_scan, j.match_scan, config_.registration);
+        j.m.registration = verify_scans(query_scan, j.match_scan, config_.registration);
         j.cpu += thread_cpu_seconds() - c0;
       };
       std::vector<std::thread> ahead;
@@ -325,26 +328,22 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         ++count;
         frame_cpu += j.cpu;
         LoopMatch& m = j.m;
-        m.registration = j.result;
         tried.push_back({m.match, m.match_index, m.distance, *m.registration});
         m.reported = m.registration->accepted;
-        if (m.reported) {
+        if (m.reported || !first) {
           first = m;
-          done = true;
-        } else if (!first) {
-          first = m;
+          first_yaw = std::move(j.match_yaw);
         }
+        done = m.reported;
       }
     }
     if (first) {
       // The descriptor's yaw of the loop (or of the best-ranked candidate), where the method
       // gives one: the match's yaw in the query's frame, as relative_yaw(query, match) gives it.
       // Only for this one: the verification does not start from it.
-      if (!first->yaw) {
-        const auto g = stored_geometry(first->match_index);
-        if (g && (!g->yaw.empty() || !g->yaw.aux.empty()) && (!geometry->yaw.empty() || !geometry->yaw.aux.empty()))
-          if (const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, g->yaw)) first->yaw = *y;
-      }
+      if (!first->yaw && (!first_yaw.empty() || !first_yaw.aux.empty()) &&
+          (!geometry->yaw.empty() || !geometry->yaw.aux.empty()))
+        if (const auto y = (yaw_method_ ? *yaw_method_ : *method_).relative_yaw(geometry->yaw, first_yaw)) first->yaw = *y;
       out = first;
     }
     out->registrations = count;

@@ -127,8 +127,8 @@ using PointTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adapt
 
 struct PreparedScan::Impl {
   O3Cloud cloud;
-  // The k-d tree of `cloud` for a registration onto this scan, made at the first use
-  // (thread-safe), so a scan that is only ever a query does not make it.
+  // The k-d tree of `cloud`: made (once, thread-safe) by prepare_registration for the normals,
+  // then searched by every registration onto this scan.
   mutable std::once_flag tree_once;
   mutable PointsAdaptor tree_points;
   mutable std::unique_ptr<PointTree> tree_index;
@@ -231,8 +231,8 @@ namespace {
 // onto it search, and the 3x3 eigenproblem solved in closed form by Eigen on the calling thread.
 // EstimateNormals itself builds a second tree and runs an OpenMP team as large as the machine's
 // cores whatever the caller's thread setting; its idle team threads spinning after each scan
-// cost dsc loop about a sixth of its CPU. The normals agree with Open3D's to ~1e-9 (up to sign,
-// which point-to-plane ICP and the structure test do not see).
+// cost dsc loop about 12 % of its CPU. Where the smallest eigenvalue is distinct the normals agree
+// with Open3D's to ~1e-9 (up to sign, which point-to-plane ICP and the structure test do not see).
 void estimate_normals(O3Cloud& pc, const PointTree& tree, int k) {
   std::vector<Eigen::Index> index(static_cast<std::size_t>(k));
   std::vector<double> d2(static_cast<std::size_t>(k));
@@ -319,16 +319,6 @@ class NearestWithin {
   Eigen::Index index_;
 };
 
-// The squared distance as nanoflann's L2_Simple_Adaptor sums it (the same value bit for bit).
-double squared_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  double r = 0.0;
-  for (Eigen::Index d = 0; d < 3; ++d) {
-    const double diff = a[d] - b[d];
-    r += diff * diff;
-  }
-  return r;
-}
-
 // The correspondences of `moved` (source points already at `pose`) in `target`: each point's
 // nearest target point closer than `distance`, with fitness and inlier RMSE as Open3D's
 // RegistrationResult has them (fitness over every source point). `nearest` holds each point's
@@ -337,14 +327,13 @@ o3r::RegistrationResult correspondences(const std::vector<Eigen::Vector3d>& move
                                         double distance, const Eigen::Matrix4d& pose, std::vector<int>& nearest) {
   o3r::RegistrationResult out(pose);
   const PointTree& tree = target.tree();
-  const auto& tp = target.cloud.points_;
   const double bound = distance * distance;
   nearest.resize(moved.size(), -1);
   double error2 = 0.0;
   for (std::size_t i = 0; i < moved.size(); ++i) {
     NearestWithin found(bound);
     if (const int h = nearest[i]; h >= 0) {
-      const double d = squared_distance(moved[i], tp[std::size_t(h)]);
+      const double d = tree.distance.evalMetric(moved[i].data(), h, 3);  // the search's own metric
       if (d < bound) found = NearestWithin(d, h);
     }
     tree.findNeighbors(found, moved[i].data(), nanoflann::SearchParams());
@@ -361,15 +350,22 @@ o3r::RegistrationResult correspondences(const std::vector<Eigen::Vector3d>& move
   return out;
 }
 
+// `source`'s points (no normals: the estimation reads the target's) moved to `pose`, as Open3D's
+// registration moves its copy of the source.
+O3Cloud moved_to(const O3Cloud& source, const Eigen::Matrix4d& pose) {
+  O3Cloud moved;
+  moved.points_ = source.points_;
+  if (!pose.isIdentity()) moved.Transform(pose);
+  return moved;
+}
+
 // Point-to-plane ICP: Open3D's RegistrationICP step for step (its estimation, its stopping rule,
 // the same correspondences), on the match scan's k-d tree made once, each point's search
 // starting from its nearest point of the iteration before.
 o3r::RegistrationResult point_to_plane_icp(const O3Cloud& source, const PreparedScan::Impl& target, double distance,
                                            const Eigen::Matrix4d& initial, const o3r::ICPConvergenceCriteria& crit) {
   const o3r::TransformationEstimationPointToPlane estimation;
-  O3Cloud moved;  // points only: the estimation reads the target's normals, not the source's
-  moved.points_ = source.points_;
-  if (!initial.isIdentity()) moved.Transform(initial);
+  O3Cloud moved = moved_to(source, initial);
   Eigen::Matrix4d pose = initial;
   std::vector<int> nearest;
   o3r::RegistrationResult result = correspondences(moved.points_, target, distance, pose, nearest);
@@ -389,11 +385,8 @@ o3r::RegistrationResult point_to_plane_icp(const O3Cloud& source, const Prepared
 // The correspondences of `source` at `pose` (Open3D's EvaluateRegistration on the kept tree).
 o3r::RegistrationResult evaluate_at(const O3Cloud& source, const PreparedScan::Impl& target, double distance,
                                     const Eigen::Matrix4d& pose) {
-  O3Cloud moved;
-  moved.points_ = source.points_;
-  if (!pose.isIdentity()) moved.Transform(pose);
   std::vector<int> nearest;
-  return correspondences(moved.points_, target, distance, pose, nearest);
+  return correspondences(moved_to(source, pose).points_, target, distance, pose, nearest);
 }
 
 }  // namespace
@@ -524,22 +517,28 @@ struct Peak {
   int dx = 0, dy = 0;
   unsigned score = 0;
 };
+// The cell of search point `p` turned by the yaw (cos cy, sin sy) on grid `t`, false where a
+// window of shifts lo..hi cells would leave the grid.
+bool turned_cell(const Eigen::Vector2d& p, double cy, double sy, const SearchGrid& t, int lo, int hi, int& x, int& y) {
+  x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
+  y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
+  return std::min(x, y) + lo >= 0 && std::max(x, y) + hi < t.side();
+}
+
 #ifdef __SSE2__
 // The 2-cell-step search of best_translation for windows of at most 16 columns: each row of the
 // phase grid read 16 bytes at a time and added to 16-bit sums (a point adds at most 2, so up to
 // 32 767 points cannot overflow them). The same sums as the plain loop, bit for bit.
 Peak best_translation_sse2(const std::vector<Eigen::Vector2d>& pts, const SearchGrid& t, double yaw, int x0, int y0,
                            int n) {
-  const int side = t.side();
   const double cy = std::cos(yaw), sy = std::sin(yaw);
   alignas(16) std::uint16_t sums[16 * 16] = {};
   const int lo = std::min(x0, y0), hi = std::max(x0, y0) + 2 * (n - 1);
   const __m128i zero = _mm_setzero_si128();
   const std::size_t ps = std::size_t(t.phase_side);
   for (const Eigen::Vector2d& p : pts) {
-    const int x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
-    const int y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
-    if (std::min(x, y) + lo < 0 || std::max(x, y) + hi >= side) continue;
+    int x = 0, y = 0;
+    if (!turned_cell(p, cy, sy, t, lo, hi, x, y)) continue;
     const int gx = x + x0, gy = y + y0;
     const std::uint8_t* g = t.phase[(gy % 2) * 2 + gx % 2].data() + std::size_t(gy / 2) * ps + std::size_t(gx / 2);
     for (int r = 0; r < n; ++r, g += ps) {
@@ -571,9 +570,8 @@ Peak best_translation(const std::vector<Eigen::Vector2d>& pts, const SearchGrid&
   acc.assign(std::size_t(n) * std::size_t(n), 0u);
   const int lo = std::min(x0, y0), hi = std::max(x0, y0) + step * (n - 1);
   for (const Eigen::Vector2d& p : pts) {
-    const int x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
-    const int y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
-    if (std::min(x, y) + lo < 0 || std::max(x, y) + hi >= side) continue;
+    int x = 0, y = 0;
+    if (!turned_cell(p, cy, sy, t, lo, hi, x, y)) continue;
     if (step == 2) {  // the phase grid of (x + x0, y + y0)'s parity: contiguous rows
       const int gx = x + x0, gy = y + y0;
       const std::uint8_t* g = t.phase[(gy % 2) * 2 + gx % 2].data();
