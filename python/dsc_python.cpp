@@ -366,11 +366,13 @@ PYBIND11_MODULE(dsc, m) {
                             "then joins the map.")
       .def(py::init([](const py::object& method, double exclude_seconds, std::optional<double> threshold,
                        double positive_distance, bool verify, int verify_candidates,
-                       std::optional<Eigen::Matrix4d> lidar_to_pose, int track_frames) {
+                       std::optional<Eigen::Matrix4d> lidar_to_pose, int track_frames, double consistency_seconds) {
              dsc::LoopClosureConfig c;
              if (lidar_to_pose) c.lidar_to_pose = *lidar_to_pose;
              if (track_frames < 0) throw dsc::Error("LoopClosure: track_frames must be >= 0");
              c.track_frames = track_frames;
+             if (!(consistency_seconds >= 0.0)) throw dsc::Error("LoopClosure: consistency_seconds must be >= 0");
+             c.consistency_seconds = consistency_seconds;
              c.exclude_seconds = exclude_seconds;
              c.positive_distance_m = positive_distance;
              c.verify = verify;
@@ -386,6 +388,7 @@ PYBIND11_MODULE(dsc, m) {
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3, "lidar_to_pose"_a = py::none(),
            "track_frames"_a = dsc::LoopClosureConfig{}.track_frames,
+           "consistency_seconds"_a = dsc::LoopClosureConfig{}.consistency_seconds,
            "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported or, with verify, "
            "verified (None: no bound, as dsc loop); positive_distance (m): without verify a match this close to "
            "the query's pose counts as correct, and frames with an older frame this close are the revisits of "
@@ -394,20 +397,22 @@ PYBIND11_MODULE(dsc, m) {
            "loop counts as correct when its pose is within 0.5 m and 2 degrees of the truth; lidar_to_pose: the "
            "calibration of the camera_pose given to process() (a KITTI sequence's Tr; None: they are LiDAR "
            "poses); track_frames: after a loop, its match's map neighbours are verified first for this many "
-           "frames (dsc loop --track-frames).")
+           "frames (dsc loop --track-frames); consistency_seconds: an accepted registration that disagrees, through "
+           "the odometry given to process(), with at least 2 more of the loops of the last this many seconds than "
+           "it agrees with is dropped (dsc loop --consistency-seconds; 0: off).")
       .def_property_readonly(
           "threshold", [](const PyLoopClosure& lc) { return lc.pipeline.closure().config().threshold; },
           "The distance bound in use (inf: none).")
       .def(
           "process",
           [](PyLoopClosure& lc, const py::array& points, dsc::FrameId frame, double time,
-             std::optional<Eigen::Matrix4d> camera_pose) -> py::object {
+             std::optional<Eigen::Matrix4d> camera_pose, std::optional<Eigen::Matrix4d> odometry) -> py::object {
             dsc::PointCloud cloud = to_cloud(points);
             std::optional<dsc::LoopMatch> match;
             {
               py::gil_scoped_release release;
               const std::lock_guard<std::mutex> lock(*lc.mutex);
-              match = lc.pipeline.process(cloud, frame, time, camera_pose).match;
+              match = lc.pipeline.process(cloud, frame, time, camera_pose, odometry).match;
             }
             if (!match) return py::none();
             py::dict out("query"_a = match->query, "match"_a = match->match, "distance"_a = match->distance,
@@ -423,11 +428,12 @@ PYBIND11_MODULE(dsc, m) {
             }
             return py::object(std::move(out));
           },
-          "points"_a, "frame"_a, "time"_a, "camera_pose"_a = py::none(),
+          "points"_a, "frame"_a, "time"_a, "camera_pose"_a = py::none(), "odometry"_a = py::none(),
           "Describes the scan, looks it up among frames older than exclude_seconds, adds it. Returns the best "
           "match as a dict (query, match, distance, reported, yaw; with verify also pose: the query scan in the "
           "match scan's frame, fitness, rmse, accepted, information: its 6x6 information, x y z then rotation) or None when there is no candidate yet. "
-          "camera_pose: the KITTI camera-0 pose (4x4), for the summary's correctness.")
+          "camera_pose: the KITTI camera-0 pose (4x4), for the summary's correctness; odometry: the scan's LiDAR "
+          "pose (4x4) from the odometry, for the loops' pairwise consistency check (None: not checked).")
       .def(
           "summary",
           [](const PyLoopClosure& lc) {

@@ -73,6 +73,7 @@ struct LoopArgs {
   bool global_registration = false;
   int verify_candidates = 3;
   std::optional<int> track_frames;
+  std::optional<double> consistency_seconds;
   std::string registration = "point-to-plane";
   std::string odometry, odometry_format = "kitti";
   std::optional<std::uint64_t> simulate_drift;
@@ -107,6 +108,8 @@ void check_loop_args(const LoopArgs& a) {
   if (a.verify_candidates < 1) throw dsc::Error("loop: --verify-candidates must be >= 1");
   if (a.track_frames && (*a.track_frames < 0 || *a.track_frames > 1000))
     throw dsc::Error("loop: --track-frames must be in 0..1000");
+  if (a.consistency_seconds && !(*a.consistency_seconds >= 0.0 && *a.consistency_seconds <= 1e6))
+    throw dsc::Error("loop: --consistency-seconds must be in 0..1e6");
 }
 
 int run_loop(const LoopArgs& a) {
@@ -167,6 +170,7 @@ int run_loop(const LoopArgs& a) {
   lc_config.verify_candidates = a.verify_candidates;
   lc_config.verify_threads = a.verify_threads;
   if (a.track_frames) lc_config.track_frames = *a.track_frames;
+  if (a.consistency_seconds) lc_config.consistency_seconds = *a.consistency_seconds;
   lc_config.registration.algorithm = dsc::cli::registration_algorithm(a.registration, "loop");
   if (a.min_fitness) lc_config.registration.min_fitness = *a.min_fitness;
   if (a.max_rmse) lc_config.registration.max_rmse = *a.max_rmse;
@@ -276,9 +280,10 @@ int run_loop(const LoopArgs& a) {
   } else if (a.simulate_drift) {
     if (!have_poses) throw dsc::Error("loop: --simulate-drift needs a source with poses");
     odometry = dsc::simulate_drift(truth, dsc::DriftConfig{}, *a.simulate_drift);
+  } else if (have_poses) {
+    odometry = truth;  // the recording's poses: the pose graph's odometry and the consistency check's
   } else if (want_graph) {
-    if (!have_poses) throw dsc::Error("loop: the pose graph needs --odometry (the source has no poses)");
-    odometry = truth;
+    throw dsc::Error("loop: the pose graph needs --odometry (the source has no poses)");
   }
   if (odometry_times.empty())
     for (std::size_t i = 0; i < n; ++i)
@@ -305,7 +310,9 @@ int run_loop(const LoopArgs& a) {
   so.time_offset = time_offset;
   so.original_index = &src.original_index;
   if (have_poses) so.truth = &camera_truth;
-  const std::vector<dsc::StreamedFrame> plan = dsc::stream_plan(source, so);
+  std::vector<dsc::StreamedFrame> plan = dsc::stream_plan(source, so);
+  if (odometry.size() == plan.size())
+    for (std::size_t i = 0; i < plan.size(); ++i) plan[i].odometry = odometry[i];
   dsc::cli::ProgressBar bar("loop " + source.name());
   const auto start = std::chrono::steady_clock::now();
   std::size_t loops = 0;
@@ -377,6 +384,9 @@ int run_loop(const LoopArgs& a) {
                  1e3 * lc.registration_cpu_seconds() /
                      double(std::max<std::size_t>(1, lc.registrations() + lc.speculative_registrations())),
                  1e3 * lc.registration_cpu_seconds() / double(std::max<std::size_t>(1, n)));
+  if (verify && lc.inconsistent_registrations() > 0)
+    std::fprintf(stderr, "consistency: %zu accepted registrations disagreed with the recent loops and were dropped\n",
+                 lc.inconsistent_registrations());
   if (have_poses && !lc.outcomes().empty()) {
     const dsc::LoopSummary s = lc.summary();
     if (verify) {
@@ -544,6 +554,10 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--track-frames", a->track_frames,
                              "after a verified loop to map frame j, the next N frames verify j's neighbours in the map "
                              "first (a revisit continues; 0: off)");
+              sub.add_option("--consistency-seconds", a->consistency_seconds,
+                             "compare each accepted registration with the loops of the last S seconds through the "
+                             "odometry (--odometry, --simulate-drift, else the recording's poses) and drop it where it "
+                             "disagrees with at least 2 more of them than it agrees with (default 10; 0: off)");
               sub.add_flag("--global-registration", a->global_registration,
                            "where ICP from the pose search fails, try once more from Open3D's FPFH + RANSAC global "
                            "registration (~50x the search's cost; docs/loop_closure.md)");

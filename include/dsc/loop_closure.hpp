@@ -67,6 +67,22 @@ struct LoopClosureConfig {
   // where the place is seen too far to the side for the descriptor to rank it. 0: off. Chosen
   // on the validation drives (docs/experiments.md): 5.
   int track_frames = 5;
+  // Pairwise consistency, as PCM (Mangelson et al., ICRA 2018) checks loops in pairs through the
+  // odometry: an accepted registration is compared with the loops of the previous
+  // `consistency_seconds` of queries through the odometry given to process() (a map loaded at
+  // construction: its entries' poses). Loops a and b agree when b's relative pose as a predicts it
+  // (a's loop carried along the two stretches, match a -> match b and query a -> query b) is within
+  // consistency_m + consistency_drift x the stretches' length, and consistency_deg, of b's own
+  // registration. A registration that disagrees with at least `consistency_margin` more of them
+  // than it agrees with is no loop: the next candidate is verified. Frames without odometry, and
+  // pairs whose matches lie one in the map given at construction and one in this stream, are not
+  // compared. 0 s: off. Tolerances: twice a correct loop's (0.5 m, 2 deg) and twice the drift of
+  // a LiDAR odometry (~1 % of the distance); docs/experiments.md.
+  double consistency_seconds = 10.0;
+  double consistency_m = 1.0;
+  double consistency_deg = 4.0;
+  double consistency_drift = 0.02;
+  int consistency_margin = 2;
   RegistrationConfig registration;
   // A query's scan is made ready for registration (normals, dsc/registration.hpp) once for all
   // its candidates, and the prepared scans of this many map frames are kept between queries,
@@ -94,6 +110,8 @@ struct LoopMatch {
     std::size_t index = 0;
     double distance = 0.0;
     RegistrationResult registration;
+    // false: accepted by the registration but dropped by the pairwise consistency check
+    bool consistent = true;
   };
   std::vector<Tried> tried;     // every candidate registered, in order (for tuning thresholds)
 };
@@ -172,11 +190,14 @@ class LoopClosure {
 
   // Queries the map with `d` at `time`, then adds it as frame `id`. Returns the best match where
   // the map has a candidate. Throws dsc::Error if the key's dimension differs from the map's.
-  // With verify, `geometry` is the frame's prepare() (without it the frame neither verifies nor
-  // can be verified against later).
+  // `camera_pose`: the frame's ground truth (the summary; stored in the map). With verify,
+  // `geometry` is the frame's prepare() (without it the frame neither verifies nor can be
+  // verified against later), and `odometry` its LiDAR pose from the odometry (one frame of
+  // reference for the stream) for the pairwise consistency check (none: not checked).
   std::optional<LoopMatch> process(Descriptor d, FrameId id, double time,
                                    const std::optional<Eigen::Matrix4d>& camera_pose = std::nullopt,
-                                   std::optional<FrameGeometry> geometry = std::nullopt);
+                                   std::optional<FrameGeometry> geometry = std::nullopt,
+                                   const std::optional<Eigen::Matrix4d>& odometry = std::nullopt);
 
   bool has_map() const noexcept { return db_.has_value(); }
   const Database& database() const;  // throws before the first frame of an empty start
@@ -190,6 +211,8 @@ class LoopClosure {
   // Registrations run ahead beside an accepted one (verify_threads > 1) and discarded; their CPU
   // is in registration_cpu_seconds().
   std::size_t speculative_registrations() const noexcept { return speculative_registrations_; }
+  // Accepted registrations the pairwise consistency check dropped (consistency_seconds).
+  std::size_t inconsistent_registrations() const noexcept { return inconsistent_; }
   double registration_seconds() const noexcept { return registration_seconds_; }
   double registration_cpu_seconds() const noexcept { return registration_cpu_seconds_; }
 
@@ -226,6 +249,26 @@ class LoopClosure {
   // first such descriptor, the same for every one after it.
   std::optional<bool> aux_gives_yaw_;
   bool aux_gives_yaw(const Descriptor& d);
+  // Pairwise consistency: the loops of the recent queries (query and match database indices,
+  // the loop's pose, the query's time), each map entry's odometry (a LiDAR pose) and its distance
+  // along the odometry from the first entry, and how many entries the map had at construction.
+  struct RecentLoop {
+    std::size_t query = 0, match = 0;
+    Eigen::Matrix4d pose;
+    double time = 0.0;
+  };
+  std::vector<RecentLoop> recent_loops_;
+  std::vector<Eigen::Matrix4d> odometry_;
+  std::vector<bool> has_odometry_;
+  std::vector<double> path_;
+  std::size_t initial_size_ = 0;
+  std::size_t inconsistent_ = 0;
+  // The path_ of the next entry, with odometry `odometry`.
+  double path_after(const std::optional<Eigen::Matrix4d>& odometry) const;
+  // Whether `pose` as a loop of the query (at `time`, odometry `odometry`, path `path`) to map
+  // entry `match` passes the pairwise consistency check.
+  bool consistent_loop(std::size_t match, const Eigen::Matrix4d& pose, double time, const Eigen::Matrix4d& odometry,
+                       double path) const;
   std::size_t registrations_ = 0, speculative_registrations_ = 0;
   double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;
   // Least recently used first.

@@ -31,12 +31,14 @@ struct LoopPipelineConfig {
   int threads = 2;            // describe() / prepare() worker threads of run()
 };
 
-// One frame to stream: which frame of the source, its id, time and ground-truth camera pose.
+// One frame to stream: which frame of the source, its id, time, ground-truth camera pose and
+// its LiDAR pose from the odometry (for the loops' pairwise consistency check; LoopClosureConfig).
 struct StreamedFrame {
   std::size_t source_index = 0;
   FrameId id = 0;
   double time = 0.0;
   std::optional<Eigen::Matrix4d> camera_pose;
+  std::optional<Eigen::Matrix4d> odometry;
 };
 
 // Which frames run() streams and how they are named: every `stride`-th of the first
@@ -78,7 +80,8 @@ class LoopPipeline {
   // previous frames (Method::past_frames() > 0) describes `cloud` alone here; run() gives it the
   // source's previous frames.
   LoopFrame process(const PointCloud& cloud, FrameId id, double time,
-                    const std::optional<Eigen::Matrix4d>& camera_pose = std::nullopt);
+                    const std::optional<Eigen::Matrix4d>& camera_pose = std::nullopt,
+                    const std::optional<Eigen::Matrix4d>& odometry = std::nullopt);
   // Streams `frames` of `source` in order: describe() and prepare() run ahead on worker
   // threads, the map sees each frame at its turn (the results are those of process() frame by
   // frame). `on_frame` gets every frame; progress is reported per window.

@@ -141,12 +141,47 @@ LoopClosure::LoopClosure(MethodPtr method, LoopClosureConfig config, std::option
     has_pose_.push_back(e.pose.has_value());
     pose_.push_back(e.pose.value_or(Eigen::Matrix4d::Identity()));
     xz_.push_back(e.pose ? Eigen::Vector2d((*e.pose)(0, 3), (*e.pose)(2, 3)) : Eigen::Vector2d::Zero());
+    // A loaded map's odometry: its entries' poses, as LiDAR poses.
+    has_odometry_.push_back(e.pose.has_value());
+    odometry_.push_back(e.pose ? Eigen::Matrix4d(*e.pose * config_.lidar_to_pose) : Eigen::Matrix4d::Identity());
+    path_.push_back(path_after(e.pose ? std::optional<Eigen::Matrix4d>(odometry_.back()) : std::nullopt));
     if (!traits_.key_is_final) {
       auto u = unpack_entry(db_->payload(i), db_->key(i), db_->dim());
       if (!u.descriptor) throw Error("loop closure: the map's entry " + std::to_string(i) + " has no descriptor for re-ranking");
       stored_.push_back(std::move(*u.descriptor));
     }
   }
+  initial_size_ = db_->size();
+}
+
+double LoopClosure::path_after(const std::optional<Eigen::Matrix4d>& odometry) const {
+  // The entry before, odometry_ and path_ of the current last one (this one not pushed yet).
+  const std::size_t n = path_.size();
+  if (n == 0) return 0.0;
+  if (!odometry || !has_odometry_[n - 1]) return path_[n - 1];
+  return path_[n - 1] + (odometry->topRightCorner<3, 1>() - odometry_[n - 1].topRightCorner<3, 1>()).norm();
+}
+
+bool LoopClosure::consistent_loop(std::size_t match, const Eigen::Matrix4d& pose, double time,
+                                  const Eigen::Matrix4d& odometry, double path) const {
+  if (config_.consistency_seconds <= 0.0 || !has_odometry_[match]) return true;
+  const Eigen::Matrix4d match_b_inv = odometry_[match].inverse();
+  const bool b_in_map = match < initial_size_;
+  int agree = 0, disagree = 0;
+  for (const RecentLoop& a : recent_loops_) {
+    if (time - a.time > config_.consistency_seconds || (a.match < initial_size_) != b_in_map) continue;
+    // b's loop as a predicts it: along the map from match b to match a, a's loop, along the
+    // query's stretch from query a to query b.
+    if (!has_odometry_[a.match]) continue;
+    const Eigen::Matrix4d predicted = match_b_inv * odometry_[a.match] * a.pose * odometry_[a.query].inverse() * odometry;
+    const Eigen::Matrix4d e = predicted.inverse() * pose;
+    const double cos_angle = std::clamp((e.topLeftCorner<3, 3>().trace() - 1.0) / 2.0, -1.0, 1.0);
+    const double length = std::abs(path_[match] - path_[a.match]) + std::abs(path - path_[a.query]);
+    const bool ok = e.topRightCorner<3, 1>().norm() <= config_.consistency_m + config_.consistency_drift * length &&
+                    std::acos(cos_angle) * 180.0 / M_PI <= config_.consistency_deg;
+    ++(ok ? agree : disagree);
+  }
+  return disagree < agree + config_.consistency_margin;
 }
 
 FrameGeometry LoopClosure::prepare(const PointCloud& cloud) const {
@@ -203,7 +238,8 @@ std::optional<double> LoopClosure::last_time() const {
 
 std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double time,
                                               const std::optional<Eigen::Matrix4d>& camera_pose,
-                                              std::optional<FrameGeometry> geometry) {
+                                              std::optional<FrameGeometry> geometry,
+                                              const std::optional<Eigen::Matrix4d>& odometry) {
   if (d.key.empty()) throw Error("loop closure: method " + method_->name() + " gives no retrieval key");
   if (!db_) db_.emplace(d.key.size());
   if (d.key.size() != db_->dim()) {
@@ -218,6 +254,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
                   " values for a map of " + std::to_string(db_->dim()) + "-d keys");
   const std::size_t k = config_.verify ? std::size_t(std::max(1, config_.verify_candidates)) : 1;
   const auto ranked = retrieve(*db_, keys, k, traits_, sim, time, config_.exclude_seconds);
+  const double path = path_after(odometry);  // this frame's distance along the odometry
   std::optional<LoopMatch> out;
   auto match_of = [&](const Ranked& r) {
     LoopMatch m;
@@ -328,8 +365,13 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         ++count;
         frame_cpu += j.cpu;
         LoopMatch& m = j.m;
-        tried.push_back({m.match, m.match_index, m.distance, *m.registration});
         m.reported = m.registration->accepted;
+        bool consistent = true;
+        if (m.reported && odometry && !consistent_loop(m.match_index, m.registration->pose, time, *odometry, path)) {
+          consistent = m.reported = false;
+          ++inconsistent_;
+        }
+        tried.push_back({m.match, m.match_index, m.distance, *m.registration, consistent});
         if (m.reported || !first) {
           first = m;
           first_yaw = std::move(j.match_yaw);
@@ -367,7 +409,18 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
   has_pose_.push_back(camera_pose.has_value());
   pose_.push_back(camera_pose.value_or(Eigen::Matrix4d::Identity()));
   xz_.push_back(camera_pose ? Eigen::Vector2d((*camera_pose)(0, 3), (*camera_pose)(2, 3)) : Eigen::Vector2d::Zero());
+  has_odometry_.push_back(odometry.has_value());
+  odometry_.push_back(odometry.value_or(Eigen::Matrix4d::Identity()));
+  path_.push_back(path);
   if (!traits_.key_is_final) stored_.push_back(std::move(d));
+  // The loops of the recent queries, for the consistency check of the next ones.
+  if (config_.consistency_seconds > 0.0) {
+    recent_loops_.erase(std::remove_if(recent_loops_.begin(), recent_loops_.end(),
+                                       [&](const RecentLoop& a) { return time - a.time > config_.consistency_seconds; }),
+                        recent_loops_.end());
+    if (config_.verify && out && out->reported && odometry)
+      recent_loops_.push_back({idx, out->match_index, out->registration->pose, time});
+  }
   return out;
 }
 

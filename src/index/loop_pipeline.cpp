@@ -48,7 +48,7 @@ LoopFrame LoopPipeline::finish(std::size_t index, const StreamedFrame& frame, De
   f.index = index;
   f.frame = frame;
   if (streamed_ == 0) method_yaw_ = method_->relative_yaw(d, d).has_value();
-  f.match = closure_.process(std::move(d), frame.id, frame.time, frame.camera_pose, std::move(g));
+  f.match = closure_.process(std::move(d), frame.id, frame.time, frame.camera_pose, std::move(g), frame.odometry);
   if (frame.camera_pose) f.outcome = closure_.outcomes().back();
   position_of_[frame.id] = index;
   ++streamed_;
@@ -61,10 +61,11 @@ LoopFrame LoopPipeline::finish(std::size_t index, const StreamedFrame& frame, De
 }
 
 LoopFrame LoopPipeline::process(const PointCloud& cloud, FrameId id, double time,
-                                const std::optional<Eigen::Matrix4d>& camera_pose) {
+                                const std::optional<Eigen::Matrix4d>& camera_pose,
+                                const std::optional<Eigen::Matrix4d>& odometry) {
   std::optional<FrameGeometry> g;
   if (config_.closure.verify) g = closure_.prepare(cloud);
-  return finish(streamed_, {0, id, time, camera_pose}, method_->describe(cloud), std::move(g));
+  return finish(streamed_, {0, id, time, camera_pose, odometry}, method_->describe(cloud), std::move(g));
 }
 
 namespace {
@@ -191,7 +192,7 @@ std::string loop_csv_line(const LoopFrame& f, bool verify, bool with_yaw) {
 
 std::string registrations_csv_header() {
   return "query_frame,match_frame,distance,search_score,fitness,rmse,constraint,accepted,offset_m,true_distance_m,"
-         "error_m,error_deg,coarse_fitness,hypotheses,initial_fitness,check_fitness\n";
+         "error_m,error_deg,coarse_fitness,hypotheses,initial_fitness,check_fitness,consistent\n";
 }
 
 std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipeline) {
@@ -214,7 +215,7 @@ std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipe
       line << ",,,";
     }
     line << ',' << rg.coarse_fitness << ',' << rg.hypotheses << ',' << rg.initial_fitness << ',' << rg.check_fitness
-         << '\n';
+         << ',' << int(tr.consistent) << '\n';
     out += line.str();
   }
   return out;

@@ -483,6 +483,62 @@ TEST(LoopClosure, TrackingVerifiesTheLastMatchsNeighboursFirst) {
   EXPECT_EQ(off_summary.correct, 1u);
 }
 
+// The pairwise consistency check: a drive along one street and a revisit 100 s later. The map's
+// odometry and the revisit's are in frames of their own (E, D). The revisit's first three loops
+// agree with each other; the fourth frame's odometry jumps 5 m, so its registration (right in the
+// scans) disagrees with all three through the odometry and is dropped. Off, or with only one loop
+// before it (the margin), it stands.
+TEST(LoopClosure, ConsistencyDropsALoopThatDisagreesWithTheRecentOnes) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
+  const auto a = dsc::test::scene_points(1);
+  auto method = std::make_shared<FakeMethod>(true);
+  const Eigen::Matrix4d E = dsc::test::pose_xyz_yaw(100, -40, 3, 0.7), D = dsc::test::pose_xyz_yaw(-7, 12, 0, -1.9);
+  const Eigen::Matrix4d jump = dsc::test::pose_xyz_yaw(0, 5, 0, 0);
+  auto run = [&](double consistency_seconds, int revisits) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    cfg.verify_candidates = 1;
+    cfg.track_frames = 0;
+    cfg.consistency_seconds = consistency_seconds;
+    dsc::LoopClosure lc(method, cfg);
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Matrix4d p = dsc::test::pose_xyz_yaw(2.0 * i, 0, 0, 0);
+      lc.process(desc({float(2 * i)}), i, double(i), p, lc.prepare(dsc::test::scan_from(a, p, 0.01, std::uint64_t(i + 1))),
+                 E * p);
+    }
+    std::vector<std::optional<dsc::LoopMatch>> out;
+    for (int i = 4 - revisits; i < 4; ++i) {
+      const Eigen::Matrix4d q = dsc::test::pose_xyz_yaw(2.0 * i + 0.3, 0.2, 0, 0.03);
+      const Eigen::Matrix4d odometry = i == 3 ? Eigen::Matrix4d(D * jump * q) : Eigen::Matrix4d(D * q);
+      out.push_back(lc.process(desc({float(2 * i) + 0.1f}), 10 + i, 100.0 + i, q,
+                               lc.prepare(dsc::test::scan_from(a, q, 0.01, std::uint64_t(20 + i))), odometry));
+    }
+    return std::make_pair(out, lc.inconsistent_registrations());
+  };
+  const auto [on, dropped] = run(10.0, 4);
+  ASSERT_EQ(on.size(), 4u);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(on[i] && on[i]->reported) << i;
+    EXPECT_EQ(on[i]->match, i);
+    EXPECT_TRUE(on[i]->tried.at(0).consistent);
+  }
+  ASSERT_TRUE(on[3]);
+  EXPECT_FALSE(on[3]->reported);
+  ASSERT_EQ(on[3]->tried.size(), 1u);
+  EXPECT_TRUE(on[3]->tried[0].registration.accepted);
+  EXPECT_FALSE(on[3]->tried[0].consistent);
+  EXPECT_EQ(dropped, 1u);
+  const auto [off, off_dropped] = run(0.0, 4);
+  ASSERT_TRUE(off[3]);
+  EXPECT_TRUE(off[3]->reported);
+  EXPECT_EQ(off_dropped, 0u);
+  // One loop before it: one disagreement is not 2 more than none.
+  const auto [two, two_dropped] = run(10.0, 2);
+  ASSERT_TRUE(two[1]);
+  EXPECT_TRUE(two[1]->reported);
+  EXPECT_EQ(two_dropped, 0u);
+}
+
 namespace {
 
 // Two streets driven alternately, one frame every 40 s, each pass shifted a little (as in
