@@ -366,13 +366,15 @@ PYBIND11_MODULE(dsc, m) {
                             "then joins the map.")
       .def(py::init([](const py::object& method, double exclude_seconds, std::optional<double> threshold,
                        double positive_distance, bool verify, int verify_candidates,
-                       std::optional<Eigen::Matrix4d> lidar_to_pose, int track_frames, double consistency_seconds) {
+                       std::optional<Eigen::Matrix4d> lidar_to_pose, int track_frames, double consistency_seconds,
+                       bool track_prediction) {
              dsc::LoopClosureConfig c;
              if (lidar_to_pose) c.lidar_to_pose = *lidar_to_pose;
              if (track_frames < 0) throw dsc::Error("LoopClosure: track_frames must be >= 0");
              c.track_frames = track_frames;
              if (!(consistency_seconds >= 0.0)) throw dsc::Error("LoopClosure: consistency_seconds must be >= 0");
              c.consistency_seconds = consistency_seconds;
+             c.track_prediction = track_prediction;
              c.exclude_seconds = exclude_seconds;
              c.positive_distance_m = positive_distance;
              c.verify = verify;
@@ -389,6 +391,7 @@ PYBIND11_MODULE(dsc, m) {
            "verify"_a = false, "verify_candidates"_a = 3, "lidar_to_pose"_a = py::none(),
            "track_frames"_a = dsc::LoopClosureConfig{}.track_frames,
            "consistency_seconds"_a = dsc::LoopClosureConfig{}.consistency_seconds,
+           "track_prediction"_a = dsc::LoopClosureConfig{}.track_prediction,
            "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported or, with verify, "
            "verified (None: no bound, as dsc loop); positive_distance (m): without verify a match this close to "
            "the query's pose counts as correct, and frames with an older frame this close are the revisits of "
@@ -399,7 +402,9 @@ PYBIND11_MODULE(dsc, m) {
            "poses); track_frames: after a loop, its match's map neighbours are verified first for this many "
            "frames (dsc loop --track-frames); consistency_seconds: an accepted registration that disagrees, through "
            "the odometry given to process(), with at least 2 more of the loops of the last this many seconds than "
-           "it agrees with is dropped (dsc loop --consistency-seconds; 0: off).")
+           "it agrees with is dropped (dsc loop --consistency-seconds; 0: off); track_prediction: a tracked "
+           "candidate is registered first from the pose the last loop predicts through the odometry (dsc loop "
+           "--no-track-prediction turns it off).")
       .def_property_readonly(
           "threshold", [](const PyLoopClosure& lc) { return lc.pipeline.closure().config().threshold; },
           "The distance bound in use (inf: none).")

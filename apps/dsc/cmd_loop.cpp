@@ -74,6 +74,7 @@ struct LoopArgs {
   int verify_candidates = 3;
   std::optional<int> track_frames;
   std::optional<double> consistency_seconds;
+  bool no_track_prediction = false;
   std::string registration = "point-to-plane";
   std::string odometry, odometry_format = "kitti";
   std::optional<std::uint64_t> simulate_drift;
@@ -171,6 +172,7 @@ int run_loop(const LoopArgs& a) {
   lc_config.verify_threads = a.verify_threads;
   if (a.track_frames) lc_config.track_frames = *a.track_frames;
   if (a.consistency_seconds) lc_config.consistency_seconds = *a.consistency_seconds;
+  if (a.no_track_prediction) lc_config.track_prediction = false;
   lc_config.registration.algorithm = dsc::cli::registration_algorithm(a.registration, "loop");
   if (a.min_fitness) lc_config.registration.min_fitness = *a.min_fitness;
   if (a.max_rmse) lc_config.registration.max_rmse = *a.max_rmse;
@@ -554,6 +556,9 @@ DSC_COMMAND("loop", "Online loop closure over a sequence: verified loops with re
               sub.add_option("--track-frames", a->track_frames,
                              "after a verified loop to map frame j, the next N frames verify j's neighbours in the map "
                              "first (a revisit continues; 0: off)");
+              sub.add_flag("--no-track-prediction", a->no_track_prediction,
+                           "register a tracked candidate from the pose search only, not first from the pose the last "
+                           "loop predicts through the odometry");
               sub.add_option("--consistency-seconds", a->consistency_seconds,
                              "compare each accepted registration with the loops of the last S seconds through the "
                              "odometry (--odometry, --simulate-drift, else the recording's poses) and drop it where it "

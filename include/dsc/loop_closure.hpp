@@ -67,6 +67,11 @@ struct LoopClosureConfig {
   // where the place is seen too far to the side for the descriptor to rank it. 0: off. Chosen
   // on the validation drives (docs/experiments.md): 5.
   int track_frames = 5;
+  // Loop tracking from the predicted pose: a tracked candidate is registered first from the pose
+  // the last loop predicts for it through the odometry, O(m)^-1 O(m_last) Z_last O(q_last)^-1
+  // O(q); the initial pose search runs only where that registration is not accepted. Needs the
+  // odometry of the frames involved (else the search alone, as without it).
+  bool track_prediction = true;
   // Pairwise consistency, as PCM (Mangelson et al., ICRA 2018) checks loops in pairs through the
   // odometry: an accepted registration is compared with the loops of the previous
   // `consistency_seconds` of queries through the odometry given to process() (a map loaded at
@@ -112,6 +117,8 @@ struct LoopMatch {
     RegistrationResult registration;
     // false: accepted by the registration but dropped by the pairwise consistency check
     bool consistent = true;
+    // registered from the pose the last loop predicts (track_prediction), not the pose search
+    bool predicted = false;
   };
   std::vector<Tried> tried;     // every candidate registered, in order (for tuning thresholds)
 };
@@ -258,6 +265,7 @@ class LoopClosure {
     double time = 0.0;
   };
   std::vector<RecentLoop> recent_loops_;
+  std::optional<RecentLoop> last_loop_;  // the last loop with odometry, for track_prediction
   std::vector<Eigen::Matrix4d> odometry_;
   std::vector<bool> has_odometry_;
   std::vector<double> path_;

@@ -304,6 +304,8 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     // the accepted one were run ahead for nothing (counted in speculative_registrations()).
     struct Job {
       LoopMatch m;
+      std::optional<Eigen::Matrix4d> predicted;  // a tracked candidate's pose as the last loop predicts it
+      bool from_prediction = false;              // its registration is the one from `predicted`
       Descriptor match_yaw;  // the match's stored yaw part (its descriptor's yaw, below)
       PreparedScan match_scan;
       double cpu = 0.0;  // CPU seconds of this candidate: its match's preparation and verification
@@ -325,6 +327,10 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         Job j;
         j.m = std::move(m);
         j.match_yaw = std::move(g->yaw);
+        if (tracked && config_.track_prediction && odometry && last_loop_ && has_odometry_[r.index] &&
+            has_odometry_[last_loop_->match] && has_odometry_[last_loop_->query])
+          j.predicted = Eigen::Matrix4d(odometry_[r.index].inverse() * odometry_[last_loop_->match] * last_loop_->pose *
+                                        odometry_[last_loop_->query].inverse() * *odometry);
         return j;
       }
       next = candidates.size();
@@ -347,7 +353,15 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
       if (jobs.empty()) break;
       auto run = [&](Job& j) {
         const double c0 = thread_cpu_seconds();
-        j.m.registration = verify_scans(query_scan, j.match_scan, config_.registration);
+        if (j.predicted) {
+          RegistrationResult r = register_scans(query_scan, j.match_scan, *j.predicted, config_.registration);
+          r.hypotheses = 1;
+          if (r.accepted) {
+            j.m.registration = std::move(r);
+            j.from_prediction = true;
+          }
+        }
+        if (!j.from_prediction) j.m.registration = verify_scans(query_scan, j.match_scan, config_.registration);
         j.cpu += thread_cpu_seconds() - c0;
       };
       std::vector<std::thread> ahead;
@@ -371,7 +385,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
           consistent = m.reported = false;
           ++inconsistent_;
         }
-        tried.push_back({m.match, m.match_index, m.distance, *m.registration, consistent});
+        tried.push_back({m.match, m.match_index, m.distance, *m.registration, consistent, j.from_prediction});
         if (m.reported || !first) {
           first = m;
           first_yaw = std::move(j.match_yaw);
@@ -421,6 +435,9 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     if (config_.verify && out && out->reported && odometry)
       recent_loops_.push_back({idx, out->match_index, out->registration->pose, time});
   }
+  if (config_.verify && out && out->reported)
+    last_loop_ = odometry ? std::optional<RecentLoop>(RecentLoop{idx, out->match_index, out->registration->pose, time})
+                          : std::nullopt;
   return out;
 }
 

@@ -192,7 +192,7 @@ std::string loop_csv_line(const LoopFrame& f, bool verify, bool with_yaw) {
 
 std::string registrations_csv_header() {
   return "query_frame,match_frame,distance,search_score,fitness,rmse,constraint,accepted,offset_m,true_distance_m,"
-         "error_m,error_deg,coarse_fitness,hypotheses,initial_fitness,check_fitness,consistent\n";
+         "error_m,error_deg,coarse_fitness,hypotheses,initial_fitness,check_fitness,consistent,predicted\n";
 }
 
 std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipeline) {
@@ -215,7 +215,7 @@ std::string registrations_csv_lines(const LoopFrame& f, const LoopPipeline& pipe
       line << ",,,";
     }
     line << ',' << rg.coarse_fitness << ',' << rg.hypotheses << ',' << rg.initial_fitness << ',' << rg.check_fitness
-         << ',' << int(tr.consistent) << '\n';
+         << ',' << int(tr.consistent) << ',' << int(tr.predicted) << '\n';
     out += line.str();
   }
   return out;

@@ -539,6 +539,52 @@ TEST(LoopClosure, ConsistencyDropsALoopThatDisagreesWithTheRecentOnes) {
   EXPECT_EQ(two_dropped, 0u);
 }
 
+// Loop tracking from the predicted pose: after a loop, the tracked candidate of the next frame is
+// registered from the pose the last loop predicts through the odometry (map and drive in odometry
+// frames of their own), and lands on the true pose. Where the odometry misleads the prediction by
+// 20 m, or where there is none, the pose search registers it instead.
+TEST(LoopClosure, TrackedCandidateIsRegisteredFromThePredictedPose) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
+  const auto a = dsc::test::scene_points(1);
+  auto method = std::make_shared<FakeMethod>(true);
+  const Eigen::Matrix4d E = dsc::test::pose_xyz_yaw(100, -40, 3, 0.7), D = dsc::test::pose_xyz_yaw(-7, 12, 0, -1.9);
+  const Eigen::Matrix4d q0 = dsc::test::pose_xyz_yaw(0.3, 0.2, 0, 0.03), q1 = dsc::test::pose_xyz_yaw(2.4, 0.1, 0, 0.05);
+  enum class Odometry { Right, Misleading, None };
+  auto run = [&](Odometry o) {
+    dsc::LoopClosureConfig cfg;
+    cfg.verify = true;
+    cfg.verify_candidates = 1;
+    cfg.consistency_seconds = 0.0;
+    dsc::LoopClosure lc(method, cfg);
+    auto odo = [&](const Eigen::Matrix4d& p) { return o == Odometry::None ? std::optional<Eigen::Matrix4d>() : p; };
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Matrix4d p = dsc::test::pose_xyz_yaw(2.0 * i, 0, 0, 0);
+      lc.process(desc({float(2 * i)}), i, double(i), p, lc.prepare(dsc::test::scan_from(a, p, 0.01, std::uint64_t(i + 1))),
+                 odo(E * p));
+    }
+    lc.process(desc({50.0f}), 3, 3.0, at(900, 0), std::nullopt, odo(at(900, 0)));  // no geometry: never verified
+    const auto m0 = lc.process(desc({0.1f}), 10, 100.0, q0, lc.prepare(dsc::test::scan_from(a, q0, 0.01, 20)), odo(D * q0));
+    EXPECT_TRUE(m0 && m0->reported && m0->match == 0);
+    // Frame 11's descriptor points at the frame without geometry; tracking offers 1, 0.
+    const Eigen::Matrix4d wrong = D * dsc::test::pose_xyz_yaw(0, 20, 0, 0) * q1;
+    const auto m1 = lc.process(desc({50.0f}), 11, 101.0, q1, lc.prepare(dsc::test::scan_from(a, q1, 0.01, 21)),
+                               o == Odometry::Misleading ? std::optional<Eigen::Matrix4d>(wrong) : odo(D * q1));
+    return m1;
+  };
+  const Eigen::Matrix4d truth = dsc::true_loop_pose(dsc::test::pose_xyz_yaw(2, 0, 0, 0), q1, Eigen::Matrix4d::Identity());
+  for (const Odometry o : {Odometry::Right, Odometry::Misleading, Odometry::None}) {
+    const auto m = run(o);
+    ASSERT_TRUE(m && m->reported) << int(o);
+    EXPECT_EQ(m->match, 1);
+    ASSERT_FALSE(m->tried.empty());
+    EXPECT_EQ(m->tried[0].predicted, o == Odometry::Right) << int(o);
+    EXPECT_EQ(m->registration->search_score == 0.0, o == Odometry::Right) << int(o);
+    const dsc::LoopPoseError e = dsc::loop_pose_error(truth, m->registration->pose);
+    EXPECT_LT(e.translation_m, 0.05) << int(o);
+    EXPECT_LT(e.yaw_deg, 0.3) << int(o);
+  }
+}
+
 namespace {
 
 // Two streets driven alternately, one frame every 40 s, each pass shifted a little (as in
