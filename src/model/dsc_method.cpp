@@ -189,22 +189,34 @@ std::vector<double> DscMethod::signature_scores(const Descriptor& a, const Descr
     }
   // score(k) = mean over sectors j of cos(a's sector j, b's sector j - k): b's sensor turned by
   // +k sectors sees a's sector j at its own j - k. -2 where no sector is non-empty in both.
-  std::vector<double> score(static_cast<std::size_t>(S), -2.0);
-  for (int k = 0; k < S; ++k) {
+  // The dot products of a shift are summed ring by ring for all sectors at once (a's rings
+  // transposed, b's transposed and laid out twice so that sector (j - k) mod S is j + S - k):
+  // each sum in the same order as a sector-by-sector loop, so the same bits, vectorised.
+  const std::size_t s = static_cast<std::size_t>(S), s2 = 2 * s;
+  std::vector<double> at(static_cast<std::size_t>(R) * s), bt(static_cast<std::size_t>(R) * s2), dot(s);
+  for (std::size_t c = 0; c < s; ++c)
+    for (std::size_t r = 0; r < static_cast<std::size_t>(R); ++r) {
+      at[r * s + c] = a.aux[c * static_cast<std::size_t>(R) + r];
+      bt[r * s2 + c] = bt[r * s2 + c + s] = b.aux[c * static_cast<std::size_t>(R) + r];
+    }
+  std::vector<double> score(s, -2.0);
+  for (std::size_t k = 0; k < s; ++k) {
+    std::fill(dot.begin(), dot.end(), 0.0);
+    for (std::size_t r = 0; r < static_cast<std::size_t>(R); ++r) {
+      const double* ar = at.data() + r * s;
+      const double* br = bt.data() + r * s2 + (s - k);
+      for (std::size_t j = 0; j < s; ++j) dot[j] += ar[j] * br[j];
+    }
     double sum = 0.0;
     int count = 0;
-    for (int j = 0; j < S; ++j) {
-      const int jb = j >= k ? j - k : j - k + S;  // (j - k) mod S
-      const double nn = na[static_cast<std::size_t>(j)] * nb[static_cast<std::size_t>(jb)];
+    for (std::size_t j = 0; j < s; ++j) {
+      const std::size_t jb = j >= k ? j - k : j + s - k;  // (j - k) mod S
+      const double nn = na[j] * nb[jb];
       if (nn == 0.0) continue;
-      double dot = 0.0;
-      const float* ca = a.aux.data() + static_cast<std::ptrdiff_t>(j) * R;
-      const float* cb = b.aux.data() + static_cast<std::ptrdiff_t>(jb) * R;
-      for (int r = 0; r < R; ++r) dot += double(ca[r]) * cb[r];
-      sum += dot / std::sqrt(nn);
+      sum += dot[j] / std::sqrt(nn);
       ++count;
     }
-    if (count) score[static_cast<std::size_t>(k)] = sum / count;
+    if (count) score[k] = sum / count;
   }
   return score;
 }

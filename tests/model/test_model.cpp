@@ -786,6 +786,32 @@ TEST(Method, SignatureWeightedSimilarity) {
   const auto a = m.describe(synthetic_scene(1));
   auto b = m.describe(synthetic_scene(2));
   ASSERT_EQ(a.aux.size(), 1200u);  // 60 sectors x 20 rings, sector-major
+  {
+    // Two different scenes: 1 - the best over shifts k of the mean over the sectors j non-empty
+    // in both of cos(a_j, b_(j-k) mod 60), written out sector by sector.
+    auto column = [](const dsc::Descriptor& d, int c, int r) { return double(d.aux[static_cast<std::size_t>(c * 20 + r)]); };
+    double best = -2.0;
+    for (int k = 0; k < 60; ++k) {
+      double sum = 0.0;
+      int count = 0;
+      for (int j = 0; j < 60; ++j) {
+        const int jb = (j - k + 60) % 60;
+        double dot = 0.0, na = 0.0, nb = 0.0;
+        for (int r = 0; r < 20; ++r) {
+          dot += column(a, j, r) * column(b, jb, r);
+          na += column(a, j, r) * column(a, j, r);
+          nb += column(b, jb, r) * column(b, jb, r);
+        }
+        if (na * nb == 0.0) continue;
+        sum += dot / std::sqrt(na * nb);
+        ++count;
+      }
+      if (count) best = std::max(best, sum / count);
+    }
+    ASSERT_GT(best, 0.0);
+    ASSERT_TRUE(w.signature_distance(a, b).has_value());
+    EXPECT_DOUBLE_EQ(*w.signature_distance(a, b), 1.0 - best);
+  }
   // b's signature: a's turned by 7 whole sectors, so the best shift matches it exactly.
   std::vector<float> turned(1200);
   for (int c = 0; c < 60; ++c)
