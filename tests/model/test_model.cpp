@@ -17,6 +17,7 @@
 #include "dsc/atomic_file.hpp"
 #include "dsc/dsc_method.hpp"
 #include "dsc/error.hpp"
+#include "dsc/fnv1a.hpp"
 #include "fast_net.hpp"
 #include "graph.hpp"
 #include "method_impl.hpp"
@@ -1102,6 +1103,41 @@ TEST(Golden, SyntheticScene) {
   const auto d = DscMethod::random_init(2024).describe(synthetic_scene(7)).values;
   const float first[8] = {-0.093748f, -0.003555f, -0.019644f, -0.008950f, -0.012928f, 0.059054f, -0.112533f, -0.004908f};
   expect_golden(d, first, -0.485719f);
+}
+
+// Golden descriptors of the shipped DSC models on a fixed scan: each constant belongs to one
+// model file (its dsc::hex16(dsc::fnv1a(bytes))); with another file that model's check is
+// skipped, saying so. After replacing a model, the test prints its new line to paste here.
+struct ShippedGolden {
+  const char* file;
+  const char* hash;
+  float first[8];
+  float sum;
+};
+constexpr ShippedGolden kShippedGolden[] = {
+    {"dsc-default.dscm", "7cd1fc31cfa4e54a", {-0.010130f, 0.084035f, 0.010325f, 0.055322f, -0.031724f, 0.090635f, -0.045396f, -0.025548f}, -0.732792f},
+    {"dsc-heading.dscm", "2be60fb083e3fa29", {-0.060200f, 0.073578f, 0.028883f, 0.089702f, -0.019961f, -0.009621f, 0.076336f, 0.035940f}, -0.655163f},
+    {"dsc-paper.dscm", "41c6da5c33d13a81", {-0.090693f, 0.122673f, 0.044481f, -0.039454f, 0.002015f, -0.052602f, -0.053921f, -0.051481f}, -1.069217f},
+};
+
+TEST(Golden, ShippedModels) {
+  for (const char* file : {"dsc-default.dscm", "dsc-heading.dscm", "dsc-paper.dscm"}) {
+    const auto path = dsc::test::source_dir() / "models" / file;
+    const std::string hash = dsc::hex16(dsc::fnv1a(dsc::read_file(path)));
+    const auto d = DscMethod::load(path).describe(synthetic_scene(7)).values;
+    const float sum = std::accumulate(d.begin(), d.end(), 0.0f);
+    std::printf("    {\"%s\", \"%s\", {", file, hash.c_str());
+    for (int i = 0; i < 8; ++i) std::printf("%.6ff%s", double(d[static_cast<std::size_t>(i)]), i < 7 ? ", " : "");
+    std::printf("}, %.6ff},\n", double(sum));
+    const auto it = std::find_if(std::begin(kShippedGolden), std::end(kShippedGolden),
+                                 [&](const ShippedGolden& g) { return std::string(g.file) == file && g.hash == hash; });
+    if (it == std::end(kShippedGolden)) {
+      ADD_FAILURE() << file << " (" << hash << ") has no golden line: a replaced model? paste the printed line";
+      continue;
+    }
+    for (int i = 0; i < 8; ++i) EXPECT_NEAR(d[static_cast<std::size_t>(i)], it->first[i], 1e-5f) << file << " value " << i;
+    EXPECT_NEAR(sum, it->sum, 1e-4f) << file;
+  }
 }
 
 TEST(Golden, Kitti00Frame0) {
