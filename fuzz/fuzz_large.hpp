@@ -19,6 +19,7 @@
 #include <functional>
 #include <string>
 
+#include "dsc/byte_order.hpp"
 #include "fuzz_recording.hpp"
 
 namespace dsc::fuzz::large {
@@ -157,13 +158,6 @@ inline std::string compress(Codec codec, const Content& c, bool sized, int level
   return out;
 }
 
-template <typename T>
-void put(std::string& s, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  s.append(b, sizeof(T));
-}
-
 // A sensor_msgs/PointCloud2 (ROS 1 serialisation, or CDR little-endian with its encapsulation
 // header) of `data_len` bytes of point data, split as Content: prefix (everything before the
 // data bytes), the data (filled by the caller's unit), suffix (is_dense).
@@ -195,13 +189,13 @@ inline void cloud_parts(const CloudLayout& l, std::uint64_t data_len, bool cdr, 
   };
   auto str = [&](const std::string& v) {
     align(4);
-    put<std::uint32_t>(s, static_cast<std::uint32_t>(v.size() + (cdr ? 1 : 0)));
+    dsc::append_bytes<std::uint32_t>(s, static_cast<std::uint32_t>(v.size() + (cdr ? 1 : 0)));
     s += v;
     if (cdr) s += '\0';
   };
   auto u32 = [&](std::uint32_t v) {
     align(4);
-    put<std::uint32_t>(s, v);
+    dsc::append_bytes<std::uint32_t>(s, v);
   };
   if (cdr) s += std::string("\0\1\0\0", 4);
   if (!cdr) u32(7);  // seq
@@ -270,10 +264,10 @@ inline std::uint64_t cap(std::uint64_t want, std::uint64_t declared, std::uint64
 // what a reader must refuse by the header alone.
 inline std::string zstd_declaring(std::uint64_t declared) {
   std::string f;
-  put<std::uint32_t>(f, 0xFD2FB528u);
+  dsc::append_bytes<std::uint32_t>(f, 0xFD2FB528u);
   f += '\xC0';  // an 8-byte content size, not single-segment
   f += '\x38';  // a 2^17-byte window
-  put<std::uint64_t>(f, declared);
+  dsc::append_bytes<std::uint64_t>(f, declared);
   const std::uint32_t block = 1u | (1u << 1) | (4096u << 3);  // the last block, RLE, 4096 bytes
   f.append(reinterpret_cast<const char*>(&block), 3);
   f += '\0';

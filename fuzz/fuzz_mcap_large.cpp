@@ -10,25 +10,25 @@ using namespace dsc::fuzz::large;
 
 std::string record(std::uint8_t op, const std::string& content) {
   std::string r(1, static_cast<char>(op));
-  put<std::uint64_t>(r, content.size());
+  dsc::append_bytes<std::uint64_t>(r, content.size());
   return r + content;
 }
 
 std::string str(const std::string& s) {
   std::string r;
-  put<std::uint32_t>(r, static_cast<std::uint32_t>(s.size()));
+  dsc::append_bytes<std::uint32_t>(r, static_cast<std::uint32_t>(s.size()));
   return r + s;
 }
 
 // A Message record's bytes before its data (on channel 1), for data of `n` bytes.
 std::string message_head(std::uint64_t n, std::uint64_t time) {
   std::string c;
-  put<std::uint16_t>(c, 1);
-  put<std::uint32_t>(c, 0);
-  put<std::uint64_t>(c, time);
-  put<std::uint64_t>(c, time);
+  dsc::append_bytes<std::uint16_t>(c, 1);
+  dsc::append_bytes<std::uint32_t>(c, 0);
+  dsc::append_bytes<std::uint64_t>(c, time);
+  dsc::append_bytes<std::uint64_t>(c, time);
   std::string r(1, '\x05');
-  put<std::uint64_t>(r, c.size() + n);
+  dsc::append_bytes<std::uint64_t>(r, c.size() + n);
   return r + c;
 }
 
@@ -79,23 +79,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string magic("\x89MCAP0\r\n", 8);
   std::string file = magic + record(0x01, str("ros2") + str("dsc-fuzz"));
   std::string schema;
-  put<std::uint16_t>(schema, 1);
+  dsc::append_bytes<std::uint16_t>(schema, 1);
   schema += str("sensor_msgs/msg/PointCloud2") + str("ros2msg") + str("");
   file += record(0x03, schema);
   std::string channel;
-  put<std::uint16_t>(channel, 1);
-  put<std::uint16_t>(channel, 1);
+  dsc::append_bytes<std::uint16_t>(channel, 1);
+  dsc::append_bytes<std::uint16_t>(channel, 1);
   channel += str("/points") + str("cdr");
-  put<std::uint32_t>(channel, 0);
+  dsc::append_bytes<std::uint32_t>(channel, 0);
   file += record(0x04, channel);
   if (chunked) {
     std::string chunk;
-    put<std::uint64_t>(chunk, 1000);
-    put<std::uint64_t>(chunk, 1000);
-    put<std::uint64_t>(chunk, plan.declared);
-    put<std::uint32_t>(chunk, 0);
+    dsc::append_bytes<std::uint64_t>(chunk, 1000);
+    dsc::append_bytes<std::uint64_t>(chunk, 1000);
+    dsc::append_bytes<std::uint64_t>(chunk, plan.declared);
+    dsc::append_bytes<std::uint32_t>(chunk, 0);
     chunk += str(where == 1 ? "lz4" : "zstd");
-    put<std::uint64_t>(chunk, z.size());
+    dsc::append_bytes<std::uint64_t>(chunk, z.size());
     file += record(0x06, chunk + z);
   } else {
     file += message_head(z.size(), 1000) + z;

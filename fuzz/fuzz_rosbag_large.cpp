@@ -14,7 +14,7 @@ using Fields = std::vector<std::pair<std::string, std::string>>;
 std::string fields(const Fields& f) {
   std::string h;
   for (const auto& [k, v] : f) {
-    put<std::uint32_t>(h, static_cast<std::uint32_t>(k.size() + 1 + v.size()));
+    dsc::append_bytes<std::uint32_t>(h, static_cast<std::uint32_t>(k.size() + 1 + v.size()));
     h += k + "=" + v;
   }
   return h;
@@ -24,16 +24,16 @@ std::string fields(const Fields& f) {
 std::string head(const Fields& f, std::uint64_t n) {
   const std::string h = fields(f);
   std::string r;
-  put<std::uint32_t>(r, static_cast<std::uint32_t>(h.size()));
+  dsc::append_bytes<std::uint32_t>(r, static_cast<std::uint32_t>(h.size()));
   r += h;
-  put<std::uint32_t>(r, static_cast<std::uint32_t>(n));
+  dsc::append_bytes<std::uint32_t>(r, static_cast<std::uint32_t>(n));
   return r;
 }
 
 template <typename T>
 std::string le(T v) {
   std::string s;
-  put<T>(s, v);
+  dsc::append_bytes<T>(s, v);
   return s;
 }
 

@@ -1,8 +1,10 @@
 #pragma once
 // Reading a value of type T from unaligned bytes, byte-swapped when the data's endianness is not
-// the host's (the binary readers assume a little-endian host: static_assert in dsc_io).
+// the host's (the binary readers assume a little-endian host: static_assert in dsc_io), and
+// appending one as the host lays it out (the writers of dsc's own little-endian files).
 #include <algorithm>
 #include <cstring>
+#include <string>
 
 namespace dsc {
 
@@ -14,6 +16,13 @@ T load_bytes(const unsigned char* p, bool swap) {
   T v;
   std::memcpy(&v, b, sizeof(T));
   return v;
+}
+
+template <typename T>
+void append_bytes(std::string& out, const T& v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.append(b, sizeof(T));
 }
 
 }  // namespace dsc

@@ -1,3 +1,4 @@
+#include "dsc/byte_order.hpp"
 #include "dsc/eval/harness.hpp"
 
 #include <algorithm>
@@ -30,11 +31,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-template <typename T>
-void put(std::string& out, const T& v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
-
 }  // namespace
 
 std::string fingerprint(const std::string& text) { return hex16(fnv1a(text)); }
@@ -46,17 +42,17 @@ std::string file_fingerprint(const std::filesystem::path& path) {
 
 void write_descriptor(const std::filesystem::path& path, const Descriptor& d) {
   std::string out(kMagic, 4);
-  put(out, kVersion);
-  put(out, d.rows);
-  put(out, d.cols);
+  dsc::append_bytes(out, kVersion);
+  dsc::append_bytes(out, d.rows);
+  dsc::append_bytes(out, d.cols);
   const std::uint64_t nv = d.values.size(), nk = d.key.size(), na = d.aux.size();
-  put(out, nv);
-  put(out, nk);
-  put(out, na);
+  dsc::append_bytes(out, nv);
+  dsc::append_bytes(out, nk);
+  dsc::append_bytes(out, na);
   for (const auto* v : {&d.values, &d.key, &d.aux})
     out.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(float));
   const std::uint64_t check = fnv1a(out);
-  put(out, check);
+  dsc::append_bytes(out, check);
   write_file_atomic(path, out);
 }
 

@@ -1,3 +1,4 @@
+#include "dsc/byte_order.hpp"
 #include "dsc/descriptor_file.hpp"
 
 #include <cstring>
@@ -14,13 +15,6 @@ namespace {
 
 constexpr char kMagic[4] = {'D', 'S', 'C', 'D'};
 constexpr std::uint64_t kFixedHeader = 28;  // header bytes besides the method name
-
-template <typename T>
-void put(std::string& out, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  out.append(b, sizeof(T));
-}
 
 // Bounds-checked little-endian reader over the file's bytes.
 class Cursor {
@@ -95,12 +89,12 @@ void write_descriptor_file(const std::filesystem::path& path, const DescriptorFi
                              " descriptors of " + std::to_string(f.rows) + "x" + std::to_string(f.cols));
   }
   std::string head(kMagic, sizeof kMagic);
-  put<std::uint32_t>(head, DescriptorFile::kVersion);
-  put<std::uint32_t>(head, static_cast<std::uint32_t>(f.method.size()));
+  dsc::append_bytes<std::uint32_t>(head, DescriptorFile::kVersion);
+  dsc::append_bytes<std::uint32_t>(head, static_cast<std::uint32_t>(f.method.size()));
   head += f.method;
-  put<std::uint32_t>(head, f.rows);
-  put<std::uint32_t>(head, f.cols);
-  put<std::uint64_t>(head, f.frames.size());
+  dsc::append_bytes<std::uint32_t>(head, f.rows);
+  dsc::append_bytes<std::uint32_t>(head, f.cols);
+  dsc::append_bytes<std::uint64_t>(head, f.frames.size());
   // One buffer, one write: 4541 DSC descriptors are 4.7 MB.
   const std::size_t record = sizeof(std::uint64_t) + f.stride() * sizeof(float);
   std::string bytes = std::move(head);

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "dsc/byte_order.hpp"
 #include "dsc/atomic_file.hpp"
 #include "dsc/error.hpp"
 #include "dsc/fnv1a.hpp"
@@ -33,13 +34,6 @@ namespace dsc::model {
 namespace {
 
 std::uint64_t checksum_of(std::string_view bytes) { return fnv1a(bytes, kFnv1aBasisFileV1); }
-
-template <class T>
-void put(std::string& out, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  out.append(b, sizeof(T));
-}
 
 template <class T>
 T get(const std::string& in, std::size_t& pos, const std::string& source) {
@@ -195,13 +189,13 @@ std::string encode_tensor_file(const TensorFileFormat& format, const nlohmann::j
   }
   const std::string header = nlohmann::json{{"config", config}, {"tensors", tensors}}.dump();
   std::string out(format.magic, sizeof(format.magic));
-  put<std::uint32_t>(out, format.version);
-  put<std::uint64_t>(out, header.size());
+  dsc::append_bytes<std::uint32_t>(out, format.version);
+  dsc::append_bytes<std::uint64_t>(out, header.size());
   out += header;
-  put<std::uint64_t>(out, floats);
+  dsc::append_bytes<std::uint64_t>(out, floats);
   for (const auto& t : tensor_list)
     out.append(reinterpret_cast<const char*>(t.data.data()), t.data.size() * sizeof(float));
-  put<std::uint64_t>(out, checksum_of(out));
+  dsc::append_bytes<std::uint64_t>(out, checksum_of(out));
   return out;
 }
 

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "../io/io_test_util.hpp"
+#include "dsc/byte_order.hpp"
 #include "dsc/io.hpp"
 #include "dsc/sources.hpp"
 
@@ -36,21 +37,14 @@ fs::path temp(const std::string& name) {
   return dir / name;
 }
 
-template <typename T>
-void put(std::string& s, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  s.append(b, sizeof(T));
-}
-
 // A zstd frame of `n` zero bytes made of RLE blocks (4 bytes per 128 KiB): 1.5 GiB in 49 KB.
 // Its header states the content size; a 128 KiB window, so any decoder streams it.
 std::string zstd_zeros(std::uint64_t n) {
   std::string f;
-  put<std::uint32_t>(f, 0xFD2FB528u);
+  dsc::append_bytes<std::uint32_t>(f, 0xFD2FB528u);
   f += '\xC0';  // frame header: an 8-byte content size, not single-segment, no checksum, no dictionary
   f += '\x38';  // window descriptor: 2^17 bytes
-  put<std::uint64_t>(f, n);
+  dsc::append_bytes<std::uint64_t>(f, n);
   do {
     const std::uint64_t len = std::min<std::uint64_t>(n, 131072);
     n -= len;
@@ -72,13 +66,13 @@ std::string zstd_zeros_unsized(std::uint64_t n) {
 
 std::string mcap_record(std::uint8_t op, const std::string& content) {
   std::string r(1, static_cast<char>(op));
-  put<std::uint64_t>(r, content.size());
+  dsc::append_bytes<std::uint64_t>(r, content.size());
   return r + content;
 }
 
 std::string mcap_string(const std::string& s) {
   std::string r;
-  put<std::uint32_t>(r, static_cast<std::uint32_t>(s.size()));
+  dsc::append_bytes<std::uint32_t>(r, static_cast<std::uint32_t>(s.size()));
   return r + s;
 }
 
@@ -86,17 +80,17 @@ std::string mcap_string(const std::string& s) {
 fs::path write_mcap(const std::string& name, std::uint64_t declared, const std::string& frame) {
   const std::string magic("\x89MCAP0\r\n", 8);
   std::string chunk;
-  put<std::uint64_t>(chunk, 0);
-  put<std::uint64_t>(chunk, 0);
-  put<std::uint64_t>(chunk, declared);
-  put<std::uint32_t>(chunk, 0);
+  dsc::append_bytes<std::uint64_t>(chunk, 0);
+  dsc::append_bytes<std::uint64_t>(chunk, 0);
+  dsc::append_bytes<std::uint64_t>(chunk, declared);
+  dsc::append_bytes<std::uint32_t>(chunk, 0);
   chunk += mcap_string("zstd");
-  put<std::uint64_t>(chunk, frame.size());
+  dsc::append_bytes<std::uint64_t>(chunk, frame.size());
   chunk += frame;
   std::string footer;
-  put<std::uint64_t>(footer, 0);
-  put<std::uint64_t>(footer, 0);
-  put<std::uint32_t>(footer, 0);
+  dsc::append_bytes<std::uint64_t>(footer, 0);
+  dsc::append_bytes<std::uint64_t>(footer, 0);
+  dsc::append_bytes<std::uint32_t>(footer, 0);
   const std::string file = magic + mcap_record(0x01, mcap_string("ros2") + mcap_string("dsc-test")) + mcap_record(0x06, chunk) +
                            mcap_record(0x0F, std::string(4, '\0')) + mcap_record(0x02, footer) + magic;
   const fs::path p = temp(name);
@@ -139,7 +133,7 @@ using Fields = std::vector<std::pair<std::string, std::string>>;
 std::string bag_fields(const Fields& fields) {
   std::string h;
   for (const auto& [k, v] : fields) {
-    put<std::uint32_t>(h, static_cast<std::uint32_t>(k.size() + 1 + v.size()));
+    dsc::append_bytes<std::uint32_t>(h, static_cast<std::uint32_t>(k.size() + 1 + v.size()));
     h += k + "=" + v;
   }
   return h;
@@ -148,16 +142,16 @@ std::string bag_fields(const Fields& fields) {
 std::string bag_record(const Fields& fields, const std::string& data) {
   const std::string h = bag_fields(fields);
   std::string r;
-  put<std::uint32_t>(r, static_cast<std::uint32_t>(h.size()));
+  dsc::append_bytes<std::uint32_t>(r, static_cast<std::uint32_t>(h.size()));
   r += h;
-  put<std::uint32_t>(r, static_cast<std::uint32_t>(data.size()));
+  dsc::append_bytes<std::uint32_t>(r, static_cast<std::uint32_t>(data.size()));
   return r + data;
 }
 
 template <typename T>
 std::string le(T v) {
   std::string s;
-  put<T>(s, v);
+  dsc::append_bytes<T>(s, v);
   return s;
 }
 
