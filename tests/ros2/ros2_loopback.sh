@@ -47,8 +47,11 @@ wait_for() {
 replay() {
   name=$1 input=$2 min=$3
   shift 3
+  # dsc ros2 runs neither of the checks that use each frame's odometry (its odometry samples
+  # settle after the frame): dsc loop runs without them here too.
   # shellcheck disable=SC2086
-  "$DSC" loop --input "$input" --out "$T/$name.loop.csv" ${LOOP_ARGS:-} "$@" 2>"$T/$name.dscloop.log" ||
+  "$DSC" loop --input "$input" --out "$T/$name.loop.csv" --consistency-seconds 0 --no-track-prediction ${LOOP_ARGS:-} "$@" \
+    2>"$T/$name.dscloop.log" ||
     fail "dsc loop on $name"
   timeout 900 "$PEER" listen "$NS/dsc" "$T/$name.dds.csv" 900 "$T/$name.path.tum" 2>"$T/$name.listen.log" &
   listen=$!

@@ -9,14 +9,19 @@ trap 'rm -rf "$T"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
 "$DSC" describe --random-init 1 --input "$FX/kitti" --out "$T/ref.dscd" >/dev/null 2>&1 || fail "describe kitti"
-"$DSC" loop --method sc --exclude-seconds 0.15 --input "$FX/kitti" --out "$T/ref.csv" 2>/dev/null || fail "loop kitti"
+# The readers are compared: the checks that use the folder's poses as odometry (the recordings
+# carry none) are off in both runs.
+LOOP_READER="--method sc --exclude-seconds 0.15 --consistency-seconds 0 --no-track-prediction"
+# shellcheck disable=SC2086
+"$DSC" loop $LOOP_READER --input "$FX/kitti" --out "$T/ref.csv" 2>/dev/null || fail "loop kitti"
 mkdir "$T/unpacked"
 export TMPDIR="$T/unpacked"  # the decompressed copies of ros2_zstd_file's storage files: none may stay
 for IN in bag_lz4.bag bag_odd.bag ros2_dir ros2_zstd_file ros2_zstd_message mcap_zstd_file mcap_zstd_message zstd.mcap \
   ply_ascii; do
   "$DSC" describe --random-init 1 --input "$FX/$IN" --out "$T/$IN.dscd" >/dev/null 2>&1 || fail "describe $IN"
   cmp -s "$T/ref.dscd" "$T/$IN.dscd" || fail "descriptors of $IN differ from the KITTI folder's"
-  "$DSC" loop --method sc --exclude-seconds 0.15 --sequence "$FX/$IN" --out "$T/$IN.csv" 2>/dev/null || fail "loop $IN"
+  # shellcheck disable=SC2086
+  "$DSC" loop $LOOP_READER --sequence "$FX/$IN" --out "$T/$IN.csv" 2>/dev/null || fail "loop $IN"
   cmp -s "$T/ref.csv" "$T/$IN.csv" || fail "loop closures of $IN differ from the KITTI folder's"
 done
 
