@@ -271,6 +271,9 @@ class LoopClosure {
   std::vector<double> path_;
   std::size_t initial_size_ = 0;
   std::size_t inconsistent_ = 0;
+  // Loop `a` carried along the odometry to the query with odometry `odometry` and map entry
+  // `match`: the pose a predicts for that loop, O(match)^-1 O(a.match) Z_a O(a.query)^-1 O(query).
+  Eigen::Matrix4d carried(const RecentLoop& a, std::size_t match, const Eigen::Matrix4d& odometry) const;
   // The path_ of the next entry, with odometry `odometry`.
   double path_after(const std::optional<Eigen::Matrix4d>& odometry) const;
   // Whether `pose` as a loop of the query (at `time`, odometry `odometry`, path `path`) to map

@@ -162,19 +162,20 @@ double LoopClosure::path_after(const std::optional<Eigen::Matrix4d>& odometry) c
   return path_[n - 1] + (odometry->topRightCorner<3, 1>() - odometry_[n - 1].topRightCorner<3, 1>()).norm();
 }
 
+Eigen::Matrix4d LoopClosure::carried(const RecentLoop& a, std::size_t match, const Eigen::Matrix4d& odometry) const {
+  // Along the map from `match` to a's match, a's loop, along the query's stretch from a's query.
+  return odometry_[match].inverse() * odometry_[a.match] * a.pose * odometry_[a.query].inverse() * odometry;
+}
+
 bool LoopClosure::consistent_loop(std::size_t match, const Eigen::Matrix4d& pose, double time,
                                   const Eigen::Matrix4d& odometry, double path) const {
   if (config_.consistency_seconds <= 0.0 || !has_odometry_[match]) return true;
-  const Eigen::Matrix4d match_b_inv = odometry_[match].inverse();
   const bool b_in_map = match < initial_size_;
   int agree = 0, disagree = 0;
   for (const RecentLoop& a : recent_loops_) {
     if (time - a.time > config_.consistency_seconds || (a.match < initial_size_) != b_in_map) continue;
-    // b's loop as a predicts it: along the map from match b to match a, a's loop, along the
-    // query's stretch from query a to query b.
-    if (!has_odometry_[a.match]) continue;
-    const Eigen::Matrix4d predicted = match_b_inv * odometry_[a.match] * a.pose * odometry_[a.query].inverse() * odometry;
-    const Eigen::Matrix4d e = predicted.inverse() * pose;
+    if (!has_odometry_[a.match]) continue;  // (a's query has odometry: loops are kept only with it)
+    const Eigen::Matrix4d e = carried(a, match, odometry).inverse() * pose;
     const double cos_angle = std::clamp((e.topLeftCorner<3, 3>().trace() - 1.0) / 2.0, -1.0, 1.0);
     const double length = std::abs(path_[match] - path_[a.match]) + std::abs(path - path_[a.query]);
     const bool ok = e.topRightCorner<3, 1>().norm() <= config_.consistency_m + config_.consistency_drift * length &&
@@ -328,9 +329,8 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         j.m = std::move(m);
         j.match_yaw = std::move(g->yaw);
         if (tracked && config_.track_prediction && odometry && last_loop_ && has_odometry_[r.index] &&
-            has_odometry_[last_loop_->match] && has_odometry_[last_loop_->query])
-          j.predicted = Eigen::Matrix4d(odometry_[r.index].inverse() * odometry_[last_loop_->match] * last_loop_->pose *
-                                        odometry_[last_loop_->query].inverse() * *odometry);
+            has_odometry_[last_loop_->match])
+          j.predicted = carried(*last_loop_, r.index, *odometry);
         return j;
       }
       next = candidates.size();
@@ -427,17 +427,18 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
   odometry_.push_back(odometry.value_or(Eigen::Matrix4d::Identity()));
   path_.push_back(path);
   if (!traits_.key_is_final) stored_.push_back(std::move(d));
-  // The loops of the recent queries, for the consistency check of the next ones.
+  // This frame's loop (with odometry) for the next frames: the prediction from the last loop
+  // and the consistency check against the recent ones.
+  const bool loop = config_.verify && out && out->reported;
+  std::optional<RecentLoop> kept;
+  if (loop && odometry) kept = RecentLoop{idx, out->match_index, out->registration->pose, time};
+  if (loop) last_loop_ = kept;
   if (config_.consistency_seconds > 0.0) {
     recent_loops_.erase(std::remove_if(recent_loops_.begin(), recent_loops_.end(),
                                        [&](const RecentLoop& a) { return time - a.time > config_.consistency_seconds; }),
                         recent_loops_.end());
-    if (config_.verify && out && out->reported && odometry)
-      recent_loops_.push_back({idx, out->match_index, out->registration->pose, time});
+    if (kept) recent_loops_.push_back(*kept);
   }
-  if (config_.verify && out && out->reported)
-    last_loop_ = odometry ? std::optional<RecentLoop>(RecentLoop{idx, out->match_index, out->registration->pose, time})
-                          : std::nullopt;
   return out;
 }
 
