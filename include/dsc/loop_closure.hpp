@@ -10,6 +10,8 @@
 //   // verified: cfg.verify = true, and per frame lc.process(d, id, t, pose, lc.prepare(cloud))
 //   lc.summary();                                          // precision / recall where poses exist
 #include <cstddef>
+#include <functional>
+#include <future>
 #include <limits>
 #include <list>
 #include <optional>
@@ -206,6 +208,15 @@ class LoopClosure {
                                    std::optional<FrameGeometry> geometry = std::nullopt,
                                    const std::optional<Eigen::Matrix4d>& odometry = std::nullopt);
 
+  // Looking ahead (LoopPipeline::run): ranks the map's candidates for a later frame `id` (its
+  // descriptor `d`, time `time`) now and has `run_elsewhere` (e.g. a worker thread) prepare the
+  // registration scans of those not cached yet, so that process() of that frame finds them made.
+  // process() reuses the ranking where no frame joining the map since could be a candidate of
+  // that frame (it joined within exclude_seconds of it), else ranks again: the results are those
+  // without looking ahead.
+  using Executor = std::function<void(std::function<void()>)>;
+  void look_ahead(const Descriptor& d, FrameId id, double time, const Executor& run_elsewhere);
+
   bool has_map() const noexcept { return db_.has_value(); }
   const Database& database() const;  // throws before the first frame of an empty start
   const std::vector<LoopOutcome>& outcomes() const noexcept { return outcomes_; }
@@ -282,6 +293,26 @@ class LoopClosure {
                        double path) const;
   std::size_t registrations_ = 0, speculative_registrations_ = 0;
   double registration_seconds_ = 0.0, registration_cpu_seconds_ = 0.0;
+  // Candidates of frames ahead (look_ahead): their ranking, and the scans being prepared
+  // elsewhere (taken into the cache when used or when the frame they were for has passed).
+  struct Ahead {
+    FrameId id = 0;
+    double time = 0.0;
+    std::size_t map_size = 0;  // the map's size when ranked
+    std::vector<Ranked> ranked;
+  };
+  std::vector<Ahead> ahead_;
+  struct Pending {
+    std::shared_future<PreparedScan> scan;
+    double time = 0.0;  // of the frame it was prepared for
+  };
+  std::unordered_map<std::size_t, Pending> pending_;
+  void keep_prepared(std::size_t index, PreparedScan p);
+  // The map's candidates for descriptor `d` at `time`, best first (process()'s ranking).
+  std::vector<Ranked> rank(const Descriptor& d, double time) const;
+  // Whether every entry from `from` on joined the map within exclude_seconds of `time`.
+  bool joined_after_window(std::size_t from, double time) const;
+  void collect_pending(double time);
   // Least recently used first.
   std::list<std::size_t> cache_order_;
   std::unordered_map<std::size_t, std::pair<PreparedScan, std::list<std::size_t>::iterator>> cache_;

@@ -82,9 +82,11 @@ class LoopPipeline {
   LoopFrame process(const PointCloud& cloud, FrameId id, double time,
                     const std::optional<Eigen::Matrix4d>& camera_pose = std::nullopt,
                     const std::optional<Eigen::Matrix4d>& odometry = std::nullopt);
-  // Streams `frames` of `source` in order: describe() and prepare() run ahead on worker
-  // threads, the map sees each frame at its turn (the results are those of process() frame by
-  // frame). `on_frame` gets every frame; progress is reported per window.
+  // Streams `frames` of `source` in order: describe() and prepare() run up to 8 frames a
+  // thread ahead on worker threads, which also prepare the map scans of the frame two ahead's
+  // candidates (LoopClosure::look_ahead); the map sees each frame at its turn (the results are
+  // those of process() frame by frame). `on_frame` gets every frame; progress is reported every
+  // 4 frames a thread.
   void run(const FrameSource& source, const std::vector<StreamedFrame>& frames,
            const std::function<void(const LoopFrame&)>& on_frame, const ProgressFn& progress = {});
 

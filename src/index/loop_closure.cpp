@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <future>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -207,17 +209,86 @@ PreparedScan LoopClosure::prepared_entry(std::size_t index) {
     cache_order_.splice(cache_order_.end(), cache_order_, it->second.second);
     return it->second.first;
   }
-  const auto g = stored_geometry(index);
-  if (!g) return {};
-  PreparedScan p = prepare_registration(g->scan, config_.registration);
-  if (config_.prepared_cache == 0) return p;
+  PreparedScan p;
+  if (const auto it = pending_.find(index); it != pending_.end()) {
+    const std::shared_future<PreparedScan> made = it->second.scan;
+    pending_.erase(it);
+    p = made.get();  // waits where it is still being made; rethrows its failure
+  } else {
+    const auto g = stored_geometry(index);
+    if (!g) return {};
+    p = prepare_registration(g->scan, config_.registration);
+  }
+  keep_prepared(index, p);
+  return p;
+}
+
+void LoopClosure::keep_prepared(std::size_t index, PreparedScan p) {
+  if (config_.prepared_cache == 0 || cache_.count(index)) return;
   if (cache_.size() >= config_.prepared_cache) {
     cache_.erase(cache_order_.front());
     cache_order_.pop_front();
   }
   cache_order_.push_back(index);
-  cache_.emplace(index, std::make_pair(p, std::prev(cache_order_.end())));
-  return p;
+  cache_.emplace(index, std::make_pair(std::move(p), std::prev(cache_order_.end())));
+}
+
+void LoopClosure::collect_pending(double time) {
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    const bool ready = it->second.scan.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+    if (it->second.time > time || !ready) {
+      ++it;
+      continue;
+    }
+    try {
+      keep_prepared(it->first, it->second.scan.get());
+    } catch (...) {
+      // Made again (and its failure thrown) where a frame verifies against it.
+    }
+    it = pending_.erase(it);
+  }
+}
+
+std::vector<Ranked> LoopClosure::rank(const Descriptor& d, double time) const {
+  auto sim = [&](FrameId f) { return method_->similarity(d, stored_.at(index_of_.at(f))); };
+  const auto keys = method_->query_keys(d);
+  for (const auto& k : keys)
+    if (k.size() != db_->dim())
+      throw Error("loop closure: method " + method_->name() + " gives a query key of " + std::to_string(k.size()) +
+                  " values for a map of " + std::to_string(db_->dim()) + "-d keys");
+  const std::size_t k = config_.verify ? std::size_t(std::max(1, config_.verify_candidates)) : 1;
+  return retrieve(*db_, keys, k, traits_, sim, time, config_.exclude_seconds);
+}
+
+bool LoopClosure::joined_after_window(std::size_t from, double time) const {
+  const double tlim = time - config_.exclude_seconds;
+  for (std::size_t i = from; i < db_->size(); ++i)
+    if (!(db_->time(i) > tlim)) return false;
+  return true;
+}
+
+void LoopClosure::look_ahead(const Descriptor& d, FrameId id, double time, const Executor& run_elsewhere) {
+  if (!config_.verify || !db_ || db_->size() == 0 || d.key.size() != db_->dim() || !run_elsewhere) return;
+  Ahead a{id, time, db_->size(), rank(d, time)};
+  std::vector<std::size_t> wanted;
+  for (const Ranked& r : a.ranked)
+    if (-r.score <= config_.threshold) wanted.push_back(r.index);
+  // A revisit being tracked goes on to the last match's next neighbours.
+  if (track_match_ && config_.track_frames > 0)
+    for (std::ptrdiff_t step = 1; step <= 3; ++step) {
+      const std::ptrdiff_t j = std::ptrdiff_t(*track_match_) + step * track_direction_;
+      if (j >= 0 && std::size_t(j) < db_->size()) wanted.push_back(std::size_t(j));
+    }
+  for (const std::size_t index : wanted) {
+    if (cache_.count(index) || pending_.count(index)) continue;
+    auto g = stored_geometry(index);
+    if (!g) continue;
+    auto task = std::make_shared<std::packaged_task<PreparedScan()>>(
+        [scan = std::move(g->scan), c = config_.registration] { return prepare_registration(scan, c); });
+    pending_[index] = {task->get_future().share(), time};
+    run_elsewhere([task] { (*task)(); });
+  }
+  ahead_.push_back(std::move(a));
 }
 
 const Database& LoopClosure::database() const {
@@ -248,13 +319,18 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
                 " gives " + std::to_string(d.key.size()) + "-d (a map of another method?)");
   }
   auto sim = [&](FrameId f) { return method_->similarity(d, stored_.at(index_of_.at(f))); };
-  const auto keys = method_->query_keys(d);
-  for (const auto& k : keys)
-    if (k.size() != db_->dim())
-      throw Error("loop closure: method " + method_->name() + " gives a query key of " + std::to_string(k.size()) +
-                  " values for a map of " + std::to_string(db_->dim()) + "-d keys");
-  const std::size_t k = config_.verify ? std::size_t(std::max(1, config_.verify_candidates)) : 1;
-  const auto ranked = retrieve(*db_, keys, k, traits_, sim, time, config_.exclude_seconds);
+  // The ranking made ahead for this frame where no frame that joined the map since is a
+  // candidate of it (look_ahead), else made now.
+  std::vector<Ranked> ranked;
+  bool ranked_ahead = false;
+  for (Ahead& a : ahead_)
+    if (a.id == id && a.time == time && joined_after_window(a.map_size, time)) {
+      ranked = std::move(a.ranked);
+      ranked_ahead = true;
+    }
+  ahead_.erase(std::remove_if(ahead_.begin(), ahead_.end(), [&](const Ahead& a) { return a.id == id || a.time <= time; }),
+               ahead_.end());
+  if (!ranked_ahead) ranked = rank(d, time);
   const double path = path_after(odometry);  // this frame's distance along the odometry
   std::optional<LoopMatch> out;
   auto match_of = [&](const Ranked& r) {
@@ -433,6 +509,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
   std::optional<RecentLoop> kept;
   if (loop && odometry) kept = RecentLoop{idx, out->match_index, out->registration->pose, time};
   if (loop) last_loop_ = kept;
+  collect_pending(time);
   if (config_.consistency_seconds > 0.0) {
     recent_loops_.erase(std::remove_if(recent_loops_.begin(), recent_loops_.end(),
                                        [&](const RecentLoop& a) { return time - a.time > config_.consistency_seconds; }),

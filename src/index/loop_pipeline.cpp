@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <exception>
 #include <memory>
 #include <mutex>
@@ -70,56 +72,116 @@ LoopFrame LoopPipeline::process(const PointCloud& cloud, FrameId id, double time
 
 namespace {
 
-// One window of frames described and prepared by worker threads (started at construction,
-// joined by wait(), which rethrows a worker's failure).
-class DescribedWindow {
+// Worker threads of run(): they describe and prepare the stream's frames in order, at most
+// `lookahead` frames ahead of the frame the map is at, and run side tasks (LoopClosure's
+// preparation of the next frames' candidates) before describing further. take(i) waits for
+// frame i and rethrows a worker's failure.
+class FrameWorkers {
  public:
-  DescribedWindow(const FrameSource& source, const std::vector<StreamedFrame>& frames, std::size_t w0, std::size_t w1,
-                  std::size_t threads, const Method& method, const LoopClosure& closure, bool verify)
-      : w0_(w0), desc_(w1 - w0), geom_(w1 - w0), next_(w0) {
-    for (std::size_t t = 0; t < std::min(threads, w1 - w0); ++t) {
-      pool_.emplace_back([&, w1, verify] {
-        try {
-          for (std::size_t i = next_++; i < w1; i = next_++) {
-            const std::size_t at = frames[i].source_index;
-            const PointCloud cloud = source.frame(at);
-            // A method that pools over time (Locus) gets the recording's previous frames with
-            // their poses, where the recording has poses.
-            const int past = method.past_frames();
-            desc_[i - w0_] = past > 0 && source.trajectory().size() > at
-                                 ? method.describe_with_past(cloud, past_frames(source, at, past))
-                                 : method.describe(cloud);
-            if (verify) geom_[i - w0_] = closure.prepare(cloud);
-          }
-        } catch (...) {
-          const std::lock_guard<std::mutex> lock(fail_mutex_);
-          failure_ = std::current_exception();
-        }
-      });
+  FrameWorkers(const FrameSource& source, const std::vector<StreamedFrame>& frames, std::size_t threads,
+               std::size_t lookahead, const Method& method, const LoopClosure& closure, bool verify)
+      : source_(source), frames_(frames), method_(method), closure_(closure), verify_(verify),
+        lookahead_(std::max<std::size_t>(1, lookahead)), slots_(frames.size()) {
+    for (std::size_t t = 0; t < std::max<std::size_t>(1, threads); ++t) pool_.emplace_back([this] { work(); });
+  }
+  // Stops describing; side tasks already queued still run (their results are waited for).
+  ~FrameWorkers() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
     }
+    wake_.notify_all();
+    for (auto& th : pool_) th.join();
   }
-  ~DescribedWindow() { join(); }
-  DescribedWindow(const DescribedWindow&) = delete;
-  DescribedWindow& operator=(const DescribedWindow&) = delete;
+  FrameWorkers(const FrameWorkers&) = delete;
+  FrameWorkers& operator=(const FrameWorkers&) = delete;
 
-  void wait() {
-    join();
+  struct Slot {
+    Descriptor descriptor;
+    std::optional<FrameGeometry> geometry;
+    bool ready = false;
+  };
+  // Frame i's descriptor and geometry (moved out), once described.
+  Slot take(std::size_t i) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [&] { return slots_[i].ready || failure_; });
     if (failure_) std::rethrow_exception(failure_);
+    Slot s = std::move(slots_[i]);
+    taken_ = i + 1;
+    lock.unlock();
+    wake_.notify_all();
+    return s;
   }
-  Descriptor& descriptor(std::size_t i) { return desc_[i - w0_]; }
-  std::optional<FrameGeometry>& geometry(std::size_t i) { return geom_[i - w0_]; }
+  // Frame i's descriptor where it is described and not yet taken, else nullptr (for a look ahead).
+  const Descriptor* peek(std::size_t i) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return i < slots_.size() && i >= taken_ && slots_[i].ready ? &slots_[i].descriptor : nullptr;
+  }
+  void run_elsewhere(std::function<void()> task) {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      tasks_.push_back(std::move(task));
+    }
+    wake_.notify_one();
+  }
 
  private:
-  void join() {
-    for (auto& th : pool_)
-      if (th.joinable()) th.join();
+  void work() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [&] {
+        return !tasks_.empty() || stop_ || (next_ < frames_.size() && next_ < taken_ + lookahead_ && !failure_);
+      });
+      if (!tasks_.empty()) {
+        std::function<void()> task = std::move(tasks_.front());
+        tasks_.pop_front();
+        lock.unlock();
+        task();  // reports its own failure (a promise)
+        lock.lock();
+        continue;
+      }
+      if (stop_) return;
+      const std::size_t i = next_++;
+      lock.unlock();
+      Slot s;
+      std::exception_ptr failure;
+      try {
+        const std::size_t at = frames_[i].source_index;
+        const PointCloud cloud = source_.frame(at);
+        // A method that pools over time (Locus) gets the recording's previous frames with
+        // their poses, where the recording has poses.
+        const int past = method_.past_frames();
+        s.descriptor = past > 0 && source_.trajectory().size() > at
+                           ? method_.describe_with_past(cloud, past_frames(source_, at, past))
+                           : method_.describe(cloud);
+        if (verify_) s.geometry = closure_.prepare(cloud);
+        s.ready = true;
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      lock.lock();
+      if (failure) {
+        if (!failure_) failure_ = failure;
+      } else {
+        slots_[i] = std::move(s);
+      }
+      done_.notify_all();
+    }
   }
-  std::size_t w0_;
-  std::vector<Descriptor> desc_;
-  std::vector<std::optional<FrameGeometry>> geom_;
-  std::atomic<std::size_t> next_;
+
+  const FrameSource& source_;
+  const std::vector<StreamedFrame>& frames_;
+  const Method& method_;
+  const LoopClosure& closure_;
+  const bool verify_;
+  const std::size_t lookahead_;
+  std::vector<Slot> slots_;
+  std::deque<std::function<void()>> tasks_;
+  std::size_t next_ = 0, taken_ = 0;
+  bool stop_ = false;
   std::exception_ptr failure_;
-  std::mutex fail_mutex_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
   std::vector<std::thread> pool_;
 };
 
@@ -127,27 +189,22 @@ class DescribedWindow {
 
 void LoopPipeline::run(const FrameSource& source, const std::vector<StreamedFrame>& frames,
                        const std::function<void(const LoopFrame&)>& on_frame, const ProgressFn& progress) {
-  // Windows of frames: the workers describe and prepare window k + 1 while this thread runs
-  // window k through the map in order (verification, the one serial step, overlaps describe).
+  // The workers describe and prepare up to `lookahead` frames ahead while this thread runs each
+  // frame through the map in order (verification, the one serial step, overlaps describe). Two
+  // frames ahead, it ranks that frame's candidates and has the workers prepare their scans.
   const std::size_t threads = std::size_t(std::max(1, config_.threads));
-  const std::size_t window = threads * 4, n = frames.size(), first = streamed_;
+  const std::size_t n = frames.size(), first = streamed_, report = threads * 4, ahead = 2;
   const bool verify = config_.closure.verify;
-  auto start = [&](std::size_t w0) {
-    return std::make_unique<DescribedWindow>(source, frames, w0, std::min(n, w0 + window), threads, *method_, closure_,
-                                             verify);
-  };
-  std::unique_ptr<DescribedWindow> current = n ? start(0) : nullptr;
-  for (std::size_t w0 = 0; w0 < n; w0 += window) {
-    const std::size_t w1 = std::min(n, w0 + window);
-    current->wait();
-    std::unique_ptr<DescribedWindow> ahead = w1 < n ? start(w1) : nullptr;
-    for (std::size_t i = w0; i < w1; ++i) {
-      const LoopFrame f = finish(first + i, frames[i], std::move(current->descriptor(i)), std::move(current->geometry(i)));
-      current->geometry(i).reset();
-      if (on_frame) on_frame(f);
-    }
-    if (progress) progress(w1, n, "");
-    current = std::move(ahead);
+  FrameWorkers workers(source, frames, threads, threads * 8, *method_, closure_, verify);
+  const LoopClosure::Executor elsewhere = [&](std::function<void()> task) { workers.run_elsewhere(std::move(task)); };
+  for (std::size_t i = 0; i < n; ++i) {
+    FrameWorkers::Slot s = workers.take(i);
+    const LoopFrame f = finish(first + i, frames[i], std::move(s.descriptor), std::move(s.geometry));
+    if (on_frame) on_frame(f);
+    if (verify && i + ahead < n)
+      if (const Descriptor* d = workers.peek(i + ahead))
+        closure_.look_ahead(*d, frames[i + ahead].id, frames[i + ahead].time, elsewhere);
+    if (progress && ((i + 1) % report == 0 || i + 1 == n)) progress(i + 1, n, "");
   }
 }
 

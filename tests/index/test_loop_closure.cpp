@@ -421,6 +421,65 @@ TEST(LoopClosure, PreparedScanCacheChangesNothing) {
   EXPECT_EQ(registrations, std::vector<std::size_t>(4, registrations[0]));
 }
 
+// Looking ahead (as LoopPipeline::run does, two frames ahead) ranks a frame's candidates early and
+// prepares their scans elsewhere: the same loops and registrations, bit for bit. The early ranking
+// is reused where the frames that joined the map since are too recent to be candidates (frame
+// 3), and not where one of them is (frame 4 then finds frame 3, its nearest key, not frame 2,
+// the nearest when it was ranked; frame 2 finds frame 1 ranked too).
+TEST(LoopClosure, LookingAheadChangesNothing) {
+  if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
+  const std::vector<std::vector<Eigen::Vector3d>> streets{dsc::test::scene_points(1), dsc::test::scene_points(2)};
+  auto method = std::make_shared<FakeMethod>(true);
+  const std::vector<float> keys{0.0f, 10.0f, 0.5f, 0.44f, 0.45f};
+  const std::vector<double> times{0.0, 1.0, 40.0, 41.0, 80.0};
+  auto run = [&](bool ahead, std::vector<std::size_t>& tasks) {
+    dsc::LoopClosureConfig cfg;
+    cfg.track_frames = 0;
+    cfg.verify = true;
+    cfg.verify_candidates = 2;
+    dsc::LoopClosure lc(method, cfg);
+    std::vector<dsc::FrameGeometry> g;
+    for (int i = 0; i < 5; ++i) {
+      const Eigen::Matrix4d pose = dsc::test::pose_xyz_yaw(0.3 * i, 0.1 * i, 0.0, 0.02 * i);
+      g.push_back(lc.prepare(dsc::test::scan_from(streets[i == 1 ? 1 : 0], pose, 0.01, std::uint64_t(i + 1))));
+    }
+    std::size_t made = 0;
+    const dsc::LoopClosure::Executor inline_run = [&](std::function<void()> task) {
+      ++made;
+      task();
+    };
+    std::vector<dsc::LoopMatch> out;
+    for (int i = 0; i < 5; ++i) {
+      if (auto m = lc.process(desc({keys[std::size_t(i)]}), i, times[std::size_t(i)], std::nullopt, g[std::size_t(i)]))
+        out.push_back(*m);
+      if (ahead && i + 2 < 5) {
+        made = 0;
+        lc.look_ahead(desc({keys[std::size_t(i + 2)]}), i + 2, times[std::size_t(i + 2)], inline_run);
+        tasks.push_back(made);
+      }
+    }
+    return out;
+  };
+  std::vector<std::size_t> none, tasks;
+  const auto ref = run(false, none);
+  const auto got = run(true, tasks);
+  // Each look ahead prepares the one candidate not cached or being prepared yet: 0, then 1, then 2.
+  EXPECT_EQ(tasks, (std::vector<std::size_t>{1, 1, 1}));
+  ASSERT_EQ(ref.size(), 3u);  // frames 2, 3, 4
+  ASSERT_EQ(got.size(), ref.size());
+  EXPECT_EQ(ref[0].match, 0);
+  EXPECT_EQ(ref[1].match, 0);
+  EXPECT_EQ(ref[2].match, 3);
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    EXPECT_EQ(got[k].match, ref[k].match);
+    EXPECT_EQ(got[k].reported, ref[k].reported);
+    EXPECT_EQ(got[k].registrations, ref[k].registrations);
+    ASSERT_TRUE(got[k].registration && ref[k].registration);
+    EXPECT_EQ(got[k].registration->pose, ref[k].registration->pose);
+    EXPECT_EQ(got[k].registration->information, ref[k].registration->information);
+  }
+}
+
 // The map payload: descriptor and geometry round trip; a damaged sectioned payload is an error.
 TEST(LoopClosure, EntryPayloadRoundTrip) {
   dsc::FrameGeometry g;
@@ -588,7 +647,7 @@ TEST(LoopClosure, TrackedCandidateIsRegisteredFromThePredictedPose) {
 namespace {
 
 // Two streets driven alternately, one frame every 40 s, each pass shifted a little (as in
-// PreparedScanCacheChangesNothing): a source of 21 frames, so run() streams three windows.
+// PreparedScanCacheChangesNothing): a source of 21 frames, reported in steps of 8.
 class TwoStreetsSource : public dsc::FrameSource {
  public:
   TwoStreetsSource() : streets_{dsc::test::scene_points(1), dsc::test::scene_points(2)} {
@@ -620,15 +679,16 @@ class OneKeyMethod : public FakeMethod {
 
 }  // namespace
 
-// run() describes and prepares the next window on worker threads while this one is verified,
-// and verifies two candidates of a frame at once: its frames, loops, poses and registrations
+// run() describes and prepares frames ahead on worker threads while this one is verified, ranks
+// the frame two ahead and prepares its candidates there, and verifies two candidates of a frame
+// at once: its frames, loops, poses and registrations
 // are those of process() frame by frame with one candidate after another, bit for bit.
 TEST(LoopPipeline, RunIsProcessFrameByFrame) {
   if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
   const TwoStreetsSource source;
   const auto method = std::make_shared<OneKeyMethod>();
   dsc::LoopPipelineConfig cfg;
-  cfg.threads = 2;  // windows of 8 frames
+  cfg.threads = 2;  // progress every 8 frames
   cfg.closure.verify = true;
   const auto frames = dsc::stream_plan(source, {});
   ASSERT_EQ(frames.size(), 21u);
