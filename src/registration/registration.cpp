@@ -329,6 +329,7 @@ o3r::RegistrationResult correspondences(const std::vector<Eigen::Vector3d>& move
   const PointTree& tree = target.tree();
   const double bound = distance * distance;
   nearest.resize(moved.size(), -1);
+  out.correspondence_set_.reserve(moved.size());
   double error2 = 0.0;
   for (std::size_t i = 0; i < moved.size(); ++i) {
     NearestWithin found(bound);
@@ -517,11 +518,21 @@ struct Peak {
   int dx = 0, dy = 0;
   unsigned score = 0;
 };
+// std::lround (halves away from zero) without the library call, for finite |v| < 2^31: v minus
+// its truncation is exact, so the same integers.
+int round_half_away(double v) {
+  const int t = static_cast<int>(v);
+  const double f = v - double(t);
+  return f >= 0.5 ? t + 1 : (f <= -0.5 ? t - 1 : t);
+}
+
 // The cell of search point `p` turned by the yaw (cos cy, sin sy) on grid `t`, false where a
-// window of shifts lo..hi cells would leave the grid.
+// window of shifts lo..hi cells would leave the grid (or the point lies beyond any grid).
 bool turned_cell(const Eigen::Vector2d& p, double cy, double sy, const SearchGrid& t, int lo, int hi, int& x, int& y) {
-  x = int(std::lround((cy * p.x() - sy * p.y()) / t.cell)) + t.half;
-  y = int(std::lround((sy * p.x() + cy * p.y()) / t.cell)) + t.half;
+  const double u = (cy * p.x() - sy * p.y()) / t.cell, v = (sy * p.x() + cy * p.y()) / t.cell;
+  if (!(std::abs(u) < 1e9 && std::abs(v) < 1e9)) return false;
+  x = round_half_away(u) + t.half;
+  y = round_half_away(v) + t.half;
   return std::min(x, y) + lo >= 0 && std::max(x, y) + hi < t.side();
 }
 
