@@ -1,13 +1,15 @@
 #include "dsc/registration.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -22,6 +24,7 @@
 
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/utility/Eigen.h>
+#include <open3d/utility/Helper.h>
 #include <open3d/pipelines/registration/CorrespondenceChecker.h>
 #include <open3d/pipelines/registration/Feature.h>
 #include <open3d/pipelines/registration/GeneralizedICP.h>
@@ -280,20 +283,74 @@ PreparedScan prepare_registration(const Scan& s, const RegistrationConfig& c) {
   return out;
 }
 
+namespace {
+
+// Open3D's PointCloud::VoxelDownSample for points alone (no normals or colours): the average of
+// the points in each voxel-sized cube, the cubes indexed from the points' minimum bound less half
+// a cube and listed in the order of Open3D's map from a cube's index to its points, the same
+// std::unordered_map with the same hash, filled with the same cubes in the same order; so the same
+// points, bit for bit, in the same order (test Open3dParity.ScanPreparationIsOpen3dsVoxelAverage).
+// The map is searched only for a cube not among the ~1000 met last (a scan's neighbouring points
+// mostly share a cube), and the sums are kept in one array, not in the map's nodes.
+std::vector<Eigen::Vector3d> voxel_average(const std::vector<Eigen::Vector3d>& points, double voxel) {
+  if (points.empty()) return {};
+  Eigen::Vector3d lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(voxel) * 0.5;
+  const Eigen::Vector3d origin = lo - half;
+  if (voxel * double(std::numeric_limits<int>::max()) < ((hi + half) - origin).maxCoeff())
+    throw Error("registration: voxel_size " + std::to_string(voxel) + " is too small for the scan's extent",
+                Error::Kind::BadInput);
+  std::unordered_map<Eigen::Vector3i, int, open3d::utility::hash_eigen<Eigen::Vector3i>> cube_of;
+  std::vector<Eigen::Vector3d> sum;
+  std::vector<int> count;
+  // The cubes met lately, direct-mapped by a hash of their index (slot -1: empty).
+  struct Recent {
+    Eigen::Vector3i key = Eigen::Vector3i::Zero();
+    int slot = -1;
+  };
+  std::vector<Recent> recent(1024);
+  for (const auto& p : points) {
+    const Eigen::Vector3d r = (p - origin) / voxel;
+    const Eigen::Vector3i key(int(std::floor(r(0))), int(std::floor(r(1))), int(std::floor(r(2))));
+    Recent& seen = recent[(std::uint32_t(key(0)) * 73856093u ^ std::uint32_t(key(1)) * 19349663u ^
+                           std::uint32_t(key(2)) * 83492791u) &
+                          1023u];
+    if (seen.slot < 0 || seen.key != key) {
+      const auto [it, fresh] = cube_of.try_emplace(key, int(sum.size()));
+      if (fresh) {
+        sum.emplace_back(Eigen::Vector3d::Zero());
+        count.push_back(0);
+      }
+      seen = {key, it->second};
+    }
+    sum[std::size_t(seen.slot)] += p;
+    ++count[std::size_t(seen.slot)];
+  }
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(sum.size());
+  for (const auto& kv : cube_of) out.push_back(sum[std::size_t(kv.second)] / double(count[std::size_t(kv.second)]));
+  return out;
+}
+
+}  // namespace
+
 Scan prepare_scan(const dsc::PointCloud& cloud, const RegistrationConfig& c) {
-  const OmpThreads threads(c.threads);
-  O3Cloud pc;
-  pc.points_.reserve(cloud.size());
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(cloud.size());
   const double r0 = c.min_range * c.min_range, r1 = c.max_range * c.max_range;
   for (const auto& p : cloud.points) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
     const double r = double(p.x) * p.x + double(p.y) * p.y;
     if (r < r0 || r > r1) continue;
-    pc.points_.emplace_back(p.x, p.y, p.z);
+    points.emplace_back(p.x, p.y, p.z);
   }
-  const auto down = c.voxel_size > 0 ? pc.VoxelDownSample(c.voxel_size) : std::make_shared<O3Cloud>(pc);
-  Scan s(3, Eigen::Index(down->points_.size()));
-  for (std::size_t i = 0; i < down->points_.size(); ++i) s.col(Eigen::Index(i)) = down->points_[i].cast<float>();
+  const std::vector<Eigen::Vector3d> down = c.voxel_size > 0 ? voxel_average(points, c.voxel_size) : std::move(points);
+  Scan s(3, Eigen::Index(down.size()));
+  for (std::size_t i = 0; i < down.size(); ++i) s.col(Eigen::Index(i)) = down[i].cast<float>();
   return s;
 }
 

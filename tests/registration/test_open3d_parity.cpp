@@ -5,12 +5,16 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
+#include <random>
+
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/pipelines/registration/TransformationEstimation.h>
 
 #include "dsc/registration.hpp"
 #include "synthetic_scene.hpp"
+#include "test_clouds.hpp"
 
 namespace {
 
@@ -37,7 +41,40 @@ Scans scans(const dsc::RegistrationConfig& cfg) {
           dsc::prepare_scan(dsc::test::scan_from(dsc::test::scene_points(7), Eigen::Matrix4d::Identity()), cfg)};
 }
 
+// prepare_scan as Open3D does it: the points within min_range..max_range (x-y), then
+// VoxelDownSample, as floats.
+dsc::Scan open3d_prepared(const dsc::PointCloud& cloud, const dsc::RegistrationConfig& c) {
+  open3d::geometry::PointCloud pc;
+  for (const auto& p : cloud.points) {
+    const double r = double(p.x) * p.x + double(p.y) * p.y;
+    if (r >= c.min_range * c.min_range && r <= c.max_range * c.max_range) pc.points_.emplace_back(p.x, p.y, p.z);
+  }
+  const auto down = pc.VoxelDownSample(c.voxel_size);
+  dsc::Scan s(3, Eigen::Index(down->points_.size()));
+  for (std::size_t i = 0; i < down->points_.size(); ++i) s.col(Eigen::Index(i)) = down->points_[i].cast<float>();
+  return s;
+}
+
 }  // namespace
+
+// prepare_scan's voxel average is Open3D's VoxelDownSample, bit for bit and in its order: on a
+// synthetic scan, on the same points shuffled (no two neighbours in one cube), at two voxel
+// sizes, and on a real KITTI scan where the shared data is present.
+TEST(Open3dParity, ScanPreparationIsOpen3dsVoxelAverage) {
+  std::vector<dsc::PointCloud> clouds{dsc::test::scan_from(dsc::test::scene_points(4), Eigen::Matrix4d::Identity())};
+  clouds.push_back(clouds[0]);
+  std::shuffle(clouds[1].points.begin(), clouds[1].points.end(), std::mt19937(7));
+  if (dsc::test::have_shared_data()) clouds.push_back(dsc::test::kitti_scan("00", 0));
+  for (std::size_t k = 0; k < clouds.size(); ++k)
+    for (const double voxel : {1.0, 0.35}) {
+      dsc::RegistrationConfig cfg;
+      cfg.voxel_size = voxel;
+      const dsc::Scan got = dsc::prepare_scan(clouds[k], cfg), want = open3d_prepared(clouds[k], cfg);
+      ASSERT_EQ(got.cols(), want.cols()) << "cloud " << k << " voxel " << voxel;
+      ASSERT_GT(got.cols(), 500);
+      EXPECT_TRUE(got == want) << "cloud " << k << " voxel " << voxel;
+    }
+}
 
 TEST(Open3dParity, NormalsAreOpen3dsUpToSign) {
   omp_set_num_threads(1);
