@@ -575,21 +575,21 @@ struct Peak {
   int dx = 0, dy = 0;
   unsigned score = 0;
 };
-// std::lround (halves away from zero) without the library call, for finite |v| < 2^31: v minus
-// its truncation is exact, so the same integers.
-int round_half_away(double v) {
+// std::lround (halves away from zero) without the library call, for |v| < 2^31 (a search
+// point lies within search_radius, inside the grid): v minus its truncation is exact, so the
+// same integers.
+inline int round_half_away(double v) {
   const int t = static_cast<int>(v);
   const double f = v - double(t);
-  return f >= 0.5 ? t + 1 : (f <= -0.5 ? t - 1 : t);
+  return t + int(f >= 0.5) - int(f <= -0.5);  // no branch: the fraction is as likely either way
 }
 
 // The cell of search point `p` turned by the yaw (cos cy, sin sy) on grid `t`, false where a
-// window of shifts lo..hi cells would leave the grid (or the point lies beyond any grid).
-bool turned_cell(const Eigen::Vector2d& p, double cy, double sy, const SearchGrid& t, int lo, int hi, int& x, int& y) {
-  const double u = (cy * p.x() - sy * p.y()) / t.cell, v = (sy * p.x() + cy * p.y()) / t.cell;
-  if (!(std::abs(u) < 1e9 && std::abs(v) < 1e9)) return false;
-  x = round_half_away(u) + t.half;
-  y = round_half_away(v) + t.half;
+// window of shifts lo..hi cells would leave the grid.
+inline bool turned_cell(const Eigen::Vector2d& p, double cy, double sy, const SearchGrid& t, int lo, int hi, int& x,
+                        int& y) {
+  x = round_half_away((cy * p.x() - sy * p.y()) / t.cell) + t.half;
+  y = round_half_away((sy * p.x() + cy * p.y()) / t.cell) + t.half;
   return std::min(x, y) + lo >= 0 && std::max(x, y) + hi < t.side();
 }
 
