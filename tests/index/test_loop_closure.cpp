@@ -650,10 +650,10 @@ namespace {
 // PreparedScanCacheChangesNothing): a source of 21 frames, reported in steps of 8.
 class TwoStreetsSource : public dsc::FrameSource {
  public:
-  TwoStreetsSource() : streets_{dsc::test::scene_points(1), dsc::test::scene_points(2)} {
+  explicit TwoStreetsSource(double seconds_apart = 40.0) : streets_{dsc::test::scene_points(1), dsc::test::scene_points(2)} {
     for (std::size_t i = 0; i < 21; ++i) {
       traj_.camera_poses.push_back(at(500.0 * double(i % 2), 0.0));
-      traj_.times.push_back(40.0 * double(i));
+      traj_.times.push_back(seconds_apart * double(i));
     }
   }
   std::string name() const override { return "two-streets"; }
@@ -685,43 +685,50 @@ class OneKeyMethod : public FakeMethod {
 // are those of process() frame by frame with one candidate after another, bit for bit.
 TEST(LoopPipeline, RunIsProcessFrameByFrame) {
   if (!dsc::registration_available()) GTEST_SKIP() << "verification needs Open3D (DSC_WITH_OPEN3D)";
-  const TwoStreetsSource source;
-  const auto method = std::make_shared<OneKeyMethod>();
-  dsc::LoopPipelineConfig cfg;
-  cfg.threads = 2;  // progress every 8 frames
-  cfg.closure.verify = true;
-  const auto frames = dsc::stream_plan(source, {});
-  ASSERT_EQ(frames.size(), 21u);
-  dsc::LoopPipeline one_by_one(method, cfg);
-  cfg.closure.verify_threads = 2;
-  dsc::LoopPipeline streamed(method, cfg);
-  std::vector<dsc::LoopFrame> got;
-  std::vector<std::size_t> progress;
-  streamed.run(source, frames, [&](const dsc::LoopFrame& f) { got.push_back(f); },
-               [&](std::size_t done, std::size_t, const std::string&) { progress.push_back(done); });
-  EXPECT_EQ(progress, (std::vector<std::size_t>{8, 16, 21}));
-  ASSERT_EQ(got.size(), frames.size());
-  std::size_t loops = 0;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const auto& f = frames[i];
-    const dsc::LoopFrame ref = one_by_one.process(source.frame(f.source_index), f.id, f.time, f.camera_pose);
-    EXPECT_EQ(got[i].index, ref.index);
-    ASSERT_EQ(got[i].match.has_value(), ref.match.has_value()) << "frame " << i;
-    if (!ref.match) continue;
-    EXPECT_EQ(got[i].match->match, ref.match->match);
-    EXPECT_EQ(got[i].match->reported, ref.match->reported);
-    EXPECT_EQ(got[i].match->registrations, ref.match->registrations);
-    ASSERT_EQ(got[i].match->registration.has_value(), ref.match->registration.has_value());
-    if (ref.match->registration) {
-      EXPECT_EQ(got[i].match->registration->pose, ref.match->registration->pose);
+  // Frames 40 s apart (exclusion 30 s: the frame that joins between a look ahead and its frame is
+  // a candidate, so the frame ranks again), and 0.1 s apart (exclusion 0.25 s: it is not, so the
+  // frame reuses the early ranking).
+  for (const auto& [apart, exclude] : {std::pair{40.0, 30.0}, std::pair{0.1, 0.25}}) {
+    SCOPED_TRACE("frames " + std::to_string(apart) + " s apart");
+    const TwoStreetsSource source(apart);
+    const auto method = std::make_shared<OneKeyMethod>();
+    dsc::LoopPipelineConfig cfg;
+    cfg.threads = 2;  // progress every 8 frames
+    cfg.closure.verify = true;
+    cfg.closure.exclude_seconds = exclude;
+    const auto frames = dsc::stream_plan(source, {});
+    ASSERT_EQ(frames.size(), 21u);
+    dsc::LoopPipeline one_by_one(method, cfg);
+    cfg.closure.verify_threads = 2;
+    dsc::LoopPipeline streamed(method, cfg);
+    std::vector<dsc::LoopFrame> got;
+    std::vector<std::size_t> progress;
+    streamed.run(source, frames, [&](const dsc::LoopFrame& f) { got.push_back(f); },
+                 [&](std::size_t done, std::size_t, const std::string&) { progress.push_back(done); });
+    EXPECT_EQ(progress, (std::vector<std::size_t>{8, 16, 21}));
+    ASSERT_EQ(got.size(), frames.size());
+    std::size_t loops = 0;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const auto& f = frames[i];
+      const dsc::LoopFrame ref = one_by_one.process(source.frame(f.source_index), f.id, f.time, f.camera_pose);
+      EXPECT_EQ(got[i].index, ref.index);
+      ASSERT_EQ(got[i].match.has_value(), ref.match.has_value()) << "frame " << i;
+      if (!ref.match) continue;
+      EXPECT_EQ(got[i].match->match, ref.match->match);
+      EXPECT_EQ(got[i].match->reported, ref.match->reported);
+      EXPECT_EQ(got[i].match->registrations, ref.match->registrations);
+      ASSERT_EQ(got[i].match->registration.has_value(), ref.match->registration.has_value());
+      if (ref.match->registration) {
+        EXPECT_EQ(got[i].match->registration->pose, ref.match->registration->pose);
+      }
+      loops += std::size_t(ref.match->reported);
     }
-    loops += std::size_t(ref.match->reported);
+    EXPECT_GE(loops, 15u);  // frames 2 (3) .. 20 revisit their street; most verify at a candidate
+    EXPECT_EQ(streamed.session_loops().size(), loops);
+    EXPECT_EQ(streamed.closure().registrations(), one_by_one.closure().registrations());
+    EXPECT_EQ(one_by_one.closure().speculative_registrations(), 0u);
+    EXPECT_GT(streamed.closure().speculative_registrations(), 0u);  // a wrong street's candidate beside the right one
   }
-  EXPECT_GE(loops, 15u);  // frames 2..20 revisit their street; most verify at a candidate
-  EXPECT_EQ(streamed.session_loops().size(), loops);
-  EXPECT_EQ(streamed.closure().registrations(), one_by_one.closure().registrations());
-  EXPECT_EQ(one_by_one.closure().speculative_registrations(), 0u);
-  EXPECT_GT(streamed.closure().speculative_registrations(), 0u);  // a wrong street's candidate beside the right one
 }
 
 namespace {
