@@ -205,6 +205,22 @@ dsc::MethodPtr method_of(const py::object& o) {
   throw dsc::Error("expected a dsc.DSC or a dsc.Method (dsc.ScanContext(), dsc.baseline(name), ...)");
 }
 
+// LoopClosure.process()'s answer for a frame's best candidate.
+py::dict match_dict(const dsc::LoopMatch& match) {
+  py::dict out("query"_a = match.query, "match"_a = match.match, "distance"_a = match.distance,
+               "reported"_a = match.reported, "yaw"_a = match.yaw);
+  if (match.registration) {
+    const auto& r = *match.registration;
+    out["pose"] = r.pose;
+    out["fitness"] = r.fitness;
+    out["rmse"] = r.rmse;
+    out["accepted"] = r.accepted;
+    out["search_score"] = r.search_score;
+    out["information"] = r.information;
+  }
+  return out;
+}
+
 py::dict metrics_dict(const dsc::eval::PairMetrics& m) {
   return py::dict("f1_max"_a = m.f1_max, "f1_threshold"_a = m.f1_threshold, "f1_precision"_a = m.f1_precision,
                   "f1_recall"_a = m.f1_recall, "ep"_a = m.ep, "p_r0"_a = m.p_r0, "r_p100"_a = m.r_p100,
@@ -367,8 +383,9 @@ PYBIND11_MODULE(dsc, m) {
       .def(py::init([](const py::object& method, double exclude_seconds, std::optional<double> threshold,
                        double positive_distance, bool verify, int verify_candidates,
                        std::optional<Eigen::Matrix4d> lidar_to_pose, int track_frames, double consistency_seconds,
-                       bool track_prediction) {
+                       bool track_prediction, int threads) {
              dsc::LoopClosureConfig c;
+             if (threads < 1 || threads > 1024) throw dsc::Error("LoopClosure: threads must be in 1..1024");
              if (lidar_to_pose) c.lidar_to_pose = *lidar_to_pose;
              if (track_frames < 0) throw dsc::Error("LoopClosure: track_frames must be >= 0");
              c.track_frames = track_frames;
@@ -385,13 +402,14 @@ PYBIND11_MODULE(dsc, m) {
              // As `dsc loop`: no threshold by default (verifying: the best verify_candidates of
              // every frame are verified; otherwise every frame's best match is reported).
              c.threshold = threshold.value_or(kInf);
-             return PyLoopClosure{dsc::LoopPipeline(mp, dsc::LoopPipelineConfig{c, 1})};
+             return PyLoopClosure{dsc::LoopPipeline(mp, dsc::LoopPipelineConfig{c, threads})};
            }),
            "method"_a, "exclude_seconds"_a = 30.0, "threshold"_a = py::none(), "positive_distance"_a = 3.0,
            "verify"_a = false, "verify_candidates"_a = 3, "lidar_to_pose"_a = py::none(),
            "track_frames"_a = dsc::LoopClosureConfig{}.track_frames,
            "consistency_seconds"_a = dsc::LoopClosureConfig{}.consistency_seconds,
            "track_prediction"_a = dsc::LoopClosureConfig{}.track_prediction,
+           "threads"_a = dsc::LoopPipelineConfig{}.threads,
            "method: dsc.DSC() or a dsc.Method; threshold: distances up to it are reported or, with verify, "
            "verified (None: no bound, as dsc loop); positive_distance (m): without verify a match this close to "
            "the query's pose counts as correct, and frames with an older frame this close are the revisits of "
@@ -404,7 +422,7 @@ PYBIND11_MODULE(dsc, m) {
            "the odometry given to process(), with at least 2 more of the loops of the last this many seconds than "
            "it agrees with is dropped (dsc loop --consistency-seconds; 0: off); track_prediction: a tracked "
            "candidate is registered first from the pose the last loop predicts through the odometry (dsc loop "
-           "--no-track-prediction turns it off).")
+           "--no-track-prediction turns it off); threads: run()'s describe workers (dsc loop --threads).")
       .def_property_readonly(
           "threshold", [](const PyLoopClosure& lc) { return lc.pipeline.closure().config().threshold; },
           "The distance bound in use (inf: none).")
@@ -420,18 +438,7 @@ PYBIND11_MODULE(dsc, m) {
               match = lc.pipeline.process(cloud, frame, time, camera_pose, odometry).match;
             }
             if (!match) return py::none();
-            py::dict out("query"_a = match->query, "match"_a = match->match, "distance"_a = match->distance,
-                         "reported"_a = match->reported, "yaw"_a = match->yaw);
-            if (match->registration) {
-              const auto& r = *match->registration;
-              out["pose"] = r.pose;
-              out["fitness"] = r.fitness;
-              out["rmse"] = r.rmse;
-              out["accepted"] = r.accepted;
-              out["search_score"] = r.search_score;
-              out["information"] = r.information;
-            }
-            return py::object(std::move(out));
+            return py::object(match_dict(*match));
           },
           "points"_a, "frame"_a, "time"_a, "camera_pose"_a = py::none(), "odometry"_a = py::none(),
           "Describes the scan, looks it up among frames older than exclude_seconds, adds it. Returns the best "
@@ -439,6 +446,39 @@ PYBIND11_MODULE(dsc, m) {
           "match scan's frame, fitness, rmse, accepted, information: its 6x6 information, x y z then rotation) or None when there is no candidate yet. "
           "camera_pose: the KITTI camera-0 pose (4x4), for the summary's correctness; odometry: the scan's LiDAR "
           "pose (4x4) from the odometry, for the loops' pairwise consistency check (None: not checked).")
+      .def(
+          "run",
+          [](PyLoopClosure& lc, const dsc::io::KittiSequence& seq) {
+            // As dsc loop --input: ids the folder's frame numbers, the recording's camera poses as
+            // the ground truth and their LiDAR poses Tr^-1 P Tr as the odometry.
+            const dsc::Trajectory& traj = seq.trajectory();
+            std::vector<std::size_t> numbers(seq.size());
+            for (std::size_t i = 0; i < seq.size(); ++i) numbers[i] = seq.frame_index(i);
+            dsc::StreamOptions so;
+            so.original_index = &numbers;
+            const bool poses = traj.size() >= seq.size() && seq.size() > 0;
+            if (poses) so.truth = &traj.camera_poses;
+            std::vector<dsc::StreamedFrame> plan = dsc::stream_plan(seq, so);
+            if (poses) {
+              const Eigen::Matrix4d Tr = traj.Tr, Tr_inv = traj.Tr.inverse();
+              for (auto& f : plan) f.odometry = Tr_inv * traj.camera_poses[f.source_index] * Tr;
+            }
+            std::vector<dsc::LoopMatch> matches;
+            {
+              py::gil_scoped_release release;
+              const std::lock_guard<std::mutex> lock(*lc.mutex);
+              lc.pipeline.run(seq, plan, [&](const dsc::LoopFrame& f) {
+                if (f.match) matches.push_back(*f.match);
+              });
+            }
+            py::list out;
+            for (const auto& m : matches) out.append(match_dict(m));
+            return out;
+          },
+          "sequence"_a,
+          "Streams a dsc.KittiSequence as dsc loop --input does: describe and scan preparation on `threads` "
+          "worker threads, each frame through the map in order, the recording's poses as the ground truth and "
+          "the odometry. Returns process()'s dict for every frame that had a candidate, in order.")
       .def(
           "summary",
           [](const PyLoopClosure& lc) {

@@ -242,6 +242,26 @@ def test_verified_loop_closure_has_no_gate_by_default(cli, sim_sequence, net, tm
     assert s["wrong"] == 0 and s["correct"] == len(got)
 
 
+def test_loop_closure_run_equals_cli(cli, sim_sequence, net, tmp_path):
+    if not dsc.registration_available():
+        pytest.skip("this build has no Open3D")
+    # run() streams the folder as dsc loop --input does (worker threads, the recording's poses as
+    # ground truth and odometry): the same loops with the same poses, as the CLI prints them
+    expected = cli_loops(cli, sim_sequence, tmp_path / "loops.csv")
+    seq = dsc.KittiSequence(sim_sequence)
+    lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True, lidar_to_pose=seq.Tr, threads=2)
+    frames = lc.run(seq)
+    assert [m["query"] for m in frames] == list(range(1, len(seq)))  # every frame after the first has a candidate
+    got = [m for m in frames if m["reported"]]
+    assert [[str(m["query"]), str(m["match"])] for m in got] == [row[:2] for row in expected] and len(got) >= 5
+    for m, row in zip(got, expected):
+        assert [f"{v:.9g}" for v in m["pose"][:3, 3]] == row[4:7]
+    s = lc.summary()
+    assert s["frames"] == len(seq) and s["wrong"] == 0 and s["correct"] == len(got)
+    with pytest.raises(dsc.Error):
+        dsc.LoopClosure(net, threads=0)
+
+
 def test_loop_closure_from_threads_takes_turns(sim_sequence, net):
     # process() releases the GIL: frames given from four threads at once are processed one at a
     # time (the same number of frames in the map, no crash)
