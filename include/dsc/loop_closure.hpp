@@ -224,7 +224,8 @@ class LoopClosure {
   const LoopClosureConfig& config() const noexcept { return config_; }
   // Registrations run and the seconds they took (wall clock, and CPU time of the calling thread:
   // with RegistrationConfig::threads = 1 the work itself, whatever else loads the machine), over
-  // all frames, the candidates' scan preparation included.
+  // all frames, the candidates' scan preparation included where this thread made it (look_ahead
+  // has it made elsewhere: LoopPipeline::run's workers).
   std::size_t registrations() const noexcept { return registrations_; }
   // Registrations run ahead beside an accepted one (verify_threads > 1) and discarded; their CPU
   // is in registration_cpu_seconds().
