@@ -448,7 +448,7 @@ PYBIND11_MODULE(dsc, m) {
           "pose (4x4) from the odometry, for the loops' pairwise consistency check (None: not checked).")
       .def(
           "run",
-          [](PyLoopClosure& lc, const dsc::io::KittiSequence& seq) {
+          [](PyLoopClosure& lc, const dsc::io::KittiSequence& seq, const py::object& progress) {
             // As dsc loop --input: ids the folder's frame numbers, the recording's camera poses as
             // the ground truth and their LiDAR poses Tr^-1 P Tr as the odometry.
             const dsc::Trajectory& traj = seq.trajectory();
@@ -464,21 +464,30 @@ PYBIND11_MODULE(dsc, m) {
               for (auto& f : plan) f.odometry = Tr_inv * traj.camera_poses[f.source_index] * Tr;
             }
             std::vector<dsc::LoopMatch> matches;
+            dsc::ProgressFn report;
+            if (!progress.is_none())
+              report = [&](std::size_t done, std::size_t total, const std::string&) {
+                const py::gil_scoped_acquire gil;  // run() reports on this thread
+                progress(done, total);
+              };
             {
               py::gil_scoped_release release;
               const std::lock_guard<std::mutex> lock(*lc.mutex);
-              lc.pipeline.run(seq, plan, [&](const dsc::LoopFrame& f) {
-                if (f.match) matches.push_back(*f.match);
-              });
+              lc.pipeline.run(
+                  seq, plan, [&](const dsc::LoopFrame& f) {
+                    if (f.match) matches.push_back(*f.match);
+                  },
+                  report);
             }
             py::list out;
             for (const auto& m : matches) out.append(match_dict(m));
             return out;
           },
-          "sequence"_a,
+          "sequence"_a, "progress"_a = py::none(),
           "Streams a dsc.KittiSequence as dsc loop --input does: describe and scan preparation on `threads` "
           "worker threads, each frame through the map in order, the recording's poses as the ground truth and "
-          "the odometry. Returns process()'s dict for every frame that had a candidate, in order.")
+          "the odometry. Returns process()'s dict for every frame that had a candidate, in order. progress: "
+          "called as progress(frames done, frames) every 4 frames a thread and at the end.")
       .def(
           "summary",
           [](const PyLoopClosure& lc) {

@@ -250,7 +250,9 @@ def test_loop_closure_run_equals_cli(cli, sim_sequence, net, tmp_path):
     expected = cli_loops(cli, sim_sequence, tmp_path / "loops.csv")
     seq = dsc.KittiSequence(sim_sequence)
     lc = dsc.LoopClosure(net, exclude_seconds=0.0, verify=True, lidar_to_pose=seq.Tr, threads=2)
-    frames = lc.run(seq)
+    reported = []
+    frames = lc.run(seq, progress=lambda done, total: reported.append((done, total)))
+    assert reported == [(8, 12), (12, 12)]  # every 4 frames a thread, and the end
     assert [m["query"] for m in frames] == list(range(1, len(seq)))  # every frame after the first has a candidate
     got = [m for m in frames if m["reported"]]
     assert [[str(m["query"]), str(m["match"])] for m in got] == [row[:2] for row in expected] and len(got) >= 5
