@@ -459,10 +459,8 @@ PYBIND11_MODULE(dsc, m) {
             const bool poses = traj.size() >= seq.size() && seq.size() > 0;
             if (poses) so.truth = &traj.camera_poses;
             std::vector<dsc::StreamedFrame> plan = dsc::stream_plan(seq, so);
-            if (poses) {
-              const Eigen::Matrix4d Tr = traj.Tr, Tr_inv = traj.Tr.inverse();
-              for (auto& f : plan) f.odometry = Tr_inv * traj.camera_poses[f.source_index] * Tr;
-            }
+            if (poses)
+              for (auto& f : plan) f.odometry = traj.lidar_pose(f.source_index);
             std::vector<dsc::LoopMatch> matches;
             dsc::ProgressFn report;
             if (!progress.is_none())

@@ -309,6 +309,8 @@ class LoopClosure {
   };
   std::unordered_map<std::size_t, Pending> pending_;
   void keep_prepared(std::size_t index, PreparedScan p);
+  // The method's similarity of `d` to map frame `f`'s stored descriptor (re-ranking methods).
+  double stored_similarity(const Descriptor& d, FrameId f) const;
   // The map's candidates for descriptor `d` at `time`, best first (process()'s ranking).
   std::vector<Ranked> rank(const Descriptor& d, double time) const;
   // Whether every entry from `from` on joined the map within exclude_seconds of `time`.

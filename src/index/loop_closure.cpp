@@ -249,8 +249,12 @@ void LoopClosure::collect_pending(double time) {
   }
 }
 
+double LoopClosure::stored_similarity(const Descriptor& d, FrameId f) const {
+  return method_->similarity(d, stored_.at(index_of_.at(f)));
+}
+
 std::vector<Ranked> LoopClosure::rank(const Descriptor& d, double time) const {
-  auto sim = [&](FrameId f) { return method_->similarity(d, stored_.at(index_of_.at(f))); };
+  auto sim = [&](FrameId f) { return stored_similarity(d, f); };
   const auto keys = method_->query_keys(d);
   for (const auto& k : keys)
     if (k.size() != db_->dim())
@@ -318,7 +322,6 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
     throw Error("loop closure: the map holds " + std::to_string(db_->dim()) + "-d keys, method " + method_->name() +
                 " gives " + std::to_string(d.key.size()) + "-d (a map of another method?)");
   }
-  auto sim = [&](FrameId f) { return method_->similarity(d, stored_.at(index_of_.at(f))); };
   // The ranking made ahead for this frame where no frame that joined the map since is a
   // candidate of it (look_ahead), else made now.
   std::vector<Ranked> ranked;
@@ -368,7 +371,7 @@ std::optional<LoopMatch> LoopClosure::process(Descriptor d, FrameId id, double t
         Ranked t;
         t.index = std::size_t(j);
         t.frame = db_->frame(t.index);
-        t.score = traits_.key_is_final ? -l2(d.key.data(), db_->key(t.index), db_->dim()) : sim(t.frame);
+        t.score = traits_.key_is_final ? -l2(d.key.data(), db_->key(t.index), db_->dim()) : stored_similarity(d, t.frame);
         candidates.emplace_back(t, true);
       }
     }

@@ -1,7 +1,6 @@
 #include "dsc/loop_pipeline.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <deque>
