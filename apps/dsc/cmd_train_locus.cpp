@@ -38,17 +38,13 @@ int run(const Args& a) {
   lc::SegmentSet set;
   const auto drives = a.d.drives();
   for (std::size_t d = 0; d < drives.size(); ++d) {
-    const auto src = a.d.open(drives[d], a.d.sim_seed);
-    std::size_t n = src.source->size();
-    if (a.d.max_frames) n = std::min(n, a.d.max_frames);
-    const auto poses = dsc::sources::rendered_lidar_poses(*src.source, n);
-    if (!poses) throw dsc::Error(drives[d] + ": not a simulated source");
+    const auto drive = a.d.training(drives[d]);
     const std::size_t before = set.size();
-    for (std::size_t i = 0; i < n; i += a.d.stride)
-      set.add_frame(static_cast<std::uint32_t>(d * 10000000 + i), lc::segment_cloud(src.source->frame(i), net.segmentation),
-                    (*poses)[i], net);
+    for (const std::size_t i : drive.frames)
+      set.add_frame(static_cast<std::uint32_t>(d * 10000000 + i),
+                    lc::segment_cloud(drive.src.source->frame(i), net.segmentation), drive.poses[i], net);
     std::fprintf(stderr, "sim-%s (world %llu): %zu frames, %zu segments\n", drives[d].c_str(),
-                 static_cast<unsigned long long>(a.d.sim_seed), (n + a.d.stride - 1) / a.d.stride, set.size() - before);
+                 static_cast<unsigned long long>(a.d.sim_seed), drive.frames.size(), set.size() - before);
   }
   lc::PairConfig pc;
   pc.max_frame_gap = a.max_frame_gap;
@@ -83,20 +79,8 @@ int run(const Args& a) {
     return dsc::eval::pair_metrics(scores, labels).f1_max;
   };
 
-  std::string log = "checkpoint,step,train_s,loss,val_f1max\n";
-  int index = 0;
-  const auto result = lc::train_locus(a.cfg, set, pairs, validate, [&](const lc::LocusCheckpoint& c) {
-    char line[160];
-    std::snprintf(line, sizeof line, "%d,%d,%.1f,%.4f,%.4f\n", index++, c.step, c.seconds, c.loss, c.validation);
-    log += line;
-    std::fprintf(stderr, "step %d: %.0f s, loss %.4f, validation F1max %.4f\n", c.step, c.seconds, c.loss, c.validation);
-    dsc::write_file_atomic(fs::path(a.out) / "train_log.csv", log);
-  });
-  result.best_model.save(fs::path(a.out) / "best.dscm");
-  const auto& b = result.checkpoints[result.best];
-  std::printf("best checkpoint: step %d (validation F1max %.4f); wrote %s\n", b.step, b.validation,
-              (fs::path(a.out) / "best.dscm").string().c_str());
-  return 0;
+  dsc::cli::CheckpointLog log(a.out);
+  return log.finish(lc::train_locus(a.cfg, set, pairs, validate, [&](const lc::LocusCheckpoint& c) { log.add(c); }));
 }
 
 }  // namespace

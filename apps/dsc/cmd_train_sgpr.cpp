@@ -52,23 +52,18 @@ int run(const Args& a) {
   sg::GraphSet set;
   const auto drives = a.d.drives();
   for (std::size_t d = 0; d < drives.size(); ++d) {
-    const auto src = a.d.open(drives[d], a.d.sim_seed);
-    std::size_t n = src.source->size();
-    if (a.d.max_frames) n = std::min(n, a.d.max_frames);
-    const auto poses = dsc::sources::rendered_lidar_poses(*src.source, n);
-    if (!poses) throw dsc::Error(drives[d] + ": not a simulated source");
-    std::vector<std::size_t> frames;
-    for (std::size_t i = 0; i < n; i += a.d.stride) frames.push_back(i);
+    const auto drive = a.d.training(drives[d]);
+    const auto& frames = drive.frames;
     std::vector<std::vector<std::vector<sg::Node>>> graphs(frames.size());
     dsc::eval::PerturbConfig drive_noise = noise;
     drive_noise.seed = 1000 + d;
     dsc::eval::parallel_for(frames.size(), a.threads, [&](std::size_t k) {
-      graphs[k] = versions(src.source->frame(frames[k]), drive_noise, frames[k], net.graph);
+      graphs[k] = versions(drive.src.source->frame(frames[k]), drive_noise, frames[k], net.graph);
     });
     std::size_t nodes = 0;
     for (std::size_t k = 0; k < frames.size(); ++k) {
       nodes += graphs[k][0].size();
-      set.add(static_cast<std::uint32_t>(d), static_cast<std::uint32_t>(frames[k]), (*poses)[frames[k]].block<3, 1>(0, 3),
+      set.add(static_cast<std::uint32_t>(d), static_cast<std::uint32_t>(frames[k]), drive.poses[frames[k]].block<3, 1>(0, 3),
               std::move(graphs[k]));
     }
     std::fprintf(stderr, "sim-%s (world %llu): %zu frames, %.1f nodes a graph\n", drives[d].c_str(),
@@ -118,22 +113,8 @@ int run(const Args& a) {
     return nv ? sum / static_cast<double>(nv) : 0.0;
   };
 
-  std::string log = "checkpoint,step,train_s,loss,val_score,val_f1max_exact,val_f1max_noisy\n";
-  int index = 0;
-  const auto result = sg::train_sgpr(a.cfg, set, validate, [&](const sg::SgprCheckpoint& c) {
-    char line[200];
-    std::snprintf(line, sizeof line, "%d,%d,%.1f,%.4f,%.4f,%s\n", index++, c.step, c.seconds, c.loss, c.validation,
-                  detail.c_str());
-    log += line;
-    std::fprintf(stderr, "step %d: %.0f s, loss %.4f, validation %.4f (%s)\n", c.step, c.seconds, c.loss,
-                 c.validation, detail.c_str());
-    dsc::write_file_atomic(fs::path(a.out) / "train_log.csv", log);
-  });
-  result.best_model.save(fs::path(a.out) / "best.dscm");
-  const auto& b = result.checkpoints[result.best];
-  std::printf("best checkpoint: step %d (validation %.4f); wrote %s\n", b.step, b.validation,
-              (fs::path(a.out) / "best.dscm").string().c_str());
-  return 0;
+  dsc::cli::CheckpointLog log(a.out, "val_score,val_f1max_exact,val_f1max_noisy", "validation");
+  return log.finish(sg::train_sgpr(a.cfg, set, validate, [&](const sg::SgprCheckpoint& c) { log.add(c, detail); }));
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "dsc/best_checkpoint.hpp"
 #include "dsc/locus.hpp"
 
 namespace dsc::locus {
@@ -52,18 +53,8 @@ struct LocusTrainConfig {
   std::uint64_t seed = 7;       // initial weights and batches
 };
 
-struct LocusCheckpoint {
-  int step = 0;
-  double seconds = 0;     // training time so far (validation excluded)
-  double loss = 0;        // mean loss of the round
-  double validation = 0;  // the validation callback's score (higher is better)
-};
-
-struct LocusTrainResult {
-  std::vector<LocusCheckpoint> checkpoints;  // the untrained network first (step 0)
-  std::size_t best = 0;                      // highest validation; ties: the earlier
-  LocusMethod best_model = LocusMethod::random_init(0);
-};
+using LocusCheckpoint = train::ScoredCheckpoint;
+using LocusTrainResult = train::BestCheckpoint<LocusMethod>;
 
 // Trains on one thread. `validate` scores a model (higher is better); `on_checkpoint` is told
 // of each checkpoint (e.g. to print it). Throws dsc::Error when there are fewer pairs of

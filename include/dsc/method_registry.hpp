@@ -27,6 +27,8 @@ struct MethodOptions {
   std::filesystem::path locus_model;
   // SGPR ("sgpr"): its model file. Empty: sgpr::SgprMethod::default_model_path().
   std::filesystem::path sgpr_model;
+  // OverlapNet ("overlapnet"): its model file. Empty: overlapnet::OverlapNetMethod::default_model_path().
+  std::filesystem::path overlapnet_model;
 };
 
 // The PointNetVLAD model make_method("pointnetvlad", options) reads.
@@ -35,6 +37,7 @@ std::filesystem::path pointnetvlad_model_path(const MethodOptions& options);
 std::filesystem::path locus_model_path(const MethodOptions& options);
 // The SGPR model make_method("sgpr", options) reads.
 std::filesystem::path sgpr_model_path(const MethodOptions& options);
+std::filesystem::path overlapnet_model_path(const MethodOptions& options);
 
 // The shipped model: dsc::model_path("dsc-default.dscm") ($DSC_MODEL, else share/dsc/models of the
 // install prefix or build tree; dsc/resources.hpp).

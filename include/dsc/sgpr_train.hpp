@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "dsc/best_checkpoint.hpp"
 #include "dsc/sgpr.hpp"
 
 namespace dsc::sgpr {
@@ -45,18 +46,8 @@ struct SgprTrainConfig {
   std::uint64_t seed = 7;          // initial weights and batches
 };
 
-struct SgprCheckpoint {
-  int step = 0;
-  double seconds = 0;     // training time so far (validation excluded)
-  double loss = 0;        // mean loss of the round
-  double validation = 0;  // the validation callback's score (higher is better)
-};
-
-struct SgprTrainResult {
-  std::vector<SgprCheckpoint> checkpoints;  // the untrained network first (step 0)
-  std::size_t best = 0;                     // highest validation; ties: the earlier
-  SgprMethod best_model = SgprMethod::random_init(0);
-};
+using SgprCheckpoint = train::ScoredCheckpoint;
+using SgprTrainResult = train::BestCheckpoint<SgprMethod>;
 
 // Trains on one thread. Throws dsc::Error when no frame has both a positive and a negative.
 SgprTrainResult train_sgpr(const SgprTrainConfig& config, const GraphSet& graphs,

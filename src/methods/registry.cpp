@@ -18,6 +18,7 @@
 #include "dsc/locus.hpp"
 #include "dsc/pointnetvlad.hpp"
 #include "dsc/sgpr.hpp"
+#include "dsc/overlapnet.hpp"
 #endif
 
 namespace dsc {
@@ -77,6 +78,7 @@ std::vector<std::string> available_methods() {
   names.push_back("locus-sp");
   names.push_back("locus");
   names.push_back("sgpr");
+  names.push_back("overlapnet");
 #endif
   return names;
 }
@@ -96,6 +98,15 @@ std::filesystem::path sgpr_model_path(const MethodOptions& options) {
   return sgpr::SgprMethod::default_model_path();
 #else
   return model_path("sgpr.dscm");
+#endif
+}
+
+std::filesystem::path overlapnet_model_path(const MethodOptions& options) {
+  if (!options.overlapnet_model.empty()) return options.overlapnet_model;
+#ifdef DSC_HAVE_MODEL
+  return overlapnet::OverlapNetMethod::default_model_path();
+#else
+  return model_path("overlapnet.dscm");
 #endif
 }
 
@@ -218,6 +229,20 @@ MethodPtr make_method(const std::string& name, const MethodOptions& options) {
     throw Error("method 'sgpr' is not available in this build (src/model was not built)");
 #endif
   }
+  if (name == "overlapnet") {
+#ifdef DSC_HAVE_MODEL
+    if (options.random_init_seed)
+      return std::make_shared<overlapnet::OverlapNetMethod>(
+          overlapnet::OverlapNetMethod::random_init(*options.random_init_seed));
+    const auto path = overlapnet_model_path(options);
+    if (!std::filesystem::exists(path))
+      throw file_error(path.string(), "OverlapNet model not found ($DSC_OVERLAPNET_MODEL or models/overlapnet.dscm; or "
+                                      "train one with `dsc train-overlapnet`)");
+    return std::make_shared<overlapnet::OverlapNetMethod>(overlapnet::OverlapNetMethod::load(path));
+#else
+    throw Error("method 'overlapnet' is not available in this build (src/model was not built)");
+#endif
+  }
   const auto avail = available_methods();
   if (std::find(avail.begin(), avail.end(), name) == avail.end()) {
     std::string list;
@@ -260,16 +285,20 @@ std::string method_origin(const std::string& name, const MethodOptions& options)
   if (name == "sgpr")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
                                     : "model " + sgpr_model_path(options).string();
+  if (name == "overlapnet")
+    return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)"
+                                    : "model " + overlapnet_model_path(options).string();
   if (dsc_yaw_hypotheses(name) == 0) return "default config";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed) + " (UNTRAINED)";
   return "model " + (options.model.empty() ? default_model_path() : options.model).string();
 }
 
 std::string method_made_from(const std::string& name, const MethodOptions& options) {
-  if (name == "pointnetvlad" || name == "locus-sp" || name == "locus" || name == "sgpr")
+  if (name == "pointnetvlad" || name == "locus-sp" || name == "locus" || name == "sgpr" || name == "overlapnet")
     return options.random_init_seed ? "random-init " + std::to_string(*options.random_init_seed)
                                     : "model " + hex16(fnv1a(read_file(name.rfind("locus", 0) == 0 ? locus_model_path(options)
                                                                        : name == "sgpr"   ? sgpr_model_path(options)
+                                                                       : name == "overlapnet" ? overlapnet_model_path(options)
                                                                                           : pointnetvlad_model_path(options))));
   if (dsc_yaw_hypotheses(name) == 0) return "default";
   if (options.random_init_seed) return "random-init " + std::to_string(*options.random_init_seed);
@@ -282,7 +311,7 @@ std::vector<std::string> parse_method_list(const std::string& list) {
     for (const char* semantic : {"ssc", "ssc-nicp", "sgpr"})
       names.erase(std::remove(names.begin(), names.end(), std::string(semantic)), names.end());
     // PointNetVLAD and Locus-SP need their own model files and are named explicitly.
-    for (const char* learned : {"pointnetvlad", "locus-sp", "locus"})
+    for (const char* learned : {"pointnetvlad", "locus-sp", "locus", "overlapnet"})
       names.erase(std::remove(names.begin(), names.end(), std::string(learned)), names.end());
     return names;
   }

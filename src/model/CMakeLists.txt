@@ -4,7 +4,7 @@
 # (training, random_init, the reference forward); without them a model file is read straight into
 # the fast path, giving the same descriptors bit for bit.
 set(DSC_MODEL_INFERENCE_SOURCES graph.cpp fast_netvlad.cpp fast_net.cpp model_file.cpp dsc_method.cpp fast_pnv.cpp
-    pointnetvlad_method.cpp locus.cpp locus_method.cpp sgpr.cpp)
+    pointnetvlad_method.cpp locus.cpp locus_method.cpp sgpr.cpp overlapnet.cpp)
 if(DSC_BUILD_TRAINING)
   add_library(dsc_model ${DSC_MODEL_INFERENCE_SOURCES} network.cpp pointnetvlad.cpp)
   target_link_libraries(dsc_model PUBLIC ${TORCH_LIBRARIES})

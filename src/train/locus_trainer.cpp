@@ -166,17 +166,11 @@ LocusTrainResult train_locus(const LocusTrainConfig& config, const SegmentSet& s
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(config.lr));
   SplitMix64 rng(config.seed ^ 0x10c05ULL);
 
-  LocusTrainResult result;
+  net->eval();
+  LocusTrainResult result(export_weights(*net, config.network));
   auto checkpoint = [&](int step, double seconds, double loss) {
     net->eval();
-    LocusMethod m = export_weights(*net, config.network);
-    const LocusCheckpoint c{step, seconds, loss, validate ? validate(m) : 0.0};
-    result.checkpoints.push_back(c);
-    if (result.checkpoints.size() == 1 || c.validation > result.checkpoints[result.best].validation) {
-      result.best = result.checkpoints.size() - 1;
-      result.best_model = m;
-    }
-    if (on_checkpoint) on_checkpoint(c);
+    result.add(export_weights(*net, config.network), step, seconds, loss, validate, on_checkpoint);
     net->train();
   };
   checkpoint(0, 0.0, 0.0);

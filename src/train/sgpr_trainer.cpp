@@ -238,17 +238,11 @@ SgprTrainResult train_sgpr(const SgprTrainConfig& config, const GraphSet& set,
     return g;
   };
 
-  SgprTrainResult result;
+  net->eval();
+  SgprTrainResult result(export_weights(*net));
   auto checkpoint = [&](int step, double seconds, double loss) {
     net->eval();
-    SgprMethod m = export_weights(*net);
-    const SgprCheckpoint c{step, seconds, loss, validate ? validate(m) : 0.0};
-    result.checkpoints.push_back(c);
-    if (result.checkpoints.size() == 1 || c.validation > result.checkpoints[result.best].validation) {
-      result.best = result.checkpoints.size() - 1;
-      result.best_model = m;
-    }
-    if (on_checkpoint) on_checkpoint(c);
+    result.add(export_weights(*net), step, seconds, loss, validate, on_checkpoint);
     net->train();
   };
   checkpoint(0, 0.0, 0.0);

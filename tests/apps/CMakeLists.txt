@@ -8,7 +8,7 @@ endif()
 
 # The `dsc` command line end to end: the binary is run as a user runs it (DSC=<dsc binary>).
 if(TARGET dsc AND TARGET dsc_eval AND TARGET dsc_sim)
-  dsc_add_test(test_cli SOURCES test_simulate_cli.cpp test_train_cli.cpp test_loop_cli.cpp test_sgpr_cli.cpp test_locus_cli.cpp LIBS dsc_eval dsc_sim dsc_io
+  dsc_add_test(test_cli SOURCES test_simulate_cli.cpp test_train_cli.cpp test_loop_cli.cpp test_sgpr_cli.cpp test_locus_cli.cpp test_overlapnet_cli.cpp LIBS dsc_eval dsc_sim dsc_io
     dsc_pose_graph
     nlohmann_json::nlohmann_json)
   target_compile_definitions(test_cli PRIVATE DSC_BINARY="$<TARGET_FILE:dsc>")

@@ -1,5 +1,5 @@
 # test_model.cpp compares the fast path with the LibTorch network (training builds only).
-set(DSC_MODEL_TEST_SOURCES test_fast_segmentation.cpp test_shipped_model.cpp test_locus.cpp test_locus_temporal.cpp test_sgpr.cpp)
+set(DSC_MODEL_TEST_SOURCES test_fast_segmentation.cpp test_shipped_model.cpp test_locus.cpp test_locus_temporal.cpp test_sgpr.cpp test_overlapnet.cpp)
 if(DSC_BUILD_TRAINING)
   list(PREPEND DSC_MODEL_TEST_SOURCES test_model.cpp)
 endif()
