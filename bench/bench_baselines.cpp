@@ -25,6 +25,7 @@
 #include "dsc/pointnetvlad.hpp"
 #include "../src/model/pointnetvlad_net.hpp"  // internal: the LibTorch network
 #include "dsc/sgpr.hpp"
+#include "dsc/overlapnet.hpp"
 #endif
 
 namespace {
@@ -184,6 +185,40 @@ void sgpr_similarity(benchmark::State& state) {
   const dsc::Descriptor a = m->describe(labelled_08("001500")), b = m->describe(labelled_08("000720"));
   for (auto _ : state) benchmark::DoNotOptimize(m->similarity(a, b));
 }
+// The shipped OverlapNet model, or none after SkipWithError.
+std::optional<dsc::overlapnet::OverlapNetMethod> overlapnet_model(benchmark::State& state) {
+  const auto path = dsc::overlapnet::OverlapNetMethod::default_model_path();
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError("no OverlapNet model");
+    return std::nullopt;
+  }
+  return dsc::overlapnet::OverlapNetMethod::load(path);
+}
+
+// Range image, normals and the leg on the real 08/1500.
+void overlapnet_describe(benchmark::State& state) {
+  const auto m = overlapnet_model(state);
+  if (!m) return;
+  const auto& cloud = labelled_08("001500");
+  for (auto _ : state) benchmark::DoNotOptimize(m->describe(cloud));
+}
+
+// The delta head on one pair (08/1500 against 08/720), and the correlation head's yaw.
+void overlapnet_similarity(benchmark::State& state) {
+  const auto m = overlapnet_model(state);
+  if (!m) return;
+  const dsc::Descriptor a = m->describe(labelled_08("001500")), b = m->describe(labelled_08("000720"));
+  for (auto _ : state) benchmark::DoNotOptimize(m->similarity(a, b));
+}
+void overlapnet_yaw(benchmark::State& state) {
+  const auto m = overlapnet_model(state);
+  if (!m) return;
+  const dsc::Descriptor a = m->describe(labelled_08("001500")), b = m->describe(labelled_08("000720"));
+  for (auto _ : state) benchmark::DoNotOptimize(m->relative_yaw(a, b));
+}
+BENCHMARK(overlapnet_describe)->Unit(benchmark::kMillisecond);
+BENCHMARK(overlapnet_similarity)->Unit(benchmark::kMicrosecond);
+BENCHMARK(overlapnet_yaw)->Unit(benchmark::kMicrosecond);
 BENCHMARK(sgpr_describe)->Unit(benchmark::kMillisecond);
 BENCHMARK(sgpr_similarity)->Unit(benchmark::kMicrosecond);
 BENCHMARK(pointnetvlad_describe)->Unit(benchmark::kMillisecond);

@@ -358,38 +358,48 @@ double OverlapNetMethod::overlap_head(const Features& a, const Features& b) cons
   cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, W * nb, c.head1, K1, 1.f, delta.data(), K1,
               tensors_[L].data.data(), K1, 0.f, h1.data(), c.head1);
   const auto& b1 = tensors_[L + 1].data;
-  // head2: B x 1 convolution, stride B, over rows i, ReLU -> [o2][I][k] (I = i / B).
-  const auto& w2 = tensors_[L + 2].data;  // [o2][o1][t][0]
-  const auto& b2 = tensors_[L + 3].data;
-  std::vector<float> h2(static_cast<std::size_t>(c.head2) * nb * nb);
+  // head2: B x 1 convolution, stride B, over rows i, ReLU: one sgemm over the (I, k) cells with
+  // each cell's inputs laid out (o1, t), as the weights [o2][o1][t].
+  const int K2 = c.head1 * B, cells = nb * nb;
+  std::vector<float> in2(static_cast<std::size_t>(cells) * K2);
   for (int I = 0; I < nb; ++I)
-    for (int k = 0; k < nb; ++k)
-      for (int o2 = 0; o2 < c.head2; ++o2) {
-        float s = b2[static_cast<std::size_t>(o2)];
-        for (int o1 = 0; o1 < c.head1; ++o1)
-          for (int t = 0; t < B; ++t) {
-            const std::size_t row = static_cast<std::size_t>(I * B + t) * nb + k;
-            s += w2[(static_cast<std::size_t>(o2) * c.head1 + o1) * B + t] * (h1[row * c.head1 + o1] + b1[static_cast<std::size_t>(o1)]);
-          }
-        h2[(static_cast<std::size_t>(o2) * nb + I) * nb + k] = std::max(s, 0.f);
+    for (int k = 0; k < nb; ++k) {
+      float* d = in2.data() + (static_cast<std::size_t>(I) * nb + k) * K2;
+      for (int t = 0; t < B; ++t) {
+        const float* src = h1.data() + (static_cast<std::size_t>(I * B + t) * nb + k) * c.head1;
+        for (int o1 = 0; o1 < c.head1; ++o1) d[o1 * B + t] = src[o1] + b1[static_cast<std::size_t>(o1)];
       }
-  // head3: 3 x 3, unpadded, ReLU; fc; sigmoid.
-  const auto& w3 = tensors_[L + 4].data;
+    }
+  std::vector<float> h2(static_cast<std::size_t>(cells) * c.head2);  // [(I, k)][o2]
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, cells, c.head2, K2, 1.f, in2.data(), K2,
+              tensors_[L + 2].data.data(), K2, 0.f, h2.data(), c.head2);
+  const auto& b2 = tensors_[L + 3].data;
+  for (int q = 0; q < cells; ++q)
+    for (int o2 = 0; o2 < c.head2; ++o2) {
+      float& v = h2[static_cast<std::size_t>(q) * c.head2 + o2];
+      v = std::max(v + b2[static_cast<std::size_t>(o2)], 0.f);
+    }
+  // head3: 3 x 3, unpadded, ReLU (im2col laid out (o2, dy, dx), as the weights); fc; sigmoid.
+  const int n3 = nb - 2, K3 = c.head2 * 9;
+  std::vector<float> in3(static_cast<std::size_t>(n3) * n3 * K3);
+  for (int y = 0; y < n3; ++y)
+    for (int x = 0; x < n3; ++x) {
+      float* d = in3.data() + (static_cast<std::size_t>(y) * n3 + x) * K3;
+      for (int o2 = 0; o2 < c.head2; ++o2)
+        for (int dy = 0; dy < 3; ++dy)
+          for (int dx = 0; dx < 3; ++dx)
+            d[(o2 * 3 + dy) * 3 + dx] = h2[(static_cast<std::size_t>(y + dy) * nb + x + dx) * c.head2 + o2];
+    }
+  std::vector<float> h3(static_cast<std::size_t>(n3) * n3 * c.head3);  // [(y, x)][o3]
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n3 * n3, c.head3, K3, 1.f, in3.data(), K3,
+              tensors_[L + 4].data.data(), K3, 0.f, h3.data(), c.head3);
   const auto& b3 = tensors_[L + 5].data;
-  const auto& wf = tensors_[L + 6].data;
-  const int n3 = nb - 2;
+  const auto& wf = tensors_[L + 6].data;  // flattened (o3, y, x)
   double z = tensors_[L + 7].data[0];
   for (int o3 = 0; o3 < c.head3; ++o3)
-    for (int y = 0; y < n3; ++y)
-      for (int x = 0; x < n3; ++x) {
-        float s = b3[static_cast<std::size_t>(o3)];
-        for (int o2 = 0; o2 < c.head2; ++o2)
-          for (int dy = 0; dy < 3; ++dy)
-            for (int dx = 0; dx < 3; ++dx)
-              s += w3[((static_cast<std::size_t>(o3) * c.head2 + o2) * 3 + dy) * 3 + dx] *
-                   h2[(static_cast<std::size_t>(o2) * nb + y + dy) * nb + x + dx];
-        z += static_cast<double>(wf[(static_cast<std::size_t>(o3) * n3 + y) * n3 + x]) * std::max(s, 0.f);
-      }
+    for (int q = 0; q < n3 * n3; ++q)
+      z += static_cast<double>(wf[static_cast<std::size_t>(o3) * n3 * n3 + q]) *
+           std::max(h3[static_cast<std::size_t>(q) * c.head3 + o3] + b3[static_cast<std::size_t>(o3)], 0.f);
   return sigmoid(static_cast<float>(z));
 }
 
