@@ -281,6 +281,7 @@ std::vector<float> correlation(const Features& a, const Features& b) {
 OverlapNetMethod::OverlapNetMethod(OverlapNetConfig config, std::vector<OverlapNetTensor> tensors)
     : config_(std::move(config)), tensors_(std::move(tensors)) {
   config_.validate();
+  openblas_set_num_threads(1);  // callers describe and score several pairs at once (FastNet's reason)
   const auto shapes = overlapnet_tensor_shapes(config_);
   if (tensors_.size() != shapes.size())
     throw Error("overlapnet: " + std::to_string(tensors_.size()) + " tensors, the configuration needs " +

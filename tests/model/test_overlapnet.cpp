@@ -62,7 +62,7 @@ Descriptor descriptor_of(const Features& f) {
 // Golden overlap of the shipped model on the real KITTI 00/000000 with itself and turned
 // (DISABLED_PrintGolden prints them), recorded with the file of this FNV-1a hash.
 constexpr const char* kShippedHash = "b928ed90e0818d84";
-constexpr double kShippedSelf = 0.563730180, kShippedTurned = 0.556316972;
+constexpr double kShippedSelf = 0.563730061, kShippedTurned = 0.556316912;
 
 }  // namespace
 
