@@ -114,7 +114,7 @@ RangeImage project(std::size_t n, PointAt point_at, const RangeConfig& c) {
     img.vertex[3 * p] = x;
     img.vertex[3 * p + 1] = y;
     img.vertex[3 * p + 2] = z;
-    img.intensity[p] = intensity;
+    img.intensity[p] = std::isfinite(intensity) ? intensity : 0.f;  // a NaN or inf intensity reads as none
   }
   return img;
 }

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include <unistd.h>
 
@@ -87,6 +88,19 @@ TEST(OverlapNetRange, ProjectsByAzimuthAndElevationNearestWins) {
   EXPECT_NEAR(img.range[0 * 900 + 450], 10.0, 1e-5);
   // Column 450 is straight ahead: azimuth 0 falls on its left edge.
   EXPECT_NEAR(centre_azimuth(450, c), -M_PI / 900, 1e-12);
+}
+
+TEST(OverlapNetRange, NonFiniteIntensityReadsAsNone) {
+  RangeConfig c;
+  PointCloud cloud;
+  cloud.points.push_back(polar(centre_azimuth(100, c), centre_elevation(5, c), 10.0, std::numeric_limits<float>::quiet_NaN()));
+  cloud.points.push_back(polar(centre_azimuth(200, c), centre_elevation(5, c), 10.0, std::numeric_limits<float>::infinity()));
+  cloud.points.push_back(polar(centre_azimuth(300, c), centre_elevation(5, c), 10.0, 0.5f));
+  const RangeImage img = range_image(cloud, c);
+  EXPECT_EQ(img.valid_count(), 3u);  // the points count, their intensity does not
+  EXPECT_EQ(img.intensity[5 * 900 + 100], 0.f);
+  EXPECT_EQ(img.intensity[5 * 900 + 200], 0.f);
+  EXPECT_EQ(img.intensity[5 * 900 + 300], 0.5f);
 }
 
 TEST(OverlapNetRange, NormalsOfAWallFaceTheSensor) {
