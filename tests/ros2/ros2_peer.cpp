@@ -13,6 +13,7 @@
 // The domain is ROS_DOMAIN_ID's, the network CYCLONEDDS_URI's.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -53,6 +54,11 @@ int play(int argc, char** argv) {
   }
   const auto in = dsc::sources::open_input(argv[2]);
   const dsc::FrameSource& src = *in.source;
+  // A reliable replay keeps every cloud in its history until the subscriber has it: with keep
+  // last 10, a subscriber slowed by a loaded machine loses the clouds its repairs (megabytes a
+  // cloud, over small socket buffers) did not fetch within ten clouds, and the comparison with
+  // dsc loop needs every one.
+  if (qos.reliable) qos.depth = std::max<std::uint32_t>(qos.depth, static_cast<std::uint32_t>(src.size()));
   r2::Participant dds(r2::domain_id(std::getenv("ROS_DOMAIN_ID")));
   r2::CloudPublisher pub(dds, argv[3], qos);
   std::optional<r2::OdometryPublisher> odom;
