@@ -42,7 +42,7 @@ struct SgprTrainConfig {
   double jitter = 0.01;            // m, Gaussian, clipped at 5 sigma
   int steps_per_checkpoint = 200;
   int max_checkpoints = 100;
-  double time_budget_s = 1200;     // no checkpoint round starts that would end past it (by the last round's time)
+  double time_budget_s = 3600;     // no checkpoint round starts that would end past it (by the last round's time)
   std::uint64_t seed = 7;          // initial weights and batches
 };
 

@@ -26,8 +26,8 @@ namespace {
 // Golden scores (DISABLED_PrintConstants prints them): the untrained network of seed 5, and the
 // shipped model (recorded with the file of this FNV-1a hash).
 constexpr double kSgprGoldenRandom0 = 0.682734787, kSgprGoldenRandom1 = 0.726718783, kSgprGoldenRandom2 = 0.499999523;
-constexpr const char* kSgprShippedHash = "7865bb102392e008";
-constexpr double kSgprGoldenShipped0 = 0.882541299, kSgprGoldenShipped1 = 0.883683026, kSgprGoldenShipped2 = 0.857193470;
+constexpr const char* kSgprShippedHash = "df8bade4e4b6b629";
+constexpr double kSgprGoldenShipped0 = 0.994845748, kSgprGoldenShipped1 = 0.994693756, kSgprGoldenShipped2 = 0.002248701;
 
 // A lattice of points (step apart) filling the box [lo, lo + size), all of one label.
 void add_box(PointCloud& c, Vector3f lo, Vector3f size, float step, std::uint16_t label) {
